@@ -1,0 +1,34 @@
+"""The one error hierarchy of bubble-render; ``cli`` maps it to exit codes."""
+
+from __future__ import annotations
+
+
+class BubbleRenderError(Exception):
+    """Root of every error bubble-render raises on purpose."""
+
+
+class SceneError(BubbleRenderError):
+    """A scene file, or a command-line override of it, that cannot be used (exit code 2)."""
+
+    def __init__(self, message: str, source: str = "", line: int = 0, col: int = 0, key: str = ""):
+        self.message = message
+        self.source = source
+        self.line = line
+        self.col = col
+        self.key = key
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        where = self.source
+        if self.line:
+            where = f"{where}:{self.line}:{self.col}"
+        key = f" {self.key}:" if self.key else ""
+        return f"{where}:{key} {self.message}" if where else f"{key.strip()} {self.message}".strip()
+
+
+class SimulationError(BubbleRenderError):
+    """A numerical failure during the simulation (names the frame and the bubble)."""
+
+
+class RenderError(BubbleRenderError):
+    """Mitsuba could not be set up or could not render."""

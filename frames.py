@@ -1,0 +1,68 @@
+"""Frame ranges and padded file-name templates, as render farms and compositors spell them."""
+
+from __future__ import annotations
+
+import re
+
+__all__ = ["expand_template", "parse_frame_range"]
+
+_RANGE = re.compile(r"^(\d+)(?:-(\d+)(?:x(\d+))?)?$")
+_PRINTF = re.compile(r"%0(\d)d")
+
+
+def parse_frame_range(text: str) -> list[int]:
+    """Expand a frame-range string into sorted, unique frame numbers.
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated items, each ``N``, ``A-B`` or ``A-BxS`` (every S-th frame from A to B).
+
+    Returns
+    -------
+    frames : list of int
+
+    Examples
+    --------
+    >>> parse_frame_range("1-5")
+    [1, 2, 3, 4, 5]
+    >>> parse_frame_range("1-9x4")
+    [1, 5, 9]
+    >>> parse_frame_range("5,7,9,2-3")
+    [2, 3, 5, 7, 9]
+    """
+    frames: set[int] = set()
+    for item in text.replace(" ", "").split(","):
+        match = _RANGE.match(item)
+        if not match:
+            raise ValueError(
+                f"{item!r} is not a frame range (use N, A-B or A-BxS, comma-separated)"
+            )
+        first = int(match[1])
+        last = int(match[2]) if match[2] else first
+        step = int(match[3]) if match[3] else 1
+        if last < first or step < 1:
+            raise ValueError(
+                f"{item!r} is empty: the range must run upwards with a step of 1 or more"
+            )
+        frames.update(range(first, last + 1, step))
+    return sorted(frames)
+
+
+def expand_template(template: str, frame: int) -> str:
+    """Put a frame number into a name template with ``####`` or printf ``%04d`` padding.
+
+    Examples
+    --------
+    >>> expand_template("bubbles.####", 7)
+    'bubbles.0007'
+    >>> expand_template("shot_%03d", 12)
+    'shot_012'
+    >>> expand_template("still", 3)
+    'still.0003'
+    """
+    if "#" in template:
+        return re.sub(r"#+", lambda m: f"{frame:0{len(m[0])}d}", template)
+    if _PRINTF.search(template):
+        return _PRINTF.sub(lambda m: f"{frame:0{int(m[1])}d}", template)
+    return f"{template}.{frame:04d}"

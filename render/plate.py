@@ -1,0 +1,114 @@
+"""Background plates and the environment light: the built-in underwater look, or image files.
+
+The built-in plate and sky are generated, not shipped: the same pixels on every machine.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from bubble_render.render.images import read_image, srgb_to_linear
+
+__all__ = ["fit_to_view", "load_plate", "underwater_plate", "underwater_sky"]
+
+#: the critical angle of water: light from above the surface arrives within this cone
+SNELL_WINDOW_DEGREES = 48.6
+
+
+def underwater_plate(width: int, height: int) -> np.ndarray:
+    """A deterministic underwater backdrop: depth gradient, light shafts, shimmer, drifting specks.
+
+    Returns
+    -------
+    plate : (height, width, 3) float32
+        Linear Rec.709 radiance, about 0 to 1.
+    """
+    rng = np.random.default_rng(20200101)  # fixed: the backdrop never changes with the scene seed
+    v, u = np.meshgrid(
+        (np.arange(height) + 0.5) / height, (np.arange(width) + 0.5) / width, indexing="ij"
+    )
+    aspect = width / height
+    x = (u - 0.5) * aspect
+    surface = np.array([0.32, 0.70, 0.78])
+    deep = np.array([0.015, 0.10, 0.20])
+    depth = v**0.8
+    encoded = surface * (1 - depth)[..., None] + deep * depth[..., None]
+    # Shafts fan out from the sun above the surface and fade with depth.
+    source_x, source_y = 0.25 * aspect, -0.6
+    angle = np.arctan2(x - source_x, v - source_y)
+    shafts = np.zeros_like(angle)
+    for centre, width_, strength in zip(
+        rng.uniform(-0.45, 0.45, 9),
+        rng.uniform(0.01, 0.05, 9),
+        rng.uniform(0.3, 1.0, 9),
+        strict=True,
+    ):
+        shafts += strength * np.exp(-(((angle - centre) / width_) ** 2))
+    shafts *= (1 - v) ** 1.6
+    encoded = encoded + 0.22 * shafts[..., None] * np.array([0.75, 0.95, 1.0])
+    # Caustic shimmer just under the surface.
+    ripple = np.sin(40 * x + 3 * np.sin(23 * v + 5 * x)) * np.sin(31 * v - 2 * np.sin(17 * x))
+    encoded = encoded + (0.06 * np.clip(ripple, 0, None) * np.exp(-v / 0.18))[..., None]
+    # Suspended specks, softly lit.
+    for _ in range(int(140 * aspect)):
+        px, py = rng.uniform(-0.5 * aspect, 0.5 * aspect), rng.uniform(0, 1)
+        radius, brightness = rng.uniform(0.0015, 0.005), rng.uniform(0.05, 0.25) * (1.2 - py)
+        speck = np.exp(-((x - px) ** 2 + (v - py) ** 2) / (2 * radius**2))
+        encoded = encoded + brightness * speck[..., None]
+    vignette = 1.0 - 0.45 * ((u - 0.5) ** 2 + (v - 0.45) ** 2) * 2
+    encoded = np.clip(encoded * vignette[..., None], 0.0, 1.0)
+    return srgb_to_linear(encoded).astype(np.float32)
+
+
+def underwater_sky(width: int = 256, height: int = 128, intensity: float = 1.0) -> np.ndarray:
+    """Equirectangular light seen from under water: Snell's window and a sun overhead.
+
+    The top row is straight up (+y), as Mitsuba's ``envmap`` maps it.
+
+    Returns
+    -------
+    sky : (height, width, 3) float32
+        Linear radiance.
+    """
+    theta = (np.arange(height) + 0.5) / height * np.pi  # angle from straight up
+    phi = (np.arange(width) + 0.5) / width * 2 * np.pi
+    theta, phi = np.meshgrid(theta, phi, indexing="ij")
+    window = 1.0 / (1.0 + np.exp((np.degrees(theta) - SNELL_WINDOW_DEGREES) / 2.5))
+    below = np.clip(np.cos(theta), -1, 1)
+    water = np.array([0.03, 0.16, 0.22]) * (0.35 + 0.65 * (below[..., None] + 1) / 2)
+    sky = water + window[..., None] * np.array([1.4, 2.2, 2.5])
+    # the sun, 15 degrees off the zenith, in a small bright disc
+    sun_dir = np.array([np.sin(np.radians(15)), np.cos(np.radians(15)), 0.0])
+    direction = np.stack(
+        [np.sin(theta) * np.cos(phi), np.cos(theta), np.sin(theta) * np.sin(phi)], axis=-1
+    )
+    sun = np.exp(-((np.arccos(np.clip(direction @ sun_dir, -1, 1)) / np.radians(3.0)) ** 2))
+    sky = sky + 12.0 * sun[..., None] * np.array([1.0, 0.97, 0.9])
+    return (intensity * sky).astype(np.float32)
+
+
+def fit_to_view(image: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Centre-crop to the view's aspect ratio, then resize to (height, width, 3)."""
+    import OpenImageIO as oiio
+
+    rows, cols = image.shape[:2]
+    if cols * height > rows * width:
+        keep = max(1, round(rows * width / height))
+        image = image[:, (cols - keep) // 2 : (cols - keep) // 2 + keep]
+    else:
+        keep = max(1, round(cols * height / width))
+        image = image[(rows - keep) // 2 : (rows - keep) // 2 + keep]
+    if image.shape[:2] == (height, width):
+        return image
+    source = oiio.ImageBuf(np.ascontiguousarray(image, dtype=np.float32))
+    resized = oiio.ImageBufAlgo.resize(source, roi=oiio.ROI(0, width, 0, height, 0, 1, 0, 3))
+    return resized.get_pixels(oiio.FLOAT)[..., :3]
+
+
+def load_plate(path: str | Path, width: int, height: int) -> np.ndarray:
+    """A plate image as linear (height, width, 3) float32 that fills the view exactly."""
+    pixels, linear = read_image(path)
+    if not linear:
+        pixels = srgb_to_linear(pixels)
+    return np.ascontiguousarray(fit_to_view(pixels, width, height), dtype=np.float32)

@@ -1,0 +1,104 @@
+"""Choosing the Mitsuba variant, and the libLLVM that drjit's LLVM backend will load.
+
+drjit looks for LLVM in this order: ``DRJIT_LIBLLVM_PATH`` exactly, then ``dlopen("libLLVM.so")``,
+then the highest ``/usr/lib/<triplet>/libLLVM*.so.*``. LLVM 15 and 16 load but abort the process
+at the first render ("Cannot select ... fminimum"), which Python cannot catch; 17 and newer work.
+So before drjit is imported we set the variable ourselves: to the newest libLLVM 17+, or to a
+path that does not exist, which switches the LLVM backend off cleanly.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from bubble_render.errors import RenderError
+
+__all__ = ["MIN_LLVM", "VariantChoice", "choose_variant", "configure_libllvm", "find_libllvm"]
+
+MIN_LLVM = 17
+ENV = "DRJIT_LIBLLVM_PATH"
+SEARCH_DIRS = ("/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu", "/usr/lib", "/usr/lib64")
+_NO_LLVM = "/nonexistent/bubble-render-found-no-libLLVM-17-or-newer.so"
+_VERSIONED = re.compile(r"^libLLVM(?:-(\d+)(?:\.\d+)*\.so(?:\.\d+)*|\.so\.(\d+)(?:\.\d+)*)$")
+
+
+@dataclass(frozen=True)
+class VariantChoice:
+    """The variant to render with, and a one-line warning when it is a fallback."""
+
+    variant: str
+    warning: str = ""
+
+
+def find_libllvm(search_dirs: tuple[str, ...] = SEARCH_DIRS) -> Path | None:
+    """The newest ``libLLVM`` of major version `MIN_LLVM` or later in `search_dirs`, if any."""
+    best: tuple[int, Path] | None = None
+    for folder in map(Path, search_dirs):
+        if not folder.is_dir():
+            continue
+        for candidate in folder.glob("libLLVM*.so*"):
+            match = _VERSIONED.match(candidate.name)
+            if not match:
+                continue
+            major = int(match[1] or match[2])
+            if major >= MIN_LLVM and (best is None or major > best[0]):
+                best = (major, candidate)
+    return best[1] if best else None
+
+
+def configure_libllvm() -> str:
+    """Set ``DRJIT_LIBLLVM_PATH`` unless the user did; returns the path drjit will try."""
+    if ENV not in os.environ and "drjit" not in sys.modules:
+        found = find_libllvm()
+        os.environ[ENV] = str(found) if found else _NO_LLVM
+    return os.environ.get(ENV, "")
+
+
+def llvm_usable() -> bool:
+    """Whether the libLLVM that drjit was pointed at exists."""
+    return Path(os.environ.get(ENV, _NO_LLVM)).is_file()
+
+
+def choose_variant(requested: str) -> VariantChoice:
+    """The variant for ``auto`` or an explicit name, checked against what this machine has.
+
+    Raises
+    ------
+    RenderError
+        When an explicitly requested variant cannot run here.
+    """
+    import mitsuba as mi
+
+    available = mi.variants()
+    if requested == "auto":
+        if llvm_usable() and "llvm_ad_rgb" in available:
+            return VariantChoice("llvm_ad_rgb")
+        return VariantChoice(
+            "scalar_rgb",
+            f"warning: no libLLVM {MIN_LLVM}+ found (apt-get install libllvm19); "
+            "rendering with the slower scalar_rgb variant",
+        )
+    if requested not in available:
+        raise RenderError(
+            f"variant {requested!r} is not in this Mitsuba build ({', '.join(available)})"
+        )
+    if requested.startswith("llvm") and not llvm_usable():
+        raise RenderError(
+            f"variant {requested!r} needs libLLVM {MIN_LLVM}+ (apt-get install libllvm19), "
+            f"{ENV} points at {os.environ.get(ENV)!r}"
+        )
+    return VariantChoice(requested)
+
+
+def set_variant(variant: str) -> None:
+    """Activate `variant` in Mitsuba, turning its failure into a `RenderError`."""
+    import mitsuba as mi
+
+    try:
+        mi.set_variant(variant)
+    except (ImportError, AttributeError, RuntimeError) as error:
+        raise RenderError(f"cannot use the Mitsuba variant {variant!r}: {error}") from None

@@ -1,0 +1,277 @@
+"""Scene file format, version 1: YAML validated by frozen pydantic models.
+
+Errors point at the offending spot of the file: ``scene.yaml:LINE:COL: key.path: message``.
+Relative input paths (a background image) are resolved against the scene file's folder; the
+output directory is resolved against the working directory, like ``--out``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from bubble_render.errors import SceneError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from ruamel.yaml import YAML
+from ruamel.yaml.error import MarkedYAMLError
+
+__all__ = [
+    "BUILTIN_BACKGROUND",
+    "Scene",
+    "load_scene",
+    "parse_scene",
+    "parse_value",
+    "with_overrides",
+]
+
+BUILTIN_BACKGROUND = "builtin:underwater"
+VARIANTS = ("auto", "scalar_rgb", "llvm_ad_rgb", "cuda_ad_rgb")
+
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Point2 = tuple[Finite, Finite]
+Point3 = tuple[Finite, Finite, Finite]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+class Frames(_Model):
+    count: int = Field(48, ge=1, le=100_000, description="frames in the sequence")
+    fps: PositiveFloat = 24.0
+
+
+class PlacedBubble(_Model):
+    center: Point2
+    radius: PositiveFloat
+
+
+class RandomBubbles(_Model):
+    count: int = Field(ge=1, le=1_000_000)
+    radius: tuple[PositiveFloat, PositiveFloat] = Field(description="smallest and largest radius")
+    region: tuple[Point2, Point2] = Field(description="lower-left and upper-right corner")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> RandomBubbles:
+        if self.radius[0] > self.radius[1]:
+            raise ValueError("radius must be [smallest, largest]")
+        (x0, y0), (x1, y1) = self.region
+        if x0 >= x1 or y0 >= y1:
+            raise ValueError("region must be [[left, bottom], [right, top]] with left < right")
+        return self
+
+
+class Bubbles(_Model):
+    placed: list[PlacedBubble] | None = Field(None, min_length=1)
+    random: RandomBubbles | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> Bubbles:
+        if (self.placed is None) == (self.random is None):
+            raise ValueError("give exactly one of 'placed' (a list) or 'random'")
+        return self
+
+
+class Simulation(_Model):
+    contour_points: int = Field(90, ge=8, le=4096, description="control points per contour")
+    steps_per_frame: int = Field(1, ge=1, le=1000)
+    eta: PositiveFloat = Field(0.05, description="deformation speed of (6)")
+    rise_speed: Finite = Field(0.1, description="upward distance per step, (10)")
+    swing_sigma: Annotated[float, Field(ge=0, allow_inf_nan=False)] = Field(
+        0.8, description="bound of the horizontal swing of (13)"
+    )
+
+
+class Mesh(_Model):
+    profile_points: int = Field(45, ge=3, le=1000, description="rings between the two poles")
+    segments: int = Field(36, ge=3, le=1000, description="steps around the axis")
+
+
+class Camera(_Model):
+    fov: float = Field(40.0, gt=1, lt=179, description="horizontal field of view, degrees")
+    position: Point3 = (0.0, 0.0, 14.0)
+    target: Point3 = (0.0, 0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _apart(self) -> Camera:
+        if self.position == self.target:
+            raise ValueError("position and target must differ")
+        return self
+
+
+class Render(_Model):
+    resolution: tuple[
+        Annotated[int, Field(ge=8, le=16384)], Annotated[int, Field(ge=8, le=16384)]
+    ] = (
+        640,
+        360,
+    )
+    spp: int = Field(64, ge=1, le=1 << 20)
+    max_depth: int = Field(17, ge=2, le=256, description="path length, emitter hit included")
+    variant: Literal[VARIANTS] = "auto"  # type: ignore[valid-type]
+    sampler: Literal["independent", "ldsampler", "multijitter", "orthogonal"] = "ldsampler"
+    background: str = Field(BUILTIN_BACKGROUND, min_length=1)
+    background_distance: PositiveFloat = Field(
+        6.0, description="how far behind the bubbles' plane the plate stands"
+    )
+    camera: Camera = Camera()
+
+
+class Output(_Model):
+    directory: str = Field("renders", min_length=1)
+    name: str = Field("bubbles.####", min_length=1)
+    formats: list[Literal["exr", "png"]] = Field(["exr", "png"], min_length=1)
+    meshes: bool = Field(True, description="write meshes/frame.####.ply")
+
+
+class Scene(_Model):
+    version: Literal[1]
+    seed: int = Field(0, ge=0, lt=2**63)
+    frames: Frames = Frames()
+    bubbles: Bubbles
+    simulation: Simulation = Simulation()
+    mesh: Mesh = Mesh()
+    render: Render = Render()
+    output: Output = Output()
+    source: Path | None = Field(None, exclude=True, description="the file it was read from")
+
+    def resolve_input(self, path: str) -> Path:
+        """An input path as written in the scene, resolved against the scene file's folder."""
+        base = self.source.parent if self.source is not None else Path.cwd()
+        return (base / path).expanduser()
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file; raise `SceneError` pointing at the first problem."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise SceneError(f"cannot read the scene file: {error}", source=str(path)) from None
+    return parse_scene(text, source=path)
+
+
+def parse_scene(text: str, source: Path | None = None) -> Scene:
+    """Validate YAML text as a scene; `source` names it in errors and anchors relative paths."""
+    name = str(source) if source is not None else "<scene>"
+    try:
+        document = YAML(typ="rt").load(text)
+    except MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+        raise SceneError(
+            f"not valid YAML: {error.problem or error.context}",
+            source=name,
+            line=mark.line + 1 if mark else 0,
+            col=mark.column + 1 if mark else 0,
+        ) from None
+    if not isinstance(document, dict):
+        raise SceneError("a scene file is a YAML mapping (key: value)", source=name, line=1, col=1)
+    try:
+        scene = Scene.model_validate({**_plain(document), "source": source})
+    except ValidationError as error:
+        raise _scene_error(error, document, name) from None
+    _check_background(scene, document, name)
+    return scene
+
+
+def with_overrides(scene: Scene, overrides: dict[str, Any]) -> Scene:
+    """Apply dotted-key overrides (``{"render.spp": 16}``) from the command line, validated."""
+    data = scene.model_dump()
+    for dotted, value in overrides.items():
+        node = data
+        *parents, leaf = dotted.split(".")
+        for part in parents:
+            node = node.get(part) if isinstance(node, dict) else None
+        if not isinstance(node, dict) or leaf not in node:
+            raise SceneError(
+                "unknown key (check its spelling and level)", "command line", key=dotted
+            )
+        node[leaf] = value
+    try:
+        updated = Scene.model_validate({**data, "source": scene.source})
+    except ValidationError as error:
+        first = error.errors()[0]
+        raise SceneError(first["msg"], source="command line", key=_key_path(first["loc"])) from None
+    return updated
+
+
+def parse_value(text: str) -> Any:
+    """A command-line value read as YAML: ``0.1`` a float, ``[640, 360]`` a list, ``a`` a string."""
+    try:
+        return _plain(YAML(typ="rt").load(text))
+    except MarkedYAMLError as error:
+        raise SceneError(f"{text!r} is not a YAML value: {error.problem}", "command line") from None
+
+
+def _plain(node: Any) -> Any:
+    """ruamel's round-trip containers as plain dicts and lists (pydantic wants those)."""
+    if isinstance(node, dict):
+        return {key: _plain(value) for key, value in node.items()}
+    if isinstance(node, list):
+        return [_plain(value) for value in node]
+    return node
+
+
+def _key_path(loc: tuple[Any, ...]) -> str:
+    path = ""
+    for part in loc:
+        path += f"[{part}]" if isinstance(part, int) else (f".{part}" if path else str(part))
+    return path
+
+
+def _position(document: Any, loc: tuple[Any, ...]) -> tuple[int, int]:
+    """1-based line and column of the deepest node of `loc` that the document has."""
+    node, line, col = document, 1, 1
+    for part in loc:
+        if isinstance(node, dict) and part in node:
+            line, col = node.lc.value(part) if node[part] is not None else node.lc.key(part)
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            line, col = node.lc.item(part)
+        else:
+            break
+        node = node[part]
+        line, col = line + 1, col + 1
+    return line, col
+
+
+def _scene_error(error: ValidationError, document: Any, name: str) -> SceneError:
+    first = error.errors()[0]
+    loc = tuple(part for part in first["loc"] if not isinstance(part, str) or "[" not in part)
+    message = first["msg"]
+    if first["type"] == "extra_forbidden":
+        message = "unknown key (check its spelling and level)"
+        parent = document
+        for part in loc[:-1]:
+            parent = parent[part]
+        line, col = parent.lc.key(loc[-1])
+        return SceneError(message, name, line + 1, col + 1, _key_path(loc))
+    message = message.removeprefix("Value error, ")
+    line, col = _position(document, loc)
+    return SceneError(message, name, line, col, _key_path(loc))
+
+
+def _check_background(scene: Scene, document: Any, name: str) -> None:
+    background = scene.render.background
+    if background == BUILTIN_BACKGROUND:
+        return
+    if background.startswith("builtin:"):
+        problem = f"unknown built-in background {background!r}, must be {BUILTIN_BACKGROUND!r}"
+    else:
+        problem = _unreadable_image(scene.resolve_input(background))
+    if problem:
+        line, col = _position(document, ("render", "background"))
+        raise SceneError(problem, name, line, col, "render.background")
+
+
+def _unreadable_image(path: Path) -> str:
+    """Why `path` cannot serve as a plate, or '' when OpenImageIO can read it."""
+    import OpenImageIO as oiio
+
+    if not path.is_file():
+        return f"background image {str(path)!r} does not exist"
+    image = oiio.ImageInput.open(str(path))
+    if image is None:
+        return f"background image {str(path)!r} is not readable: {oiio.geterror().strip()}"
+    image.close()
+    return ""

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Sets up bubble-render on Debian 12 (or newer): the system packages it needs, a virtual
+# environment in .venv and the package in it. Safe to run again: it only adds what is missing.
+#   ./setup.sh          the renderer
+#   ./setup.sh --dev    the renderer and the test tools (pytest, ruff, trimesh)
+set -euo pipefail
+cd "$(dirname "$0")"
+
+extras=""
+[[ "${1:-}" == "--dev" ]] && extras="[test]"
+
+missing=()
+python3 -c "import ensurepip, venv" 2>/dev/null || missing+=(python3-venv)
+# drjit's LLVM backend needs libLLVM 17 or newer; Debian 12's default (15) aborts the process.
+if ! ls /usr/lib/*-linux-gnu/libLLVM*.so* 2>/dev/null | grep -qE 'libLLVM(-|\.so\.)(1[7-9]|[2-9][0-9])'; then
+    missing+=(libllvm19)
+fi
+if ((${#missing[@]})); then
+    if [[ $(id -u) == 0 ]] && command -v apt-get >/dev/null; then
+        echo "setup: installing ${missing[*]} with apt-get" >&2
+        apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+    else
+        echo "setup: missing ${missing[*]}; as root run: apt-get update && apt-get install ${missing[*]}" >&2
+        if [[ " ${missing[*]} " == *" python3-venv "* ]]; then exit 1; fi
+        echo "setup: without libLLVM 17+ bubble-render renders with the slower scalar_rgb variant" >&2
+    fi
+fi
+
+[[ -x .venv/bin/python ]] || python3 -m venv .venv
+.venv/bin/python -m pip install --quiet --disable-pip-version-check --editable ".${extras}"

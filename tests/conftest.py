@@ -1,0 +1,69 @@
+"""Shared fixtures: Mitsuba variants this machine can run, a seeded generator, tiny scenes."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from bubble_render.render import variant as variants
+
+VARIANTS = ("scalar_rgb", "llvm_ad_rgb")
+
+
+def _skip_reason(name: str) -> str:
+    import mitsuba as mi
+
+    if name not in mi.variants():
+        return f"{name} is not in this Mitsuba build"
+    if name.startswith("llvm") and not variants.llvm_usable():
+        return f"{name} needs libLLVM {variants.MIN_LLVM}+ (apt-get install libllvm19)"
+    return ""
+
+
+@pytest.fixture(params=VARIANTS)
+def variant(request) -> str:
+    """Each Mitsuba variant the machine can run; the others are skipped with the reason."""
+    reason = _skip_reason(request.param)
+    if reason:
+        pytest.skip(reason)
+    return request.param
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20201234)
+
+
+TINY_SCENE = """\
+version: 1
+seed: 5
+frames: {count: 3, fps: 24}
+bubbles:
+  placed:
+    - {center: [-0.8, 0.0], radius: 0.6}
+    - {center: [0.9, 0.1], radius: 0.5}
+render:
+  resolution: [64, 40]
+  spp: 4
+  max_depth: 12
+  camera: {fov: 40, position: [0, 0, 8], target: [0, 0, 0]}
+output:
+  directory: OUT
+"""
+
+
+@pytest.fixture
+def write_scene(tmp_path: Path):
+    """Write a scene file (the tiny default, or given text) into tmp_path and return its path.
+
+    ``OUT`` in the text becomes a fresh output folder under tmp_path.
+    """
+
+    def write(text: str = TINY_SCENE, name: str = "scene.yaml") -> Path:
+        path = tmp_path / name
+        path.write_text(textwrap.dedent(text).replace("OUT", str(tmp_path / "out")))
+        return path
+
+    return write

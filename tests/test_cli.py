@@ -1,0 +1,123 @@
+"""The command line through its public face: exit codes, messages, progress lines, outputs."""
+
+import pytest
+from bubble_render.cli import build_parser, run
+
+
+def test_renders_the_requested_frames(write_scene, tmp_path, capsys):
+    scene = write_scene()
+    assert run([str(scene), "--frames", "2-3", "--spp", "2", "--resolution", "32x20"]) == 0
+    out = capsys.readouterr().out
+    assert "FRAME 2 DONE" in out and "FRAME 3 DONE" in out and "FRAME 1 " not in out
+    written = sorted(p.name for p in (tmp_path / "out").iterdir())
+    assert written == [
+        "bubbles.0002.exr",
+        "bubbles.0002.png",
+        "bubbles.0003.exr",
+        "bubbles.0003.png",
+        "meshes",
+    ]
+
+
+def test_out_and_seed_flags_override_the_scene(write_scene, tmp_path):
+    scene = write_scene()
+    target = tmp_path / "elsewhere"
+    assert (
+        run(
+            [
+                str(scene),
+                "--frames",
+                "1",
+                "--out",
+                str(target),
+                "--seed",
+                "9",
+                "--resolution",
+                "16x16",
+            ]
+        )
+        == 0
+    )
+    assert (target / "bubbles.0001.png").is_file()
+    assert (target / "meshes" / "frame.0001.ply").is_file()
+
+
+@pytest.mark.parametrize(
+    ("addition", "expected"),
+    [
+        ("sed: 1\n", "1: sed: unknown key"),
+        ("simulation: {eta: -1}\n", "19: simulation.eta: Input should be greater than 0"),
+        ("mesh: {segments: 2.5}\n", "18: mesh.segments: Input should be a valid integer"),
+    ],
+)
+def test_bad_scene_exits_2_with_one_line_and_writes_nothing(
+    write_scene, tmp_path, capsys, addition, expected
+):
+    from conftest import TINY_SCENE
+
+    scene = write_scene(TINY_SCENE + addition)
+    line = TINY_SCENE.count("\n") + 1
+    assert run([str(scene)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"{scene}:{line}:{expected}") and "\n" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_missing_background_exits_2_and_names_the_file(write_scene, tmp_path, capsys):
+    from conftest import TINY_SCENE
+
+    scene = write_scene(
+        TINY_SCENE.replace("  spp: 4\n", "  spp: 4\n  background: nowhere/plate.exr\n")
+    )
+    assert run([str(scene)]) == 2
+    assert "nowhere/plate.exr" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_set_overrides_any_key_by_its_dotted_name(write_scene, tmp_path):
+    scene = write_scene()
+    flags = [
+        "--frames",
+        "1",
+        "--set",
+        "output.name=shot_%03d",
+        "--set",
+        "render.resolution=[16, 12]",
+    ]
+    assert run([str(scene), *flags]) == 0
+    assert (tmp_path / "out" / "shot_001.png").is_file()
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [
+        ["--set", "simulation.etta=1"],
+        ["--set", "simulation.eta=-1"],
+        ["--set", "eta"],
+        ["--frames", "2-9"],
+        ["--frames", "x"],
+        ["--resolution", "64"],
+        ["--spp", "0"],
+        ["--variant", "gpu"],
+    ],
+)
+def test_bad_flags_exit_2(write_scene, tmp_path, flags):
+    scene = write_scene()
+    try:
+        code = run([str(scene), *flags])
+    except SystemExit as exit_:
+        code = exit_.code
+    assert code == 2
+    assert not (tmp_path / "out").exists()
+
+
+def test_missing_scene_file_exits_2(tmp_path, capsys):
+    assert run([str(tmp_path / "absent.yaml")]) == 2
+    assert "cannot read the scene file" in capsys.readouterr().err
+
+
+def test_help_explains_every_flag():
+    text = build_parser().format_help()
+    for flag in ("--frames", "--out", "--spp", "--resolution", "--variant", "--seed"):
+        assert flag in text
+    assert "1-48x2" in text

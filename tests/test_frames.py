@@ -1,0 +1,34 @@
+import doctest
+
+import pytest
+from bubble_render import frames
+from bubble_render.frames import expand_template, parse_frame_range
+
+
+def test_doctests_pass():
+    result = doctest.testmod(frames)
+    assert result.attempted >= 6 and result.failed == 0
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("1-48x2", list(range(1, 49, 2))),
+        ("3", [3]),
+        ("4, 2-3 ,3", [2, 3, 4]),
+        ("1-48", list(range(1, 49))),
+    ],
+)
+def test_frame_ranges(text, expected):
+    assert parse_frame_range(text) == expected
+
+
+@pytest.mark.parametrize("text", ["", "a-b", "5-2", "1-4x0", "1--3", "-1"])
+def test_bad_frame_ranges_are_refused(text):
+    with pytest.raises(ValueError, match=r"frame range|empty"):
+        parse_frame_range(text)
+
+
+def test_templates_pad_to_the_number_of_hashes():
+    assert expand_template("a.##.b", 3) == "a.03.b"
+    assert expand_template("a.%05d", 42) == "a.00042"

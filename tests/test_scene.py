@@ -1,0 +1,94 @@
+"""The scene format: defaults, the shipped scenes, and errors that point at the file's line."""
+
+from pathlib import Path
+
+import pytest
+from bubble_render.errors import SceneError
+from bubble_render.scene import load_scene, parse_scene, with_overrides
+
+ROOT = Path(__file__).resolve().parents[1]
+
+MINIMAL = """\
+version: 1
+bubbles:
+  random: {count: 4, radius: [0.3, 0.7], region: [[-3, -3], [3, -1]]}
+"""
+
+
+def test_minimal_scene_takes_the_documented_defaults():
+    scene = parse_scene(MINIMAL)
+    assert scene.simulation.contour_points == 90
+    assert (scene.mesh.profile_points, scene.mesh.segments) == (45, 36)
+    assert scene.render.variant == "auto"
+    assert scene.output.name == "bubbles.####"
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "scenes").rglob("*.yaml")), ids=lambda p: p.name)
+def test_shipped_scenes_are_valid(path):
+    assert load_scene(path).version == 1
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "col", "key", "message"),
+    [
+        (MINIMAL + "sede: 3\n", 4, 1, "sede", "unknown key"),
+        (MINIMAL + "frames: {count: many}\n", 4, 17, "frames.count", "valid integer"),
+        (MINIMAL + "frames:\n  count: 0\n", 5, 10, "frames.count", "greater than or equal to 1"),
+        (
+            MINIMAL + "simulation:\n  contour_points: 4\n",
+            5,
+            19,
+            "simulation.contour_points",
+            ">= 8",
+        ),
+        (
+            "version: 1\nbubbles:\n  placed:\n    - {center: [0, 0], radius: 1}\n"
+            "    - {center: [0, 0], radius: -1}\n",
+            5,
+            32,
+            "bubbles.placed[1].radius",
+            "greater than 0",
+        ),
+        (MINIMAL + "render: {sampler: sobol}\n", 4, 19, "render.sampler", "'independent'"),
+        ("version: 2\n" + MINIMAL.split("\n", 1)[1], 1, 10, "version", "1"),
+        ("version: 1\n", 1, 1, "bubbles", "Field required"),
+    ],
+)
+def test_errors_name_line_column_and_key(text, line, col, key, message):
+    with pytest.raises(SceneError) as caught:
+        parse_scene(text, source=Path("scene.yaml"))
+    error = caught.value
+    assert (error.line, error.col, error.key) == (line, col, key)
+    assert message.replace(">= ", "greater than or equal to ") in error.message or message in str(
+        error
+    )
+    assert str(error).startswith(f"scene.yaml:{line}:{col}: {key}: ")
+
+
+def test_yaml_syntax_errors_have_positions():
+    with pytest.raises(SceneError, match=r"^scene.yaml:3:1: not valid YAML"):
+        parse_scene("version: 1\nbubbles: [unclosed\n", source=Path("scene.yaml"))
+
+
+def test_missing_background_is_named(tmp_path):
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(MINIMAL + "render:\n  background: plates/missing.png\n")
+    with pytest.raises(SceneError, match=r"scene.yaml:5:15: render.background: .*missing.png"):
+        load_scene(scene)
+
+
+def test_unreadable_background_is_named(tmp_path):
+    (tmp_path / "broken.png").write_bytes(b"not a png at all")
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(MINIMAL + "render: {background: broken.png}\n")
+    with pytest.raises(
+        SceneError, match=r"render.background: background image .*broken.png.* not readable"
+    ):
+        load_scene(scene)
+
+
+def test_overrides_are_validated():
+    scene = parse_scene(MINIMAL)
+    assert with_overrides(scene, {"render.spp": 8}).render.spp == 8
+    with pytest.raises(SceneError, match=r"command line: render\.resolution"):
+        with_overrides(scene, {"render.resolution": (2, 2)})
