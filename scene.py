@@ -73,14 +73,39 @@ class Bubbles(_Model):
         return self
 
 
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
 class Simulation(_Model):
+    mode: Literal["paper", "realistic"] = Field(
+        "paper", description="the paper's formulas, or real units (metres, seconds) and physics"
+    )
+    dimension: Literal[2, 3] = Field(3, description="hold areas and merge by (3), or volumes (4)")
     contour_points: int = Field(90, ge=8, le=4096, description="control points per contour")
     steps_per_frame: int = Field(1, ge=1, le=1000)
-    eta: PositiveFloat = Field(0.05, description="deformation speed of (6)")
-    rise_speed: Finite = Field(0.1, description="upward distance per step, (10)")
-    swing_sigma: Annotated[float, Field(ge=0, allow_inf_nan=False)] = Field(
-        0.8, description="bound of the horizontal swing of (13)"
+    eta: PositiveFloat = Field(0.05, description="deformation speed of (6), paper mode")
+    rise: Literal["constant", "variable"] = Field("constant", description="(10) or (14)")
+    rise_speed: Finite = Field(0.1, description="upward distance per step, H/f of (10) and (14)")
+    zeta: PositiveFloat = Field(0.5, description="acceleration of (14)")
+    swing: Literal["bounded", "normal"] = Field("bounded", description="(13) or (11)")
+    swing_sigma: NonNegative = Field(0.8, description="sigma of (13) or (11)")
+    surface: Finite = Field(100.0, description="height of the water surface: bubbles burst there")
+    bottom: Finite = Field(-100.0, description="height of the bottom; H of (14) = surface - bottom")
+    water: Literal["clean", "contaminated"] = Field("clean", description="realistic rise speed")
+    strouhal: float = Field(0.12, gt=0, le=1, description="path oscillation St = f d / U")
+    spiral_after: NonNegative = Field(
+        4.0, description="zigzag periods before a path turns into a spiral (3D, realistic)"
     )
+    contact_time: NonNegative | Literal["auto"] = Field(
+        0.0,
+        description="seconds two bubbles touch before they merge (realistic); auto: film drainage",
+    )
+
+    @model_validator(mode="after")
+    def _water_column(self) -> Simulation:
+        if self.bottom >= self.surface:
+            raise ValueError("bottom must lie below surface")
+        return self
 
 
 class Mesh(_Model):
@@ -172,6 +197,7 @@ def parse_scene(text: str, source: Path | None = None) -> Scene:
     except ValidationError as error:
         raise _scene_error(error, document, name) from None
     _check_background(scene, document, name)
+    _check_in_water(scene, document, name)
     return scene
 
 
@@ -193,6 +219,8 @@ def with_overrides(scene: Scene, overrides: dict[str, Any]) -> Scene:
     except ValidationError as error:
         first = error.errors()[0]
         raise SceneError(first["msg"], source="command line", key=_key_path(first["loc"])) from None
+    _check_background(updated, {}, "command line")
+    _check_in_water(updated, {}, "command line")
     return updated
 
 
@@ -222,7 +250,7 @@ def _key_path(loc: tuple[Any, ...]) -> str:
 
 def _position(document: Any, loc: tuple[Any, ...]) -> tuple[int, int]:
     """1-based line and column of the deepest node of `loc` that the document has."""
-    node, line, col = document, 1, 1
+    node, line, col = document, (1 if document else 0), (1 if document else 0)
     for part in loc:
         if isinstance(node, dict) and part in node:
             line, col = node.lc.value(part) if node[part] is not None else node.lc.key(part)
@@ -262,6 +290,34 @@ def _check_background(scene: Scene, document: Any, name: str) -> None:
     if problem:
         line, col = _position(document, ("render", "background"))
         raise SceneError(problem, name, line, col, "render.background")
+
+
+def _check_in_water(scene: Scene, document: Any, name: str) -> None:
+    """Refuse bubbles that start outside the water column, pointing at the first one."""
+    bottom, surface = scene.simulation.bottom, scene.simulation.surface
+    spec = scene.bubbles
+    if spec.placed is not None:
+        for index, bubble in enumerate(spec.placed):
+            if not bottom < bubble.center[1] < surface:
+                line, col = _position(document, ("bubbles", "placed", index, "center"))
+                raise SceneError(
+                    f"centre height {bubble.center[1]} is outside the water "
+                    f"(simulation.bottom {bottom} to simulation.surface {surface})",
+                    name,
+                    line,
+                    col,
+                    f"bubbles.placed[{index}].center",
+                )
+    elif not bottom < spec.random.region[0][1] <= spec.random.region[1][1] < surface:
+        line, col = _position(document, ("bubbles", "random", "region"))
+        raise SceneError(
+            f"the region must lie inside the water (simulation.bottom {bottom} to "
+            f"simulation.surface {surface})",
+            name,
+            line,
+            col,
+            "bubbles.random.region",
+        )
 
 
 def _unreadable_image(path: Path) -> str:

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-from bubble_render.sim import contour
+from bubble_render.sim import contour, revolution
 
 __all__ = ["VERTICAL", "Bubbles"]
 
@@ -21,13 +21,22 @@ class Bubbles:
     ids : (N,) int64
         Stable ids; a merge gives the new bubble an id larger than any before it.
     parents : tuple of tuple of int
-        Ids a bubble was merged from (empty for an initial bubble).
+        Ids a bubble was merged from (empty for an initial bubble): its lineage.
     control_points : (N, n, 2) float64
-        Counter-clockwise contour points, evenly spaced in arc length.
+        Counter-clockwise contour points on a closed cubic B-spline, even in arc length.
     axes : (N, 2) float64
-        Unit direction of each bubble's axis of revolution (through its centre).
+        Unit direction of each bubble's axis of revolution (through its centroid): vertical for
+        a bubble that never merged, the perpendicular bisector of the contact chord after a merge.
     areas : (N,) float64
-        Area each contour is held to: the initial ``pi r^2``, after a merge the parents' sum.
+        Contour areas; held exactly in 2D mode (the parents' sum after a merge, (3)).
+    volumes : (N,) float64
+        Volumes of revolution (`revolution.revolved_volume`); held exactly in 3D mode (4).
+    depths : (N,) float64
+        Offset of each bubble out of the simulation plane (z), from a spiralling path.
+    phases : (N,) float64
+        Phase of each bubble's path oscillation (realistic mode), radians.
+    born : (N,) float64
+        Simulation time at which each bubble appeared (its oscillation starts then).
     """
 
     ids: np.ndarray
@@ -35,6 +44,10 @@ class Bubbles:
     control_points: np.ndarray
     axes: np.ndarray
     areas: np.ndarray
+    volumes: np.ndarray
+    depths: np.ndarray
+    phases: np.ndarray
+    born: np.ndarray
 
     def __len__(self) -> int:
         return self.ids.size
@@ -44,28 +57,62 @@ class Bubbles:
         """(N, 2) area centroids."""
         return contour.centroid(self.control_points)
 
-    @property
-    def equivalent_radii(self) -> np.ndarray:
-        """(N,) radius of the circle of the same area: (3) after a merge."""
-        return np.sqrt(self.areas / np.pi)
+    def equivalent_radii(self, dimension: int) -> np.ndarray:
+        """(N,) radius of the circle (2) or sphere (3) of the same area or volume."""
+        if dimension == 2:
+            return np.sqrt(self.areas / np.pi)
+        return np.cbrt(3.0 * self.volumes / (4.0 * np.pi))
+
+    def select(self, keep: np.ndarray) -> Bubbles:
+        """The bubbles where the boolean mask `keep` is true."""
+        names = ("ids", "control_points", "axes", "areas", "volumes", "depths", "phases", "born")
+        fields = {name: getattr(self, name)[keep] for name in names}
+        parents = tuple(p for p, k in zip(self.parents, keep, strict=True) if k)
+        return Bubbles(parents=parents, **fields)
+
+    def with_points(self, control_points: np.ndarray, **changes) -> Bubbles:
+        """The same bubbles with new contours (and any other fields given)."""
+        return replace(self, control_points=control_points, **changes)
 
     @classmethod
-    def circles(cls, centers: np.ndarray, radii: np.ndarray, contour_points: int) -> Bubbles:
+    def circles(
+        cls,
+        centers: np.ndarray,
+        radii: np.ndarray,
+        contour_points: int,
+        dimension: int = 3,
+        phases: np.ndarray | None = None,
+    ) -> Bubbles:
         """Initial round bubbles with vertical axes and ids ``0 .. N-1``.
+
+        The polygon is scaled so that the held measure is exact: area ``pi r^2`` in 2D mode,
+        volume ``4/3 pi r^3`` in 3D mode.
 
         Parameters
         ----------
         centers : (N, 2) float
         radii : (N,) float
         contour_points : int
+        dimension : {2, 3}
+        phases : (N,) float, optional
         """
         centers = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
         radii = np.asarray(radii, dtype=np.float64).reshape(-1)
         count = radii.size
+        points = contour.circle(centers, radii, contour_points)
+        axes = np.tile(VERTICAL, (count, 1))
+        if dimension == 3 and count:
+            volume = revolution.revolved_volume(points, centers, axes)
+            scale = np.cbrt(4.0 / 3.0 * np.pi * radii**3 / volume)
+            points = centers[:, None, :] + (points - centers[:, None, :]) * scale[:, None, None]
         return cls(
             ids=np.arange(count, dtype=np.int64),
             parents=((),) * count,
-            control_points=contour.circle(centers, radii, contour_points),
-            axes=np.tile(VERTICAL, (count, 1)),
-            areas=np.pi * radii**2,
+            control_points=points,
+            axes=axes,
+            areas=contour.signed_area(points),
+            volumes=revolution.revolved_volume(points, centers, axes),
+            depths=np.zeros(count),
+            phases=np.zeros(count) if phases is None else np.asarray(phases, dtype=np.float64),
+            born=np.zeros(count),
         )

@@ -1,120 +1,145 @@
 """Coalescence: touching contours become one (the paper's steps 5-10).
 
-A broad phase on bounding circles (a k-d tree) leaves few candidate pairs; shapely decides which
-really intersect; union-find groups them into clusters, so three or more bubbles touching in one
-step become one. The union of a cluster's polygons replaces the paper's intersection points and
-inner-point removal; its outline is refitted with the closed B-spline (step 9).
+A broad phase on bounding circles (a k-d tree) leaves few candidate pairs, so the cost grows
+about linearly with the number of bubbles instead of the paper's all-pairs ``O(N^2)``; shapely
+decides which candidates really touch (tangent contact and containment included); union-find
+groups them into clusters, so three or more bubbles touching in one step become one. The union of
+a cluster's polygons stands for the paper's intersection points and inner-point removal; its
+outline is refitted with the closed B-spline by the caller (step 9).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import shapely
-from bubble_render.sim import bspline, contour
+from bubble_render.sim import contour
 from scipy.spatial import cKDTree
 
-__all__ = ["clusters", "merge"]
+__all__ = [
+    "candidate_pairs",
+    "clusters",
+    "contact_tolerance",
+    "merge_outline",
+    "merged_axis",
+    "touching_pairs",
+]
 
 
-def clusters(points: np.ndarray) -> list[list[int]]:
-    """Groups of two or more bubbles whose contours touch or overlap.
+def contact_tolerance(points: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    """(N,) how far inside its smooth curve a contour's polygon can lie: the sagitta of its
+    chords, ``r (1 - cos(pi / n))``. Two contours this close are touching curves."""
+    offsets = points - centers[:, None, :]
+    reach = np.sqrt(np.max(np.sum(offsets * offsets, axis=-1), axis=1))
+    return reach * (1.0 - np.cos(np.pi / points.shape[1]))
 
-    Parameters
-    ----------
-    points : (N, n, 2) float
 
-    Returns
-    -------
-    groups : list of list of int
-        Indices into `points`, each group sorted, groups in order of their first member.
-    """
+def candidate_pairs(points: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    """Pairs whose bounding circles (about the centroids) meet, ``(k, 2)`` int, ``i < j``."""
     if len(points) < 2:
-        return []
-    centers = contour.centroid(points)
-    reach = np.linalg.norm(points - centers[:, None, :], axis=-1).max(axis=1)
+        return np.zeros((0, 2), dtype=np.int64)
+    offsets = points - centers[:, None, :]
+    reach = np.sqrt(np.max(np.sum(offsets * offsets, axis=-1), axis=1))
+    reach = reach + contact_tolerance(points, centers)
     pairs = cKDTree(centers).query_pairs(2.0 * reach.max(), output_type="ndarray")
     if len(pairs) == 0:
-        return []
+        return pairs.reshape(0, 2)
     gap = np.linalg.norm(centers[pairs[:, 0]] - centers[pairs[:, 1]], axis=1)
-    pairs = pairs[gap <= reach[pairs[:, 0]] + reach[pairs[:, 1]]]
-    polygons = shapely.make_valid(shapely.polygons(points))
-    pairs = pairs[shapely.intersects(polygons[pairs[:, 0]], polygons[pairs[:, 1]])]
-    root = np.arange(len(points))
+    return pairs[gap <= reach[pairs[:, 0]] + reach[pairs[:, 1]]]
+
+
+def touching_pairs(points: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """The candidate pairs whose contours touch or overlap (one inside the other counts).
+
+    Tangent curves touch: their polygons count as touching within `contact_tolerance`.
+    """
+    if len(pairs) == 0:
+        return pairs
+    involved = np.unique(pairs)
+    polygons = np.empty(len(points), dtype=object)
+    polygons[involved] = shapely.polygons(points[involved])
+    tolerance = np.zeros(len(points))
+    tolerance[involved] = contact_tolerance(points[involved], contour.centroid(points[involved]))
+    a, b = pairs[:, 0], pairs[:, 1]
+    return pairs[shapely.dwithin(polygons[a], polygons[b], tolerance[a] + tolerance[b])]
+
+
+def clusters(pairs: np.ndarray) -> list[list[int]]:
+    """Connected groups of the touching pairs, each sorted, in order of their first member."""
+    root = {}
 
     def find(i: int) -> int:
+        root.setdefault(i, i)
         while root[i] != i:
             root[i] = root[root[i]]
             i = root[i]
         return i
 
-    for a, b in pairs:
+    for a, b in pairs.tolist():
         ra, rb = find(a), find(b)
         if ra != rb:
             root[max(ra, rb)] = min(ra, rb)
     groups: dict[int, list[int]] = {}
-    for i in np.unique(pairs):
-        groups.setdefault(find(i), []).append(int(i))
-    return [sorted(group) for _, group in sorted(groups.items())]
+    for i in sorted(root):
+        groups.setdefault(find(i), []).append(i)
+    return sorted(groups.values())
 
 
-def merge(points: np.ndarray, areas: np.ndarray, axes: np.ndarray, count: int):
-    """One contour and axis for a cluster of touching bubbles.
+def merge_outline(points: np.ndarray, count: int) -> np.ndarray:
+    """The outline of a cluster's union, ``(k, n, 2) -> (count, 2)``, even along the polyline.
 
-    Parameters
-    ----------
-    points : (k, n, 2) float
-        The cluster's contours.
-    areas : (k,) float
-        Their held areas; the largest bubble decides the axis when no contact chord exists.
-    axes : (k, 2) float
-    count : int
-        Points of the merged contour.
-
-    Returns
-    -------
-    merged : (count, 2) float
-        Counter-clockwise, evenly spaced in arc length (its area is set by the caller).
-    axis : (2,) float
-        Unit axis of revolution: perpendicular to the contact chord AB of two bubbles (the line
-        through both centres for two circles); for larger clusters the line from the largest
-        bubble's centre to the others' area centroid; a bubble that swallows another keeps its own.
+    Holes (a ring of bubbles closing on water) are filled; of a union in pieces, which touching
+    polygons cannot give, the largest is kept.
     """
-    polygons = shapely.make_valid(shapely.polygons(points))
-    union = shapely.union_all(polygons)
+    union = shapely.union_all(shapely.make_valid(shapely.polygons(points)))
     if union.geom_type != "Polygon":
         union = max(getattr(union, "geoms", [union]), key=lambda part: part.area)
     outline = shapely.get_coordinates(shapely.geometry.polygon.orient(union, 1.0).exterior)[:-1]
-    merged = bspline.resample_even(_even_polyline(outline, count)[None])[0]
-    return merged, _merged_axis(polygons, points, areas, axes)
+    return even_polyline(outline, count)
 
 
-def _even_polyline(outline: np.ndarray, count: int) -> np.ndarray:
+def even_polyline(outline: np.ndarray, count: int) -> np.ndarray:
     """(count, 2) points evenly spaced along a closed polyline, starting at its lowest point."""
-    start = int(np.argmin(outline[:, 1]))
-    ring = np.roll(outline, -start, axis=0)
+    ring = np.roll(outline, -int(np.argmin(outline[:, 1])), axis=0)
     closed = np.vstack([ring, ring[:1]])
-    cumulative = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))])
+    steps = np.sqrt(np.sum(np.diff(closed, axis=0) ** 2, axis=1))
+    cumulative = np.concatenate([[0.0], np.cumsum(steps)])
     targets = np.arange(count) / count * cumulative[-1]
     return np.stack([np.interp(targets, cumulative, closed[:, k]) for k in range(2)], axis=-1)
 
 
-def _merged_axis(polygons, points: np.ndarray, areas: np.ndarray, axes: np.ndarray) -> np.ndarray:
-    largest = int(np.argmax(areas))
-    centers = contour.centroid(points)
+def merged_axis(points: np.ndarray, sizes: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """Axis of revolution of a merged cluster, ``(2,)`` unit.
+
+    Two bubbles: perpendicular to the contact chord AB (the line through both centres for two
+    circles). Larger clusters, or two whose boundaries do not cross (tangent): the line from the
+    largest bubble's centre to the others' size-weighted centre. A bubble that swallows the rest
+    keeps its own axis.
+
+    Parameters
+    ----------
+    points : (k, n, 2) float
+    sizes : (k,) float
+        The held measure (area or volume) of each bubble.
+    axes : (k, 2) float
+    """
+    polygons = shapely.make_valid(shapely.polygons(points))
+    largest = int(np.argmax(sizes))
+    others = np.delete(np.arange(len(points)), largest)
+    if shapely.contains(polygons[largest], shapely.union_all(polygons[others])):
+        return axes[largest]
     if len(points) == 2:
-        contact = shapely.get_coordinates(shapely.intersection(*[p.boundary for p in polygons]))
+        contact = shapely.get_coordinates(
+            shapely.intersection(polygons[0].boundary, polygons[1].boundary)
+        )
         if len(contact) >= 2:
             gaps = np.linalg.norm(contact[:, None] - contact[None], axis=-1)
             a, b = np.unravel_index(np.argmax(gaps), gaps.shape)
             chord = contact[b] - contact[a]
-            if np.linalg.norm(chord) > 0:
+            if np.linalg.norm(chord) > 1e-12 * np.sqrt(polygons[largest].area):
                 return _unit(np.array([-chord[1], chord[0]]))
-    others = np.delete(np.arange(len(points)), largest)
-    rest = np.average(centers[others], axis=0, weights=areas[others])
-    direction = rest - centers[largest]
-    if np.linalg.norm(direction) <= 1e-12 * np.sqrt(areas[largest]):
-        return axes[largest]
-    if shapely.contains(polygons[largest], shapely.union_all(polygons[others])):
+    centers = contour.centroid(points)
+    direction = np.average(centers[others], axis=0, weights=sizes[others]) - centers[largest]
+    if np.linalg.norm(direction) <= 1e-12 * np.sqrt(polygons[largest].area):
         return axes[largest]
     return _unit(direction)
 

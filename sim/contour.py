@@ -21,8 +21,15 @@ def signed_area(points: np.ndarray) -> np.ndarray:
     -------
     area : (...,) float
     """
+    return 0.5 * np.sum(_cross_terms(points), axis=-1)
+
+
+def _cross_terms(points: np.ndarray) -> np.ndarray:
+    """``x_i y_{i+1} - x_{i+1} y_i`` for every edge, the last closing the ring."""
     x, y = points[..., 0], points[..., 1]
-    return 0.5 * np.sum(x * np.roll(y, -1, -1) - np.roll(x, -1, -1) * y, axis=-1)
+    inner = x[..., :-1] * y[..., 1:] - x[..., 1:] * y[..., :-1]
+    closing = x[..., -1:] * y[..., :1] - x[..., :1] * y[..., -1:]
+    return np.concatenate([inner, closing], axis=-1)
 
 
 def centroid(points: np.ndarray) -> np.ndarray:
@@ -37,8 +44,9 @@ def centroid(points: np.ndarray) -> np.ndarray:
     center : (..., 2) float
     """
     x, y = points[..., 0], points[..., 1]
-    xn, yn = np.roll(x, -1, -1), np.roll(y, -1, -1)
-    cross = x * yn - xn * y
+    xn = np.concatenate([x[..., 1:], x[..., :1]], axis=-1)
+    yn = np.concatenate([y[..., 1:], y[..., :1]], axis=-1)
+    cross = _cross_terms(points)
     area6 = 3.0 * np.sum(cross, axis=-1)
     return np.stack(
         [np.sum((x + xn) * cross, axis=-1) / area6, np.sum((y + yn) * cross, axis=-1) / area6],

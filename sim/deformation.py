@@ -24,27 +24,34 @@ __all__ = ["SPREAD_TOLERANCE", "deformation_step"]
 SPREAD_TOLERANCE = 1e-9
 
 
-def deformation_step(points: np.ndarray, eta: float) -> np.ndarray:
+def deformation_step(
+    points: np.ndarray, eta, centers: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Displacement of every control point by (6)-(8): ``-tau_i n_i``.
 
     Parameters
     ----------
     points : (N, n, 2) float
         Counter-clockwise contours.
-    eta : float
-        Deformation speed, > 0.
+    eta : float or (N,) float
+        Deformation speed, > 0: the most a point moves per step.
+    centers : (N, 2) float, optional
+        The contours' centroids, when the caller has them.
 
     Returns
     -------
     displacement : (N, n, 2) float
+    settled : (N,) bool
+        Contours that are circles already: (6) moves none of their points.
     """
-    center = contour.centroid(points)[:, None, :]
+    center = (contour.centroid(points) if centers is None else centers)[:, None, :]
     radial = points - center
-    distance = np.linalg.norm(radial, axis=-1)
+    distance = np.sqrt(radial[..., 0] ** 2 + radial[..., 1] ** 2)
     mean = distance.mean(axis=1, keepdims=True)  # (5)
     spread = distance.max(axis=1, keepdims=True) - distance.min(axis=1, keepdims=True)  # (7)
     settled = spread <= SPREAD_TOLERANCE * mean
     offset = distance - mean
+    eta = np.reshape(eta, (-1, 1))
     tau = np.where(settled, 0.0, eta * offset / np.where(settled, 1.0, spread))  # (6)
     tau = np.clip(tau, -np.abs(offset), np.abs(offset))
-    return -tau[..., None] * radial / distance[..., None]  # (8)
+    return -(tau / distance)[..., None] * radial, settled[:, 0]  # (8)

@@ -10,12 +10,13 @@ surface is closed and smooth and its section in the simulation plane is the cont
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pymeshlab
-from bubble_render.sim import bspline, contour
+from bubble_render.sim import bspline, contour, revolution
 from bubble_render.sim.bubbles import Bubbles
 
 __all__ = ["BubbleMesh", "build_meshes", "revolve", "signed_volume", "write_ply"]
@@ -69,11 +70,9 @@ def revolve(
         Outward.
     """
     across = np.array([-axis[1], axis[0]])
-    along = (curve - center) @ axis
-    side = (curve - center) @ across
-    half_a, half_b = _split_at_poles(curve, along, side)
+    half_a, half_b = revolution.split_at_poles(curve, center, axis)
     t = np.arange(1, profile_points + 1) / (profile_points + 1)
-    ring_a, ring_b = _along_arc(half_a, t), _along_arc(half_b, t)
+    ring_a, ring_b = revolution.along_arc(half_a, t), revolution.along_arc(half_b, t)
     s_a, s_b = (ring_a - center) @ axis, (ring_b - center) @ axis
     r_a, r_b = (ring_a - center) @ across, -((ring_b - center) @ across)
     phi = 2.0 * np.pi * np.arange(segments) / segments
@@ -97,39 +96,6 @@ def revolve(
     if signed_volume(vertices, faces) < 0:
         faces = faces[:, ::-1]
     return vertices, faces
-
-
-def _split_at_poles(curve: np.ndarray, along: np.ndarray, side: np.ndarray):
-    """The two halves of a closed curve between its axis crossings of least and greatest ``along``.
-
-    Both halves run from the first pole to the second.
-    """
-    following = np.roll(np.arange(len(curve)), -1)
-    crossing = np.flatnonzero((side <= 0) != (side[following] <= 0))
-    fraction = side[crossing] / (side[crossing] - side[following[crossing]])
-    points = curve[crossing] + fraction[:, None] * (curve[following[crossing]] - curve[crossing])
-    position = along[crossing] + fraction * (along[following[crossing]] - along[crossing])
-    first, second = np.argmin(position), np.argmax(position)
-    i, j = crossing[first], crossing[second]
-    pole_a, pole_b = points[first], points[second]
-
-    def between(start: int, stop: int) -> np.ndarray:
-        # curve points after edge `start` up to and including the start of edge `stop`
-        index = np.arange(start + 1, start + 1 + (stop - start) % len(curve)) % len(curve)
-        return curve[index]
-
-    half_a = np.vstack([pole_a, between(i, j), pole_b])
-    half_b = np.vstack([pole_b, between(j, i), pole_a])[::-1]
-    return half_a, half_b
-
-
-def _along_arc(polyline: np.ndarray, fractions: np.ndarray) -> np.ndarray:
-    """Points at the given fractions of a polyline's length, ``(k,) -> (k, 2)``."""
-    cumulative = np.concatenate(
-        [[0.0], np.cumsum(np.linalg.norm(np.diff(polyline, axis=0), axis=1))]
-    )
-    targets = fractions * cumulative[-1]
-    return np.stack([np.interp(targets, cumulative, polyline[:, k]) for k in range(2)], axis=-1)
 
 
 def _sphere_topology(rings: int, segments: int) -> np.ndarray:
@@ -182,15 +148,28 @@ def clean(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return vertices, faces, normals
 
 
-def build_meshes(bubbles: Bubbles, profile_points: int, segments: int) -> list[BubbleMesh]:
-    """The cleaned mesh of every bubble of one step, in id order."""
+def build_meshes(
+    bubbles: Bubbles,
+    profile_points: int,
+    segments: int,
+    timings: dict[str, float] | None = None,
+) -> list[BubbleMesh]:
+    """The cleaned mesh of every bubble of one step, in id order.
+
+    `timings`, when given, gathers the wall seconds spent revolving and cleaning.
+    """
+    start = time.perf_counter()
     curves = bspline.dense(bubbles.control_points, PROFILE_OVERSAMPLE)
     centers = contour.centroid(bubbles.control_points)
+    surfaces = [
+        revolve(curve, center, axis, profile_points, segments)
+        for curve, center, axis in zip(curves, centers, bubbles.axes, strict=True)
+    ]
+    middle = time.perf_counter()
     meshes = []
-    for bubble_id, curve, center, axis in zip(
-        bubbles.ids, curves, centers, bubbles.axes, strict=True
-    ):
-        vertices, faces, normals = clean(*revolve(curve, center, axis, profile_points, segments))
+    for bubble_id, depth, surface in zip(bubbles.ids, bubbles.depths, surfaces, strict=True):
+        vertices, faces, normals = clean(*surface)
+        vertices[:, 2] += depth
         meshes.append(
             BubbleMesh(
                 int(bubble_id),
@@ -199,6 +178,9 @@ def build_meshes(bubbles: Bubbles, profile_points: int, segments: int) -> list[B
                 normals.astype(np.float32),
             )
         )
+    if timings is not None:
+        timings["revolve"] = timings.get("revolve", 0.0) + middle - start
+        timings["clean"] = timings.get("clean", 0.0) + time.perf_counter() - middle
     return meshes
 
 

@@ -1,16 +1,32 @@
-"""NDgBCA (the paper's Algorithm 1), one step at a time, with every bubble's area held exactly."""
+"""NDgBCA (the paper's Algorithm 1), one step at a time, with every bubble's area or volume held.
+
+Each step follows the paper's (12), ``P' = P - tau n + v + eps``: the deformation (5)-(8), the rise
+and the swing move the contour points; each contour is refitted and resampled evenly in arc
+length (step 4); touching contours merge (steps 5-10); then each contour is scaled about its
+centroid to its held measure, so that area (2D mode) or volume (3D mode) is kept exactly rather
+than approximately. Bubbles whose centroid passes the water surface burst and leave the state.
+"""
 
 from __future__ import annotations
 
+import time
+from collections import defaultdict
 from collections.abc import Iterator
+from contextlib import contextmanager
+from functools import partial
 
 import numpy as np
+import shapely
 from bubble_render.errors import SimulationError
 from bubble_render.scene import Scene, Simulation
-from bubble_render.sim import bspline, coalescence, contour, deformation, motion
+from bubble_render.sim import bspline, coalescence, contour, deformation, motion, physics
 from bubble_render.sim.bubbles import Bubbles
+from bubble_render.sim.revolution import revolved_volume
 
-__all__ = ["frames", "initial_bubbles", "step"]
+__all__ = ["PHASES", "Simulator", "frames", "initial_bubbles"]
+
+#: the phases of a step, in the order they run, as the timings report them (the paper's Fig. 9)
+PHASES = ("deformation", "motion", "spline fit", "broad phase", "union", "conservation")
 
 
 def initial_bubbles(scene: Scene, rng: np.random.Generator) -> Bubbles:
@@ -23,26 +39,234 @@ def initial_bubbles(scene: Scene, rng: np.random.Generator) -> Bubbles:
         (x0, y0), (x1, y1) = spec.random.region
         radii = rng.uniform(*spec.random.radius, size=spec.random.count)
         centers = rng.uniform((x0, y0), (x1, y1), size=(spec.random.count, 2))
-    return Bubbles.circles(centers, radii, scene.simulation.contour_points)
+    parameters = scene.simulation
+    phases = rng.uniform(0, 2 * np.pi, len(radii)) if parameters.mode == "realistic" else None
+    return Bubbles.circles(centers, radii, parameters.contour_points, parameters.dimension, phases)
 
 
-def step(bubbles: Bubbles, parameters: Simulation, rng: np.random.Generator) -> Bubbles:
-    """Move, deform, refit, coalesce and conserve: one iteration of Algorithm 1.
+class Simulator:
+    """Steps bubbles forward; holds the clock, the random generator and the contacts.
 
-    Each bubble moves by (12) ``P' = P - tau n + v + eps`` with the rise of (10) and the swing of
-    (13); the contours are refitted and resampled evenly in arc length (step 4); touching
-    contours merge (steps 5-10); finally each contour is scaled about its centroid to its held
-    area, which makes area conservation exact rather than approximate.
+    Parameters
+    ----------
+    parameters : Simulation
+    fps : float
+        Frames per second: with ``steps_per_frame`` it sets the realistic mode's time step.
+    rng : numpy.random.Generator
+        The one source of randomness (swing, oscillation phases of merged bubbles).
     """
-    count = len(bubbles)
-    points = bubbles.control_points
-    translation = motion.rise(count, parameters.rise_speed) + motion.bounded_swing(
-        rng, count, parameters.swing_sigma
+
+    def __init__(self, parameters: Simulation, fps: float, rng: np.random.Generator):
+        self.parameters = parameters
+        self.rng = rng
+        self.seconds = 1.0 / (fps * parameters.steps_per_frame)
+        self.time = 0.0
+        self.steps = 0
+        #: seconds each touching pair of ids has been in contact (realistic contact time)
+        self.contacts: dict[tuple[int, int], float] = {}
+        #: wall seconds spent in each of `PHASES`, summed over all steps
+        self.timings: dict[str, float] = defaultdict(float)
+
+    @contextmanager
+    def _timed(self, phase: str):
+        start = time.perf_counter()
+        yield
+        self.timings[phase] += time.perf_counter() - start
+
+    def step(self, bubbles: Bubbles) -> Bubbles:
+        """One iteration of Algorithm 1."""
+        p = self.parameters
+        realistic = p.mode == "realistic"
+        points = bubbles.control_points
+        with self._timed("deformation"):
+            centers = contour.centroid(points)
+            radii = bubbles.equivalent_radii(p.dimension)
+            eta = radii * self.seconds / physics.capillary_time(radii) if realistic else p.eta
+            eta = np.broadcast_to(eta, len(bubbles))
+            displacement, settled = _blockwise(deformation.deformation_step, points, eta, centers)
+            points = points + displacement
+        with self._timed("motion"):
+            translation, depth = self._motion(bubbles, centers, radii)
+            points = points + translation[:, None, :]
+        with self._timed("spline fit"):
+            # A settled circle only moved rigidly: its points are still even on its spline, and
+            # resampling would give them back, so only the others are refitted.
+            changing = ~settled
+            points[changing] = bspline.resample_even(points[changing])
+        bubbles = bubbles.with_points(points, depths=bubbles.depths + depth)
+        bubbles = self._coalesce(bubbles, centers + translation, radii)
+        with self._timed("conservation"):
+            bubbles = self._conserve(bubbles)
+            bubbles = bubbles.select(contour.centroid(bubbles.control_points)[:, 1] < p.surface)
+        self.time += self.seconds
+        self.steps += 1
+        return bubbles
+
+    def _motion(self, bubbles: Bubbles, centers: np.ndarray, radii: np.ndarray):
+        p, count = self.parameters, len(bubbles)
+        depth = np.zeros(count)
+        if p.mode == "realistic":
+            diameters = 2.0 * radii
+            translation = motion.terminal_rise(diameters, p.water, self.seconds)
+            lateral, depth = motion.oscillation(
+                diameters,
+                self.time - bubbles.born,
+                bubbles.phases,
+                self.seconds,
+                p.water,
+                p.strouhal,
+                p.spiral_after if p.dimension == 3 else None,
+            )
+            return translation + lateral, depth
+        if p.rise == "constant":
+            translation = motion.rise(count, p.rise_speed)
+        else:
+            translation = motion.variable_rise(
+                centers[:, 1], p.rise_speed, p.zeta, p.surface, p.bottom
+            )
+        if p.swing == "bounded":
+            translation += motion.bounded_swing(self.rng, count, p.swing_sigma)
+        else:
+            translation += motion.normal_swing(self.rng, count, p.swing_sigma)
+        return translation, depth
+
+    def _coalesce(self, bubbles: Bubbles, centers: np.ndarray, radii: np.ndarray) -> Bubbles:
+        with self._timed("broad phase"):
+            candidates = coalescence.candidate_pairs(bubbles.control_points, centers)
+        with self._timed("union"):
+            pairs = coalescence.touching_pairs(bubbles.control_points, candidates)
+            pairs = self._after_contact(bubbles, pairs, radii)
+            groups = coalescence.clusters(pairs)
+            if not groups:
+                return bubbles
+            return self._merge(bubbles, groups)
+
+    def _after_contact(self, bubbles: Bubbles, pairs: np.ndarray, radii: np.ndarray):
+        """The touching pairs that have been in contact long enough to merge."""
+        p = self.parameters
+        if p.mode != "realistic" or p.contact_time == 0 or len(pairs) == 0:
+            self.contacts.clear()
+            return pairs
+        touching = {}
+        ready = []
+        for a, b in pairs.tolist():
+            key = (int(bubbles.ids[a]), int(bubbles.ids[b]))
+            touching[key] = self.contacts.get(key, 0.0) + self.seconds
+            needed = (
+                physics.drainage_time(radii[a], radii[b])
+                if p.contact_time == "auto"
+                else p.contact_time
+            )
+            if touching[key] >= needed:
+                ready.append((a, b))
+        self.contacts = touching
+        return np.array(ready, dtype=np.int64).reshape(-1, 2)
+
+    def _merge(self, bubbles: Bubbles, groups: list[list[int]]) -> Bubbles:
+        p = self.parameters
+        count = bubbles.control_points.shape[1]
+        held = bubbles.areas if p.dimension == 2 else bubbles.volumes
+        outlines = np.array(
+            [coalescence.merge_outline(bubbles.control_points[g], count) for g in groups]
+        )
+        merged_points = bspline.resample_even(outlines)
+        axes = np.array(
+            [
+                coalescence.merged_axis(bubbles.control_points[g], held[g], bubbles.axes[g])
+                for g in groups
+            ]
+        )
+        sizes = np.array([held[g].sum() for g in groups])
+        depths = np.array([np.average(bubbles.depths[g], weights=held[g]) for g in groups])
+        merged_away = np.zeros(len(bubbles), dtype=bool)
+        for group in groups:
+            merged_away[group] = True
+        kept = bubbles.select(~merged_away)
+        first_id = int(bubbles.ids.max()) + 1
+        new_count = len(groups)
+        realistic = p.mode == "realistic"
+        phases = self.rng.uniform(0, 2 * np.pi, new_count) if realistic else np.zeros(new_count)
+        return Bubbles(
+            ids=np.concatenate([kept.ids, np.arange(first_id, first_id + new_count)]),
+            parents=kept.parents + tuple(tuple(int(i) for i in bubbles.ids[g]) for g in groups),
+            control_points=np.concatenate([kept.control_points, merged_points]),
+            axes=np.concatenate([kept.axes, axes]),
+            areas=np.concatenate([kept.areas, sizes if p.dimension == 2 else np.zeros(new_count)]),
+            volumes=np.concatenate(
+                [kept.volumes, sizes if p.dimension == 3 else np.zeros(new_count)]
+            ),
+            depths=np.concatenate([kept.depths, depths]),
+            phases=np.concatenate([kept.phases, phases]),
+            born=np.concatenate([kept.born, np.full(new_count, self.time + self.seconds)]),
+        )
+
+    def _conserve(self, bubbles: Bubbles) -> Bubbles:
+        """Scale every contour about its centroid to its held area (2D) or volume (3D)."""
+        dimension = self.parameters.dimension
+        held = bubbles.areas if dimension == 2 else bubbles.volumes
+        conserve = partial(_conserved, dimension=dimension)
+        points, areas, volumes = _blockwise(conserve, bubbles.control_points, bubbles.axes, held)
+        return bubbles.with_points(points, areas=areas, volumes=volumes)
+
+
+def _blockwise(function, *arrays):
+    """`function` over blocks of `bspline.BLOCK` bubbles, outputs joined: the arrays of a block
+    stay in the CPU caches, which makes these many-pass numpy functions about twice as fast."""
+    total = len(arrays[0])
+    if total <= bspline.BLOCK:
+        return function(*arrays)
+    parts = [
+        function(*(array[start : start + bspline.BLOCK] for array in arrays))
+        for start in range(0, total, bspline.BLOCK)
+    ]
+    return tuple(np.concatenate(column) for column in zip(*parts, strict=True))
+
+
+def _conserved(points: np.ndarray, axes: np.ndarray, held: np.ndarray, dimension: int):
+    """Contours scaled about their centroids to the held measure, with their area and volume.
+
+    Scaling by ``k`` multiplies area by ``k^2`` and volume (about an axis through the centre)
+    by ``k^3``, so the measure that is not held needs no second measurement.
+    """
+    points = _unfolded(points)
+    centers = contour.centroid(points)
+    area = contour.signed_area(points)
+    volume = revolved_volume(points, centers, axes)
+    measure = area if dimension == 2 else volume
+    power = 2.0 if dimension == 2 else 3.0
+    scale = (held / np.where(measure > 0, measure, np.nan)) ** (1.0 / power)
+    points = centers[:, None, :] + (points - centers[:, None, :]) * scale[:, None, None]
+    return points, area * scale**2, volume * scale**3
+
+
+def _unfolded(points: np.ndarray) -> np.ndarray:
+    """Contours with any self-intersection removed.
+
+    A contour whose points turn counter-clockwise about its centroid at every edge, and go round
+    it once, is star-shaped and therefore simple; only the few that fail that cheap test are
+    checked by shapely, and a contour that does cross itself is replaced by the outline of its
+    valid part, refitted.
+    """
+    radial = points - contour.centroid(points)[:, None, :]
+    following = np.roll(radial, -1, axis=1)
+    turning = radial[..., 0] * following[..., 1] - radial[..., 1] * following[..., 0] > 0
+    # edges crossing the ray from the centroid along +x, upwards: once for a single winding
+    upward = (radial[..., 1] < 0) & (following[..., 1] >= 0)
+    ahead = radial[..., 0] - radial[..., 1] * (following[..., 0] - radial[..., 0]) / np.where(
+        upward, following[..., 1] - radial[..., 1], 1.0
     )
-    points = points + deformation.deformation_step(points, parameters.eta)
-    points = bspline.resample_even(points + translation[:, None, :])
-    bubbles = _coalesce(Bubbles(bubbles.ids, bubbles.parents, points, bubbles.axes, bubbles.areas))
-    return _conserve(bubbles)
+    windings = np.sum(upward & (ahead > 0), axis=1)
+    suspect = np.flatnonzero(~(turning.all(axis=1) & (windings == 1)))
+    if suspect.size == 0:
+        return points
+    folded = suspect[~shapely.is_simple(shapely.linearrings(points[suspect]))]
+    if folded.size == 0:
+        return points
+    count = points.shape[1]
+    repaired = np.array([coalescence.merge_outline(points[i][None], count) for i in folded])
+    points = points.copy()
+    points[folded] = bspline.resample_even(repaired)
+    return points
 
 
 def frames(scene: Scene, rng: np.random.Generator) -> Iterator[tuple[int, Bubbles]]:
@@ -54,55 +278,19 @@ def frames(scene: Scene, rng: np.random.Generator) -> Iterator[tuple[int, Bubble
         When a contour stops being finite or degenerates, naming the frame and bubble.
     """
     bubbles = initial_bubbles(scene, rng)
+    simulator = Simulator(scene.simulation, scene.frames.fps, rng)
     for frame in range(1, scene.frames.count + 1):
         if frame > 1:
             for _ in range(scene.simulation.steps_per_frame):
-                bubbles = step(bubbles, scene.simulation, rng)
+                bubbles = simulator.step(bubbles)
         _check(bubbles, frame)
         yield frame, bubbles
 
 
-def _coalesce(bubbles: Bubbles) -> Bubbles:
-    groups = coalescence.clusters(bubbles.control_points)
-    if not groups:
-        return bubbles
-    merged_away = np.zeros(len(bubbles), dtype=bool)
-    new_points, new_axes, new_areas, new_parents = [], [], [], []
-    for group in groups:
-        points, axis = coalescence.merge(
-            bubbles.control_points[group],
-            bubbles.areas[group],
-            bubbles.axes[group],
-            bubbles.control_points.shape[1],
-        )
-        merged_away[group] = True
-        new_points.append(points)
-        new_axes.append(axis)
-        new_areas.append(bubbles.areas[group].sum())
-        new_parents.append(tuple(int(i) for i in bubbles.ids[group]))
-    keep = ~merged_away
-    first_id = int(bubbles.ids.max()) + 1
-    return Bubbles(
-        ids=np.concatenate([bubbles.ids[keep], np.arange(first_id, first_id + len(groups))]),
-        parents=tuple(p for p, k in zip(bubbles.parents, keep, strict=True) if k)
-        + tuple(new_parents),
-        control_points=np.concatenate([bubbles.control_points[keep], np.array(new_points)]),
-        axes=np.concatenate([bubbles.axes[keep], np.array(new_axes)]),
-        areas=np.concatenate([bubbles.areas[keep], np.array(new_areas)]),
-    )
-
-
-def _conserve(bubbles: Bubbles) -> Bubbles:
-    points = bubbles.control_points
-    center = contour.centroid(points)[:, None, :]
-    area = contour.signed_area(points)
-    scale = np.sqrt(bubbles.areas / np.where(area > 0, area, np.nan))
-    points = center + (points - center) * scale[:, None, None]
-    return Bubbles(bubbles.ids, bubbles.parents, points, bubbles.axes, bubbles.areas)
-
-
 def _check(bubbles: Bubbles, frame: int) -> None:
-    finite = np.isfinite(bubbles.control_points).all(axis=(1, 2))
-    if not finite.all():
-        bad = int(bubbles.ids[np.argmin(finite)])
+    good = np.isfinite(bubbles.control_points).all(axis=(1, 2))
+    good &= np.isfinite(bubbles.areas) & (bubbles.areas > 0)
+    good &= np.isfinite(bubbles.volumes) & (bubbles.volumes > 0)
+    if not good.all():
+        bad = int(bubbles.ids[np.argmin(good)])
         raise SimulationError(f"frame {frame}: bubble {bad} has a non-finite or degenerate contour")

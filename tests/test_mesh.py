@@ -4,17 +4,18 @@ import numpy as np
 import pytest
 import trimesh
 from bubble_render.scene import Simulation
-from bubble_render.sim import simulate
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.mesh import build_meshes, signed_volume, write_ply
+from bubble_render.sim.simulate import Simulator
 from bubble_sets import BUBBLE_SETS
 
 
 def _frame(name: str, steps: int, rng) -> Bubbles:
     centers, radii = BUBBLE_SETS[name]
     bubbles = Bubbles.circles(centers, radii, 90)
+    simulator = Simulator(Simulation(), 24.0, rng)
     for _ in range(steps):
-        bubbles = simulate.step(bubbles, Simulation(), rng)
+        bubbles = simulator.step(bubbles)
     return bubbles
 
 
