@@ -57,6 +57,14 @@ def build_parser() -> argparse.ArgumentParser:
         type=_frame_range,
         help="frames to render: 1-48, 1-48x2 (every 2nd), 5,7,9 or a mix (default: all)",
     )
+    parser.add_argument(
+        "--stage",
+        choices=("all", "sim", "render", "keyframes"),
+        default="all",
+        help="all (default): simulate and render; sim: simulate only, writing "
+        "sim/frame.####.json; render: render from those files; keyframes: draw the contours of "
+        "the frames (default: 10 spread over the sequence) into keyframes.png",
+    )
     parser.add_argument("--out", type=Path, help="output directory (output.directory)")
     parser.add_argument("--spp", type=_positive, help="samples per pixel (render.spp)")
     parser.add_argument(
@@ -135,23 +143,33 @@ def run(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         scene = with_overrides(load_scene(args.scene), _overrides(args))
-        from bubble_render.pipeline import check_frames, render_scene
-        from bubble_render.render.variant import choose_variant
+        from bubble_render import pipeline
 
-        frames = check_frames(scene, args.frames or list(range(1, scene.frames.count + 1)))
-        choice = choose_variant(scene.render.variant)
-        if choice.warning:
-            print(choice.warning, file=sys.stderr, flush=True)
+        default = (
+            pipeline.keyframe_frames(scene)
+            if args.stage == "keyframes"
+            else list(range(1, scene.frames.count + 1))
+        )
+        frames = pipeline.check_frames(scene, args.frames or default)
+        variant = ""
+        if args.stage in ("all", "render"):
+            from bubble_render.render.variant import choose_variant
+
+            choice = choose_variant(scene.render.variant)
+            if choice.warning:
+                print(choice.warning, file=sys.stderr, flush=True)
+            variant = choice.variant
         width, height = scene.render.resolution
+        what = f"{width}x{height} at {scene.render.spp} spp, {variant}" if variant else args.stage
         print(
-            f"bubble-render {__version__}: {args.scene}, {len(frames)} frame(s), {width}x{height}"
-            f" at {scene.render.spp} spp, {choice.variant} -> {scene.output.directory}",
+            f"bubble-render {__version__}: {args.scene}, {len(frames)} frame(s), {what}"
+            f" -> {scene.output.directory}",
             flush=True,
         )
         start = time.perf_counter()
-        reporter = Reporter(len(frames))
+        reporter = Reporter(1 if args.stage == "keyframes" else len(frames))
         try:
-            for done in render_scene(scene, frames, choice.variant):
+            for done in pipeline.run(scene, frames, args.stage, variant):
                 reporter.frame(done)
         finally:
             reporter.close()

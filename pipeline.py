@@ -1,8 +1,10 @@
 """The whole run: validated scene -> simulation -> meshes -> Mitsuba -> files, frame by frame.
 
-Simulation is sequential (frame N needs N-1), so it always runs from the first step; only the
-requested frames are meshed and rendered. Every file is written under a temporary name and
-renamed, so an interrupted run leaves whole frames or none.
+Stages: ``sim`` simulates and writes ``sim/frame.####.json``; ``render`` renders from those
+files without simulating; ``all`` does both; ``keyframes`` draws the requested frames' contours
+into ``keyframes.png``. Simulation is sequential (frame N needs N-1), so it always runs from the
+first step; only the requested frames are written, meshed and rendered. Every file is written
+under a temporary name and renamed, so an interrupted run leaves whole frames or none.
 """
 
 from __future__ import annotations
@@ -17,10 +19,15 @@ from bubble_render import __version__
 from bubble_render.errors import SceneError
 from bubble_render.frames import expand_template
 from bubble_render.scene import BUILTIN_BACKGROUND, Scene
-from bubble_render.sim import simulate
+from bubble_render.sim import bspline, records, simulate
+from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.mesh import build_meshes, write_ply
 
-__all__ = ["FrameDone", "check_frames", "frame_paths", "render_scene"]
+__all__ = ["STAGES", "FrameDone", "check_frames", "frame_paths", "keyframe_frames", "run"]
+
+STAGES = ("all", "sim", "render", "keyframes")
+#: key frames drawn when none are asked for, as in the paper's figures
+KEYFRAMES = 10
 
 
 @dataclass(frozen=True)
@@ -45,13 +52,20 @@ def check_frames(scene: Scene, frames: list[int]) -> list[int]:
     return sorted(set(frames))
 
 
+def keyframe_frames(scene: Scene) -> list[int]:
+    """`KEYFRAMES` frames spread evenly over the sequence, the first and the last included."""
+    count = scene.frames.count
+    return sorted({round(float(f)) for f in np.linspace(1, count, min(KEYFRAMES, count))})
+
+
 def frame_paths(scene: Scene, frame: int) -> dict[str, Path]:
-    """Where a frame's files go: one per output format, plus ``mesh`` when meshes are kept."""
+    """Where a frame's files go: one per output format, ``mesh`` when meshes are kept, ``sim``."""
     directory = Path(scene.output.directory)
     name = expand_template(scene.output.name, frame)
     paths = {fmt: directory / f"{name}.{fmt}" for fmt in scene.output.formats}
     if scene.output.meshes:
         paths["mesh"] = directory / "meshes" / f"frame.{frame:04d}.ply"
+    paths["sim"] = directory / "sim" / f"frame.{frame:04d}.json"
     return paths
 
 
@@ -60,40 +74,90 @@ def render_seed(scene: Scene, frame: int) -> int:
     return (scene.seed * 1_000_003 + frame) % (1 << 32)
 
 
-def render_scene(scene: Scene, frames: list[int], variant: str) -> Iterator[FrameDone]:
-    """Simulate, mesh, render and write the requested frames, yielding each one when done."""
-    from bubble_render.render.images import bubble_element, over, write_exr, write_png
-    from bubble_render.render.plate import load_plate, underwater_plate, underwater_sky
-    from bubble_render.render.sequence import SequenceRenderer
+def _simulated(scene: Scene, frames: list[int]) -> Iterator[tuple[int, Bubbles]]:
+    """The requested frames' bubbles, simulated, each written to its ``sim`` file."""
+    wanted, last = set(frames), frames[-1]
+    parameters = scene.simulation
+    for frame, bubbles in simulate.frames(scene, np.random.default_rng(scene.seed)):
+        if frame > last:
+            return
+        if frame in wanted:
+            path = frame_paths(scene, frame)["sim"]
+            path.parent.mkdir(parents=True, exist_ok=True)
+            step = (frame - 1) * parameters.steps_per_frame
+            clock = step / (scene.frames.fps * parameters.steps_per_frame)
+            records.write_frame(
+                path,
+                frame,
+                step,
+                clock if parameters.mode == "realistic" else float(step),
+                parameters.mode,
+                parameters.dimension,
+                bubbles,
+            )
+            yield frame, bubbles
 
-    frames = check_frames(scene, frames)
+
+def _recorded(scene: Scene, frames: list[int]) -> Iterator[tuple[int, Bubbles]]:
+    """The requested frames' bubbles, read back from their ``sim`` files."""
+    for frame in frames:
+        _, bubbles = records.read_frame(frame_paths(scene, frame)["sim"])
+        yield frame, bubbles
+
+
+def _plate(scene: Scene) -> np.ndarray:
+    from bubble_render.render.plate import load_plate, underwater_plate
+
     width, height = scene.render.resolution
     if scene.render.background == BUILTIN_BACKGROUND:
-        plate = underwater_plate(width, height)
-    else:
-        plate = load_plate(scene.resolve_input(scene.render.background), width, height)
-    sky = underwater_sky()
-    wanted, last = set(frames), frames[-1]
-    renderer = None
-    rng = np.random.default_rng(scene.seed)
-    for frame, bubbles in simulate.frames(scene, rng):
-        if frame > last:
-            break
-        if frame not in wanted:
-            continue
+        return underwater_plate(width, height)
+    return load_plate(scene.resolve_input(scene.render.background), width, height)
+
+
+def run(scene: Scene, frames: list[int], stage: str, variant: str = "") -> Iterator[FrameDone]:
+    """Run a stage over the requested frames, yielding each one when done.
+
+    `variant` (a Mitsuba variant) is needed by the stages that render, ``all`` and ``render``.
+    """
+    if stage not in STAGES:
+        raise ValueError(f"{stage!r} is not a valid option, must be one of {', '.join(STAGES)}")
+    frames = check_frames(scene, frames)
+    if stage == "keyframes":
+        yield from _keyframes(scene, frames)
+        return
+    source = _recorded(scene, frames) if stage == "render" else _simulated(scene, frames)
+    if stage == "sim":
         start = time.perf_counter()
+        for frame, bubbles in source:
+            path = frame_paths(scene, frame)["sim"]
+            yield FrameDone(frame, time.perf_counter() - start, len(bubbles), (path,))
+            start = time.perf_counter()
+        return
+    yield from _render(scene, source, variant)
+
+
+def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
+    from bubble_render.render.images import bubble_element, over, write_exr, write_png
+    from bubble_render.render.plate import underwater_sky
+    from bubble_render.render.sequence import SequenceRenderer
+
+    plate, sky = _plate(scene), underwater_sky()
+    renderer = None
+    start = time.perf_counter()
+    for frame, bubbles in source:
         meshes = build_meshes(bubbles, scene.mesh.profile_points, scene.mesh.segments)
         if renderer is None:
             renderer = SequenceRenderer(scene.render, plate, sky, meshes, variant)
         paths = frame_paths(scene, frame)
-        for path in paths.values():
+        images = {key: path for key, path in paths.items() if key != "sim"}
+        for path in images.values():
             path.parent.mkdir(parents=True, exist_ok=True)
-        if "mesh" in paths:
-            write_ply(paths["mesh"], meshes)
+        if "mesh" in images:
+            write_ply(images["mesh"], meshes)
         seed = render_seed(scene, frame)
         beauty, coverage = renderer.render(meshes, seed=seed)
         element = bubble_element(beauty, coverage, plate)
-        if "exr" in paths:
+        if "exr" in images:
             attributes = {
                 "frame": frame,
                 "framesPerSecond": float(scene.frames.fps),
@@ -102,7 +166,19 @@ def render_scene(scene: Scene, frames: list[int], variant: str) -> Iterator[Fram
                 "variant": variant,
                 "version": __version__,
             }
-            write_exr(paths["exr"], element, attributes)
-        if "png" in paths:
-            write_png(paths["png"], over(element, plate))
-        yield FrameDone(frame, time.perf_counter() - start, len(bubbles), tuple(paths.values()))
+            write_exr(images["exr"], element, attributes)
+        if "png" in images:
+            write_png(images["png"], over(element, plate))
+        yield FrameDone(frame, time.perf_counter() - start, len(bubbles), tuple(images.values()))
+        start = time.perf_counter()
+
+
+def _keyframes(scene: Scene, frames: list[int]) -> Iterator[FrameDone]:
+    from bubble_render.render.keyframes import draw_keyframes
+
+    start = time.perf_counter()
+    contours = [bspline.dense(b.control_points, 4) for _, b in _simulated(scene, frames)]
+    path = Path(scene.output.directory) / "keyframes.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    draw_keyframes(contours, path)
+    yield FrameDone(frames[-1], time.perf_counter() - start, len(contours[-1]), (path,))

@@ -298,7 +298,7 @@ def _check_in_water(scene: Scene, document: Any, name: str) -> None:
     spec = scene.bubbles
     if spec.placed is not None:
         for index, bubble in enumerate(spec.placed):
-            if not bottom < bubble.center[1] < surface:
+            if not bottom <= bubble.center[1] < surface:
                 line, col = _position(document, ("bubbles", "placed", index, "center"))
                 raise SceneError(
                     f"centre height {bubble.center[1]} is outside the water "
@@ -308,7 +308,7 @@ def _check_in_water(scene: Scene, document: Any, name: str) -> None:
                     col,
                     f"bubbles.placed[{index}].center",
                 )
-    elif not bottom < spec.random.region[0][1] <= spec.random.region[1][1] < surface:
+    elif not bottom <= spec.random.region[0][1] <= spec.random.region[1][1] < surface:
         line, col = _position(document, ("bubbles", "random", "region"))
         raise SceneError(
             f"the region must lie inside the water (simulation.bottom {bottom} to "

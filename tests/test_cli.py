@@ -16,6 +16,7 @@ def test_renders_the_requested_frames(write_scene, tmp_path, capsys):
         "bubbles.0003.exr",
         "bubbles.0003.png",
         "meshes",
+        "sim",
     ]
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import OpenImageIO as oiio
 import pytest
-from bubble_render.pipeline import frame_paths, render_scene
+from bubble_render.pipeline import frame_paths, run
 from bubble_render.render.images import linear_to_srgb, over, read_image, srgb_to_linear
 from bubble_render.scene import load_scene
 
@@ -25,7 +25,7 @@ def rendered(write_scene, tmp_path, variant):
     scene = load_scene(
         write_scene(TINY_SCENE.replace("  spp: 4\n", "  spp: 4\n  background: plate.png\n"))
     )
-    done = list(render_scene(scene, [1, 3], variant))
+    done = list(run(scene, [1, 3], "all", variant))
     return scene, plate, done
 
 
@@ -39,7 +39,7 @@ def test_smoke_render_writes_exr_png_and_meshes(rendered):
     assert [d.frame for d in done] == [1, 3]
     for frame in (1, 3):
         paths = frame_paths(scene, frame)
-        assert all(path.is_file() for path in paths.values())
+        assert all(path.is_file() for path in paths.values()), paths
         spec, element = _read(paths["exr"])
         assert list(spec.channelnames) == ["R", "G", "B", "A"]
         assert spec.format == oiio.HALF

@@ -92,3 +92,37 @@ def test_overrides_are_validated():
     assert with_overrides(scene, {"render.spp": 8}).render.spp == 8
     with pytest.raises(SceneError, match=r"command line: render\.resolution"):
         with_overrides(scene, {"render.resolution": (2, 2)})
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "message"),
+    [
+        (
+            "version: 1\nbubbles:\n  placed:\n    - {center: [0, .nan], radius: 1}\n",
+            "bubbles.placed[0].center[1]",
+            "finite number",
+        ),
+        (
+            "version: 1\nsimulation: {surface: 2}\n"
+            "bubbles:\n  placed:\n    - {center: [0, 5], radius: 1}\n",
+            "bubbles.placed[0].center",
+            "outside the water",
+        ),
+        (
+            "version: 1\nsimulation: {bottom: -1}\nbubbles:\n"
+            "  random: {count: 3, radius: [0.1, 0.2], region: [[-1, -3], [1, 0]]}\n",
+            "bubbles.random.region",
+            "inside the water",
+        ),
+        (
+            "version: 1\nsimulation: {bottom: 5, surface: 1}\n"
+            "bubbles: {placed: [{center: [0, 0], radius: 1}]}\n",
+            "simulation",
+            "bottom must lie below surface",
+        ),
+    ],
+)
+def test_impossible_initial_states_are_refused(text, key, message):
+    with pytest.raises(SceneError, match=message) as caught:
+        parse_scene(text, source=Path("scene.yaml"))
+    assert caught.value.key == key and caught.value.line > 1

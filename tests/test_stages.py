@@ -1,0 +1,106 @@
+"""The stages: simulation files that render without re-simulating, and the key-frame drawing."""
+
+import json
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+from bubble_render.cli import run
+from bubble_render.errors import SimulationError
+from bubble_render.scene import load_scene
+from bubble_render.sim import records, simulate
+
+
+def test_simulation_files_read_back_bit_for_bit(write_scene, tmp_path):
+    scene = load_scene(write_scene())
+    frames = list(simulate.frames(scene, np.random.default_rng(scene.seed)))
+    path = tmp_path / "frame.0003.json"
+    records.write_frame(path, 3, 2, 2.0, "paper", 3, frames[2][1])
+    header, bubbles = records.read_frame(path)
+    assert header["format"] == "bubble-render-simulation" and header["version"] == 1
+    original = frames[2][1]
+    assert bubbles.control_points.tobytes() == original.control_points.tobytes()
+    assert bubbles.parents == original.parents and np.array_equal(bubbles.ids, original.ids)
+    entry = json.loads(path.read_text())["bubbles"][0]
+    assert set(entry) == {
+        "id",
+        "parents",
+        "center",
+        "control_points",
+        "area",
+        "volume",
+        "axis",
+        "depth",
+    }
+
+
+def test_stage_sim_writes_only_json(write_scene, tmp_path, capsys):
+    scene = write_scene()
+    assert run([str(scene), "--stage", "sim"]) == 0
+    written = sorted(
+        p.relative_to(tmp_path / "out").as_posix() for p in (tmp_path / "out").rglob("*")
+    )
+    assert written == ["sim", "sim/frame.0001.json", "sim/frame.0002.json", "sim/frame.0003.json"]
+    assert "FRAME 3 DONE" in capsys.readouterr().out
+
+
+def test_render_stage_runs_from_the_files_and_matches_a_full_run(write_scene, tmp_path):
+    scene = write_scene()
+    flags = ["--resolution", "24x16", "--spp", "2", "--frames", "2-3"]
+    assert run([str(scene), *flags]) == 0
+    full = oiio.ImageBuf(str(tmp_path / "out" / "bubbles.0003.exr")).get_pixels(oiio.FLOAT)
+    (tmp_path / "out" / "bubbles.0003.exr").unlink()
+    # Change the simulation: the render stage must not simulate again.
+    assert run([str(scene), *flags, "--stage", "render", "--set", "simulation.eta=0.9"]) == 0
+    again = oiio.ImageBuf(str(tmp_path / "out" / "bubbles.0003.exr")).get_pixels(oiio.FLOAT)
+    assert np.array_equal(full[..., 3], again[..., 3])
+
+
+def test_render_stage_without_simulation_files_says_what_to_run(write_scene, capsys):
+    assert run([str(write_scene()), "--stage", "render"]) == 1
+    assert "--stage sim" in capsys.readouterr().err
+
+
+def test_a_foreign_json_file_is_refused(tmp_path):
+    path = tmp_path / "frame.0001.json"
+    path.write_text('{"format": "other", "version": 1}')
+    with pytest.raises(SimulationError, match="not a bubble-render-simulation file"):
+        records.read_frame(path)
+
+
+def test_keyframes_draws_one_png_of_contours(write_scene, tmp_path):
+    from conftest import TINY_SCENE
+
+    scene = write_scene(TINY_SCENE.replace("count: 3", "count: 30"))
+    assert run([str(scene), "--stage", "keyframes"]) == 0
+    image = oiio.ImageBuf(str(tmp_path / "out" / "keyframes.png"))
+    pixels = image.get_pixels(oiio.FLOAT)
+    assert (image.spec().width, image.spec().height) == (5 * 320, 2 * 320)  # 10 panels
+    ink = pixels.mean(axis=2) < 0.5
+    for row in range(2):
+        for column in range(5):
+            cell = ink[
+                row * 320 + 2 : (row + 1) * 320 - 2, column * 320 + 2 : (column + 1) * 320 - 2
+            ]
+            assert 0.005 < cell.mean() < 0.2  # each frame's two contours, on white
+
+
+def test_numerical_failure_names_frame_and_bubble_and_leaves_whole_files(
+    write_scene, tmp_path, capsys, monkeypatch
+):
+    from bubble_render.sim.simulate import Simulator
+
+    original = Simulator.step
+
+    def failing(self, bubbles):
+        bubbles = original(self, bubbles)
+        if self.steps == 2:
+            bubbles.control_points[-1, 5] = np.nan
+        return bubbles
+
+    monkeypatch.setattr(Simulator, "step", failing)
+    assert run([str(write_scene()), "--stage", "sim"]) == 1
+    err = capsys.readouterr().err
+    assert "frame 3" in err and "bubble 1" in err
+    written = sorted(p.name for p in (tmp_path / "out" / "sim").iterdir())
+    assert written == ["frame.0001.json", "frame.0002.json"]
