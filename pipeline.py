@@ -11,17 +11,19 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
 from bubble_render import __version__
 from bubble_render.errors import SceneError
 from bubble_render.frames import expand_template
 from bubble_render.scene import BUILTIN_BACKGROUND, Scene
 from bubble_render.sim import bspline, records, simulate
 from bubble_render.sim.bubbles import Bubbles
-from bubble_render.sim.mesh import build_meshes, write_ply
+from bubble_render.sim.mesh import build_meshes, level_of_detail
+from bubble_render.sim.ply import write_ply
 
 __all__ = ["STAGES", "FrameDone", "check_frames", "frame_paths", "keyframe_frames", "run"]
 
@@ -32,12 +34,17 @@ KEYFRAMES = 10
 
 @dataclass(frozen=True)
 class FrameDone:
-    """A finished frame: its number, the wall seconds it took, and the files it wrote."""
+    """A finished frame: its number, the wall seconds it took, and the files it wrote.
+
+    `timings` splits the seconds of a rendered frame: ``simulate``, ``mesh`` (revolve, clean,
+    check), ``render`` (both Mitsuba passes) and ``write`` (images and meshes).
+    """
 
     frame: int
     seconds: float
     bubbles: int
     paths: tuple[Path, ...]
+    timings: dict[str, float] = field(default_factory=dict)
 
 
 def check_frames(scene: Scene, frames: list[int]) -> list[int]:
@@ -145,17 +152,25 @@ def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
     renderer = None
     start = time.perf_counter()
     for frame, bubbles in source:
-        meshes = build_meshes(bubbles, scene.mesh.profile_points, scene.mesh.segments)
+        mesh_start = time.perf_counter()
+        meshes = build_meshes(
+            bubbles,
+            scene.mesh.profile_points,
+            scene.mesh.segments,
+            resolutions=_levels_of_detail(scene, bubbles),
+        )
+        render_start = time.perf_counter()
         if renderer is None:
             renderer = SequenceRenderer(scene.render, plate, sky, meshes, variant)
+        seed = render_seed(scene, frame)
+        beauty, coverage = renderer.render(meshes, seed=seed)
+        write_start = time.perf_counter()
         paths = frame_paths(scene, frame)
         images = {key: path for key, path in paths.items() if key != "sim"}
         for path in images.values():
             path.parent.mkdir(parents=True, exist_ok=True)
         if "mesh" in images:
             write_ply(images["mesh"], meshes)
-        seed = render_seed(scene, frame)
-        beauty, coverage = renderer.render(meshes, seed=seed)
         element = bubble_element(beauty, coverage, plate)
         if "exr" in images:
             attributes = {
@@ -169,8 +184,27 @@ def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
             write_exr(images["exr"], element, attributes)
         if "png" in images:
             write_png(images["png"], over(element, plate))
-        yield FrameDone(frame, time.perf_counter() - start, len(bubbles), tuple(images.values()))
+        end = time.perf_counter()
+        timings = {
+            "simulate": mesh_start - start,
+            "mesh": render_start - mesh_start,
+            "render": write_start - render_start,
+            "write": end - write_start,
+        }
+        yield FrameDone(frame, end - start, len(bubbles), tuple(images.values()), timings)
         start = time.perf_counter()
+
+
+def _levels_of_detail(scene: Scene, bubbles: Bubbles) -> list[tuple[int, int]] | None:
+    """Per-bubble mesh resolutions from their size on screen, when the scene asks for them."""
+    if not scene.mesh.level_of_detail:
+        return None
+    from bubble_render.render.camera import pixels_across
+
+    centers = np.column_stack([bubbles.centers, bubbles.depths])
+    radii = bubbles.equivalent_radii(scene.simulation.dimension)
+    across = pixels_across(centers, radii, scene.render.camera, scene.render.resolution[0])
+    return [level_of_detail(d, scene.mesh.profile_points, scene.mesh.segments) for d in across]
 
 
 def _keyframes(scene: Scene, frames: list[int]) -> Iterator[FrameDone]:

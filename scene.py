@@ -10,10 +10,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from bubble_render.errors import SceneError
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 from ruamel.yaml import YAML
 from ruamel.yaml.error import MarkedYAMLError
+
+from bubble_render.errors import SceneError
 
 __all__ = [
     "BUILTIN_BACKGROUND",
@@ -111,6 +112,9 @@ class Simulation(_Model):
 class Mesh(_Model):
     profile_points: int = Field(45, ge=3, le=1000, description="rings between the two poles")
     segments: int = Field(36, ge=3, le=1000, description="steps around the axis")
+    level_of_detail: bool = Field(
+        False, description="fewer triangles for bubbles small on screen (under 64 px across)"
+    )
 
 
 class Camera(_Model):

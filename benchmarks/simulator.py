@@ -16,6 +16,7 @@ import statistics
 import time
 
 import numpy as np
+
 from bubble_render.scene import Simulation
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.mesh import build_meshes

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import OpenImageIO as oiio
+
 from bubble_render import __version__
 from bubble_render.errors import RenderError
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
 from bubble_render.render.images import srgb_to_linear, write_png
 
 __all__ = ["draw_keyframes"]

@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
 from bubble_render.render.images import read_image, srgb_to_linear
 
 __all__ = ["fit_to_view", "load_plate", "underwater_plate", "underwater_sky"]

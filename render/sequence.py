@@ -14,7 +14,9 @@ is covered by a bubble. It uses the beauty pass's samples (same sampler, spp and
 from __future__ import annotations
 
 import numpy as np
+
 from bubble_render.render import variant as variants
+from bubble_render.render.camera import up_vector
 from bubble_render.scene import Render
 from bubble_render.sim.mesh import BubbleMesh
 
@@ -60,9 +62,8 @@ class SequenceRenderer:
         camera = settings.camera
         position, target = np.array(camera.position), np.array(camera.target)
         view = target - position
-        up = [0.0, 1.0, 0.0] if abs(view[1]) < 0.999 * np.linalg.norm(view) else [0.0, 0.0, 1.0]
         self._camera_to_world = mi.ScalarTransform4f().look_at(
-            origin=position.tolist(), target=target.tolist(), up=up
+            origin=position.tolist(), target=target.tolist(), up=up_vector(camera)
         )
         self._park_point = position - 1e-3 * view / np.linalg.norm(view)
         distance = float(np.linalg.norm(view)) + settings.background_distance

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+
 from bubble_render.sim import contour, revolution
 
 __all__ = ["VERTICAL", "Bubbles"]

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
-from bubble_render.sim import contour
 from scipy.spatial import cKDTree
+
+from bubble_render.sim import contour
 
 __all__ = [
     "candidate_pairs",
@@ -84,13 +85,25 @@ def clusters(pairs: np.ndarray) -> list[list[int]]:
     return sorted(groups.values())
 
 
+#: radius of the neck that rounds the crease where merged contours meet, as a fraction of the
+#: smallest merged bubble's radius
+NECK = 0.5
+
+
 def merge_outline(points: np.ndarray, count: int) -> np.ndarray:
     """The outline of a cluster's union, ``(k, n, 2) -> (count, 2)``, even along the polyline.
 
-    Holes (a ring of bubbles closing on water) are filled; of a union in pieces, which touching
-    polygons cannot give, the largest is kept.
+    The creases where the contours meet (the paper's points A and B) are rounded by a neck of
+    radius `NECK` times the smallest bubble's radius (a morphological closing), as the paper's
+    B-spline fit of the remaining points rounds them, and as the neck of real coalescing bubbles
+    is round. Holes (a ring of bubbles closing on water) are filled; of a union in pieces, which
+    touching polygons cannot give, the largest is kept.
     """
-    union = shapely.union_all(shapely.make_valid(shapely.polygons(points)))
+    polygons = shapely.make_valid(shapely.polygons(points))
+    union = shapely.union_all(polygons)
+    if len(points) > 1:
+        neck = NECK * np.sqrt(np.min(shapely.area(polygons)) / np.pi)
+        union = union.buffer(neck, quad_segs=16).buffer(-neck, quad_segs=16)
     if union.geom_type != "Polygon":
         union = max(getattr(union, "geoms", [union]), key=lambda part: part.area)
     outline = shapely.get_coordinates(shapely.geometry.polygon.orient(union, 1.0).exterior)[:-1]

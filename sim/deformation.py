@@ -16,6 +16,7 @@ curve's own normals converge in concave waists and fold them.
 from __future__ import annotations
 
 import numpy as np
+
 from bubble_render.sim import contour
 
 __all__ = ["SPREAD_TOLERANCE", "deformation_step"]

@@ -9,17 +9,25 @@ surface is closed and smooth and its section in the simulation plane is the cont
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pymeshlab
-from bubble_render.sim import bspline, contour, revolution
+
+from bubble_render.errors import SimulationError
+from bubble_render.sim import bspline, contour, quality, revolution
 from bubble_render.sim.bubbles import Bubbles
 
-__all__ = ["BubbleMesh", "build_meshes", "revolve", "signed_volume", "write_ply"]
+__all__ = [
+    "BubbleMesh",
+    "build_meshes",
+    "clean",
+    "level_of_detail",
+    "restore_volume",
+    "revolve",
+    "star_surface",
+]
 
 #: dense curve samples per contour span used to place the profile rings
 PROFILE_OVERSAMPLE = 8
@@ -68,11 +76,14 @@ def revolve(
     vertices : (profile_points * segments + 2, 3) float64
     faces : (2 * profile_points * segments, 3) int64
         Outward.
+    embedded : bool
+        True when both profiles advance along the axis and stay off it: then every meridian is
+        a graph over the axis in its own half-plane, and the surface cannot cross itself.
     """
     across = np.array([-axis[1], axis[0]])
     half_a, half_b = revolution.split_at_poles(curve, center, axis)
     t = np.arange(1, profile_points + 1) / (profile_points + 1)
-    ring_a, ring_b = revolution.along_arc(half_a, t), revolution.along_arc(half_b, t)
+    ring_a, ring_b = revolution.along_profile(half_a, t), revolution.along_profile(half_b, t)
     s_a, s_b = (ring_a - center) @ axis, (ring_b - center) @ axis
     r_a, r_b = (ring_a - center) @ across, -((ring_b - center) @ across)
     phi = 2.0 * np.pi * np.arange(segments) / segments
@@ -93,9 +104,76 @@ def revolve(
     )
     vertices = np.vstack([poles[:1], rings.reshape(-1, 3), poles[1:]])
     faces = _sphere_topology(profile_points, segments)
-    if signed_volume(vertices, faces) < 0:
+    if quality.signed_volume(vertices, faces) < 0:
         faces = faces[:, ::-1]
-    return vertices, faces
+    poles_s = [half_a[0] @ axis - center @ axis, half_a[-1] @ axis - center @ axis]
+    profile_a, profile_b = np.r_[poles_s[0], s_a, poles_s[1]], np.r_[poles_s[0], s_b, poles_s[1]]
+    embedded = bool(
+        (np.diff(profile_a) > 0).all()
+        and (np.diff(profile_b) > 0).all()
+        and (r_a > 0).all()
+        and (r_b > 0).all()
+    )
+    return vertices, faces, embedded
+
+
+#: harmonics of the in-plane radius kept by `star_surface`: a smooth, round-ish envelope
+STAR_HARMONICS = 4
+
+
+def star_surface(
+    curve: np.ndarray, center: np.ndarray, profile_points: int, segments: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """A closed surface for a contour no axis can revolve cleanly (a long chain, a C shape).
+
+    The contour's outer radius about its centroid, ``rho(theta)`` (the farthest crossing of each
+    ray), is low-passed to `STAR_HARMONICS` harmonics; the surface is the star-shaped
+    ``C + R u(theta, alpha)`` over latitudes ``alpha`` out of the simulation plane, with
+    ``R = rho(theta) cos^2 alpha + mean(rho) sin^2 alpha`` so that both poles are single points.
+    It cannot cross itself (its radius is positive in every direction), and a circle gives a
+    sphere. The larger of the two counts goes
+    round the simulation plane, where the shape is.
+
+    Parameters and returns as `revolve`, with as many vertices and faces.
+    """
+    latitudes, segments = sorted((profile_points, segments))
+    offsets = curve - center
+    edges = np.roll(offsets, -1, axis=0) - offsets
+    samples = 256
+    theta = 2.0 * np.pi * np.arange(samples) / samples
+    rays = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    # ray t d meets edge p + s e at t = cross(p, e) / cross(d, e), s = cross(p, d) / cross(d, e)
+    denominator = rays[:, None, 0] * edges[None, :, 1] - rays[:, None, 1] * edges[None, :, 0]
+    safe = np.where(np.abs(denominator) > 1e-300, denominator, np.inf)
+    t = (offsets[None, :, 0] * edges[None, :, 1] - offsets[None, :, 1] * edges[None, :, 0]) / safe
+    s = (offsets[None, :, 0] * rays[:, None, 1] - offsets[None, :, 1] * rays[:, None, 0]) / safe
+    hit = (s >= 0) & (s <= 1) & (t > 0)
+    rho = np.where(hit, t, 0.0).max(axis=1)
+    spectrum = np.fft.rfft(rho)
+    spectrum[STAR_HARMONICS + 1 :] = 0
+    rho = np.fft.irfft(spectrum, n=samples)
+    mean = float(rho.mean())
+    rho = np.maximum(rho, 0.35 * mean)
+    angle = 2.0 * np.pi * np.arange(segments) / segments
+    rho_k = np.interp(angle, np.append(theta, 2 * np.pi), np.append(rho, rho[0]))
+    alpha = -np.pi / 2 + np.pi * np.arange(1, latitudes + 1) / (latitudes + 1)
+    cos_a, sin_a = np.cos(alpha)[:, None], np.sin(alpha)[:, None]
+    radius = rho_k[None, :] * cos_a**2 + mean * sin_a**2
+    center3 = np.array([center[0], center[1], 0.0])
+    rings = center3 + np.stack(
+        [
+            radius * cos_a * np.cos(angle),
+            radius * cos_a * np.sin(angle),
+            radius * sin_a + 0 * angle,
+        ],
+        axis=-1,
+    )
+    poles = center3 + np.array([[0.0, 0.0, -mean], [0.0, 0.0, mean]])
+    vertices = np.vstack([poles[:1], rings.reshape(-1, 3), poles[1:]])
+    faces = _sphere_topology(latitudes, segments)
+    if quality.signed_volume(vertices, faces) < 0:
+        faces = faces[:, ::-1]
+    return vertices, faces, True
 
 
 def _sphere_topology(rings: int, segments: int) -> np.ndarray:
@@ -115,14 +193,20 @@ def _sphere_topology(rings: int, segments: int) -> np.ndarray:
     return np.concatenate([cap_start, quads, cap_end])
 
 
-def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
-    """Enclosed volume by the divergence theorem, positive for outward faces."""
-    a, b, c = (vertices[faces[:, k]] for k in range(3))
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+#: on-screen diameter (pixels) from which a bubble gets the full mesh resolution
+LOD_FULL_PIXELS = 64.0
+#: Taubin smoothing (lambda, mu, steps): smooths without the shrinking of plain Laplacian steps
+TAUBIN = (0.5, -0.53, 3)
 
 
-def clean(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Merge close vertices, drop degenerate and duplicate faces, orient, compute normals.
+def clean(
+    vertices: np.ndarray, faces: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """pymeshlab's clean-up and smoothing of one revolved surface.
+
+    Merges close vertices, removes duplicate and degenerate faces and unreferenced vertices,
+    orients the faces coherently, smooths with Taubin's volume-preserving filter, and computes
+    angle-weighted vertex normals.
 
     Returns
     -------
@@ -138,14 +222,45 @@ def clean(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarr
     meshes.meshing_remove_null_faces()
     meshes.meshing_remove_unreferenced_vertices()
     meshes.meshing_re_orient_faces_coherently()
+    lambda_, mu, steps = TAUBIN
+    meshes.apply_coord_taubin_smoothing(lambda_=lambda_, mu=mu, stepsmoothnum=steps)
     meshes.compute_normal_per_vertex(weightmode="By Angle")
     mesh = meshes.current_mesh()
     vertices, faces = mesh.vertex_matrix(), mesh.face_matrix()
     normals = mesh.vertex_normal_matrix()
-    if signed_volume(vertices, faces) < 0:
+    if quality.signed_volume(vertices, faces) < 0:
         faces, normals = faces[:, ::-1], -normals
     normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
     return vertices, faces, normals
+
+
+def restore_volume(
+    vertices: np.ndarray, faces: np.ndarray, center: np.ndarray, volume: float
+) -> np.ndarray:
+    """The vertices scaled about `center` so that the mesh encloses exactly `volume`."""
+    return center + (vertices - center) * np.cbrt(volume / quality.signed_volume(vertices, faces))
+
+
+def level_of_detail(diameter_pixels: float, profile_points: int, segments: int) -> tuple[int, int]:
+    """Mesh resolution for a bubble `diameter_pixels` across on screen.
+
+    Full resolution from `LOD_FULL_PIXELS` up; below, both counts shrink in proportion, to no
+    fewer than 6 profile points and 8 segments.
+    """
+    share = min(1.0, diameter_pixels / LOD_FULL_PIXELS)
+    return max(6, min(profile_points, round(profile_points * share))), max(
+        8, min(segments, round(segments * share))
+    )
+
+
+def _finished(surface, center: np.ndarray, volume: float):
+    """Cleaned, volume-restored vertices, faces and normals of a surface; its defects; and its
+    largest angle between adjacent faces."""
+    vertices, faces, embedded = surface
+    vertices, faces, normals = clean(vertices, faces)
+    vertices = restore_volume(vertices, faces, center, volume)
+    found = quality.defects(vertices, faces, volume, embedded)
+    return vertices, faces, normals, found, quality.max_dihedral_degrees(vertices, faces)
 
 
 def build_meshes(
@@ -153,26 +268,57 @@ def build_meshes(
     profile_points: int,
     segments: int,
     timings: dict[str, float] | None = None,
+    resolutions: list[tuple[int, int]] | None = None,
 ) -> list[BubbleMesh]:
-    """The cleaned mesh of every bubble of one step, in id order.
+    """The cleaned, checked mesh of every bubble of one step, in id order.
 
-    `timings`, when given, gathers the wall seconds spent revolving and cleaning.
+    Each mesh encloses exactly its bubble's volume (`Bubbles.volumes`) after smoothing and has
+    none of `quality.defects`. A contour that its axis does not revolve cleanly (a defect, or an
+    angle between adjacent faces over `quality.TOLERANCES`) also gets `star_surface`, and the
+    smoother sound one of the two is kept.
+
+    Parameters
+    ----------
+    bubbles : Bubbles
+    profile_points, segments : int
+        The resolution, unless `resolutions` gives one per bubble (level of detail).
+    timings : dict, optional
+        Gathers the wall seconds spent revolving and cleaning (checks included).
+
+    Raises
+    ------
+    SimulationError
+        When a mesh fails a check, naming the bubble and the check.
     """
     start = time.perf_counter()
+    resolutions = resolutions or [(profile_points, segments)] * len(bubbles)
     curves = bspline.dense(bubbles.control_points, PROFILE_OVERSAMPLE)
     centers = contour.centroid(bubbles.control_points)
     surfaces = [
-        revolve(curve, center, axis, profile_points, segments)
-        for curve, center, axis in zip(curves, centers, bubbles.axes, strict=True)
+        revolve(curve, center, axis, *resolution)
+        for curve, center, axis, resolution in zip(
+            curves, centers, bubbles.axes, resolutions, strict=True
+        )
     ]
     middle = time.perf_counter()
     meshes = []
-    for bubble_id, depth, surface in zip(bubbles.ids, bubbles.depths, surfaces, strict=True):
-        vertices, faces, normals = clean(*surface)
-        vertices[:, 2] += depth
+    bound = quality.TOLERANCES.dihedral_degrees
+    for index, surface in enumerate(surfaces):
+        volume, center = bubbles.volumes[index], np.array([*centers[index], 0.0])
+        results = [_finished(surface, center, volume)]
+        if results[0][3] or results[0][4] > bound:
+            # its axis does not revolve this contour cleanly: try the star-shaped surface
+            star = star_surface(curves[index], centers[index], *resolutions[index])
+            results.append(_finished(star, center, volume))
+        sound = [result for result in results if not result[3]]
+        if not sound:
+            found = ", ".join(results[0][3])
+            raise SimulationError(f"bubble {bubbles.ids[index]}: its mesh is {found}")
+        vertices, faces, normals, _, _ = min(sound, key=lambda result: result[4])
+        vertices[:, 2] += bubbles.depths[index]
         meshes.append(
             BubbleMesh(
-                int(bubble_id),
+                int(bubbles.ids[index]),
                 vertices.astype(np.float32),
                 faces.astype(np.int32),
                 normals.astype(np.float32),
@@ -182,38 +328,3 @@ def build_meshes(
         timings["revolve"] = timings.get("revolve", 0.0) + middle - start
         timings["clean"] = timings.get("clean", 0.0) + time.perf_counter() - middle
     return meshes
-
-
-def write_ply(path: str | Path, meshes: list[BubbleMesh]) -> None:
-    """All bubbles of one frame as one binary little-endian PLY with a ``bubble_id`` per face.
-
-    Written to a temporary name and renamed, so a reader never sees half a file.
-    """
-    path = Path(path)
-    offsets = np.cumsum([0] + [len(mesh.vertices) for mesh in meshes])
-    vertex_count, face_count = int(offsets[-1]), sum(len(mesh.faces) for mesh in meshes)
-    vertex = np.empty(vertex_count, dtype=[(n, "<f4") for n in ("x", "y", "z", "nx", "ny", "nz")])
-    face = np.empty(face_count, dtype=[("n", "u1"), ("v", "<i4", 3), ("bubble_id", "<i4")])
-    if meshes:
-        positions = np.vstack([mesh.vertices for mesh in meshes])
-        normals = np.vstack([mesh.normals for mesh in meshes])
-        for k, name in enumerate(("x", "y", "z")):
-            vertex[name], vertex["n" + name] = positions[:, k], normals[:, k]
-        face["n"] = 3
-        face["v"] = np.vstack(
-            [mesh.faces + offset for mesh, offset in zip(meshes, offsets, strict=False)]
-        )
-        face["bubble_id"] = np.concatenate([np.full(len(m.faces), m.bubble_id) for m in meshes])
-    header = (
-        "ply\nformat binary_little_endian 1.0\ncomment bubble-render frame meshes\n"
-        f"element vertex {vertex_count}\n"
-        + "".join(f"property float {n}\n" for n in ("x", "y", "z", "nx", "ny", "nz"))
-        + f"element face {face_count}\n"
-        "property list uchar int vertex_indices\nproperty int bubble_id\nend_header\n"
-    )
-    partial = path.with_name(f".{path.name}.partial")
-    with open(partial, "wb") as stream:
-        stream.write(header.encode("ascii"))
-        stream.write(vertex.tobytes())
-        stream.write(face.tobytes())
-    os.replace(partial, path)

@@ -7,6 +7,7 @@ Realistic mode: Tomiyama's terminal velocity and a size-dependent path oscillati
 from __future__ import annotations
 
 import numpy as np
+
 from bubble_render.sim import physics
 
 __all__ = ["bounded_swing", "normal_swing", "oscillation", "rise", "terminal_rise", "variable_rise"]

@@ -22,6 +22,7 @@ import os
 from pathlib import Path
 
 import numpy as np
+
 from bubble_render.errors import SimulationError
 from bubble_render.sim.bubbles import Bubbles
 

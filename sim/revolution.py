@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["along_arc", "axis_frame", "revolved_volume", "split_at_poles"]
+__all__ = ["along_profile", "axis_frame", "revolved_volume", "split_at_poles"]
 
 
 def axis_frame(points: np.ndarray, centers: np.ndarray, axes: np.ndarray):
@@ -105,9 +105,21 @@ def split_at_poles(curve: np.ndarray, center: np.ndarray, axis: np.ndarray):
     return half_a, half_b
 
 
-def along_arc(polyline: np.ndarray, fractions: np.ndarray) -> np.ndarray:
-    """Points at the given fractions of a polyline's length, ``(k,) -> (k, 2)``."""
-    steps = np.sqrt(np.sum(np.diff(polyline, axis=0) ** 2, axis=1))
-    cumulative = np.concatenate([[0.0], np.cumsum(steps)])
+def along_profile(polyline: np.ndarray, fractions: np.ndarray) -> np.ndarray:
+    """Points at the given fractions of a polyline, measured by length and turning together.
+
+    Each edge counts its share of the polyline's length plus its share of the total turning
+    (the angle the direction turns through at its start), so rings crowd where the profile bends
+    and a small lobe gets as many as a long flat side; for a circular arc this is plain arc
+    length. ``(k,) -> (k, 2)``.
+    """
+    steps = np.diff(polyline, axis=0)
+    length = np.sqrt(np.sum(steps**2, axis=1))
+    heading = np.arctan2(steps[:, 1], steps[:, 0])
+    turning = np.abs(np.angle(np.exp(1j * np.diff(heading, prepend=heading[0]))))
+    weight = length / length.sum()
+    if turning.sum() > 0:
+        weight = weight + turning / turning.sum()
+    cumulative = np.concatenate([[0.0], np.cumsum(weight)])
     targets = fractions * cumulative[-1]
     return np.stack([np.interp(targets, cumulative, polyline[:, k]) for k in range(2)], axis=-1)

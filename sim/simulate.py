@@ -17,6 +17,7 @@ from functools import partial
 
 import numpy as np
 import shapely
+
 from bubble_render.errors import SimulationError
 from bubble_render.scene import Scene, Simulation
 from bubble_render.sim import bspline, coalescence, contour, deformation, motion, physics

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from bubble_render.render import variant as variants
 
 VARIANTS = ("scalar_rgb", "llvm_ad_rgb")

@@ -1,4 +1,5 @@
 import numpy as np
+
 from bubble_render.sim import bspline, contour
 
 

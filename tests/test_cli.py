@@ -1,6 +1,7 @@
 """The command line through its public face: exit codes, messages, progress lines, outputs."""
 
 import pytest
+
 from bubble_render.cli import build_parser, run
 
 

@@ -1,6 +1,7 @@
 import doctest
 
 import pytest
+
 from bubble_render import frames
 from bubble_render.frames import expand_template, parse_frame_range
 

@@ -1,13 +1,21 @@
-"""Revolved bubble meshes: the paper's sizes, closed, outward, and a PLY others can read."""
+"""Bubble meshes: the paper's sizes, and flawless on every frame, merges included."""
+
+from pathlib import Path
 
 import numpy as np
+import pymeshlab
 import pytest
 import trimesh
-from bubble_render.scene import Simulation
-from bubble_render.sim.bubbles import Bubbles
-from bubble_render.sim.mesh import build_meshes, signed_volume, write_ply
-from bubble_render.sim.simulate import Simulator
 from bubble_sets import BUBBLE_SETS
+
+from bubble_render.scene import Simulation, load_scene
+from bubble_render.sim import quality, simulate
+from bubble_render.sim.bubbles import Bubbles
+from bubble_render.sim.mesh import build_meshes, level_of_detail, star_surface
+from bubble_render.sim.ply import write_ply
+from bubble_render.sim.simulate import Simulator
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _frame(name: str, steps: int, rng) -> Bubbles:
@@ -19,6 +27,21 @@ def _frame(name: str, steps: int, rng) -> Bubbles:
     return bubbles
 
 
+def _assert_flawless(mesh, volume, bound=quality.TOLERANCES.dihedral_degrees):
+    surface = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    assert surface.is_watertight and surface.is_winding_consistent
+    assert surface.euler_number == 2 and surface.body_count == 1  # one closed genus-0 surface
+    assert surface.volume > 0  # outward
+    assert surface.volume == pytest.approx(volume, rel=1e-4)
+    assert quality.max_dihedral_degrees(mesh.vertices, mesh.faces) < bound
+    agree = np.einsum("ij,ij->i", mesh.normals, surface.vertex_normals)
+    assert (agree > 0.9).all()
+    checker = pymeshlab.MeshSet()
+    checker.add_mesh(pymeshlab.Mesh(mesh.vertices.astype(np.float64), mesh.faces))
+    checker.compute_selection_by_self_intersections_per_face()
+    assert checker.current_mesh().selected_face_number() == 0
+
+
 @pytest.mark.parametrize(
     ("name", "steps"),
     [
@@ -26,28 +49,56 @@ def _frame(name: str, steps: int, rng) -> Bubbles:
         ("two_apart", 3),
         ("two_touching", 1),
         ("three_in_a_row", 1),
+        ("one_inside_another", 1),
         ("two_touching", 15),
     ],
 )
-def test_meshes_are_closed_outward_and_of_the_paper_size(name, steps, rng):
+def test_meshes_are_flawless_and_of_the_paper_size(name, steps, rng):
     bubbles = _frame(name, steps, rng)
     meshes = build_meshes(bubbles, 45, 36)
     assert [m.bubble_id for m in meshes] == bubbles.ids.tolist()
-    for mesh in meshes:
+    for mesh, volume in zip(meshes, bubbles.volumes, strict=True):
         assert mesh.vertices.shape == (1622, 3) and mesh.faces.shape == (3240, 3)
-        surface = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
-        assert surface.is_watertight and surface.is_winding_consistent
-        assert surface.euler_number == 2  # genus 0
-        assert signed_volume(mesh.vertices.astype(float), mesh.faces) > 0
-        agree = np.einsum("ij,ij->i", mesh.normals, surface.vertex_normals)
-        assert (agree > 0.9).all()
+        _assert_flawless(mesh, volume)
 
 
-def test_round_bubble_mesh_is_a_sphere_of_its_radius(rng):
-    meshes = build_meshes(_frame("one", 0, rng), 45, 36)
-    radius = np.linalg.norm(meshes[0].vertices - meshes[0].vertices.mean(axis=0), axis=1)
-    assert np.ptp(radius) / radius.mean() < 1e-3
-    assert radius.mean() == pytest.approx(0.5, rel=1e-3)
+@pytest.mark.slow
+@pytest.mark.parametrize("path", ["default.yaml", "paper/3.3b-five-variable.yaml"])
+def test_every_mesh_of_a_shipped_scene_is_flawless_and_smooth(path):
+    scene = load_scene(ROOT / "scenes" / path)
+    for _, bubbles in simulate.frames(scene, np.random.default_rng(scene.seed)):
+        for mesh, volume in zip(build_meshes(bubbles, 45, 36), bubbles.volumes, strict=True):
+            _assert_flawless(mesh, volume, bound=20.0)  # README: under 20 degrees here
+
+
+def test_a_crowd_right_after_merging_still_gets_sound_meshes(rng):
+    centers = rng.uniform(-3, 3, (40, 2))
+    bubbles = Bubbles.circles(centers, rng.uniform(0.1, 0.7, 40), 90)
+    simulator = Simulator(Simulation(), 24.0, rng)
+    for _ in range(2):
+        bubbles = simulator.step(bubbles)
+    assert any(len(parents) >= 3 for parents in bubbles.parents)  # three-way merges
+    for mesh, volume in zip(build_meshes(bubbles, 45, 36), bubbles.volumes, strict=True):
+        _assert_flawless(mesh, volume, bound=90.0)
+
+
+def test_star_surface_of_a_circle_is_a_sphere():
+    angle = np.linspace(0, 2 * np.pi, 720, endpoint=False)
+    curve = 0.5 * np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+    vertices, faces, embedded = star_surface(curve, np.zeros(2), 45, 36)
+    assert embedded
+    assert vertices.shape == (1622, 3) and faces.shape == (3240, 3)
+    radius = np.linalg.norm(vertices, axis=1)
+    assert np.ptp(radius) < 1e-3 and quality.signed_volume(vertices, faces) > 0
+
+
+def test_round_bubble_mesh_is_a_sphere_of_its_volume(rng):
+    bubbles = _frame("one", 0, rng)
+    mesh = build_meshes(bubbles, 45, 36)[0]
+    radius = np.linalg.norm(mesh.vertices - mesh.vertices.mean(axis=0), axis=1)
+    assert np.ptp(radius) / radius.mean() < 5e-3  # Taubin moves the poles a little
+    # vertices sit just outside the sphere so that the polyhedron holds the sphere's volume
+    assert 0.5 < radius.mean() < 0.5 * 1.005
 
 
 def test_resolution_is_configurable(rng):
@@ -55,7 +106,13 @@ def test_resolution_is_configurable(rng):
     assert mesh.vertices.shape == (82, 3) and mesh.faces.shape == (160, 3)
 
 
-def test_ply_round_trip_keeps_geometry_and_bubble_ids(tmp_path, rng):
+def test_level_of_detail_shrinks_small_bubbles_only():
+    assert level_of_detail(200.0, 45, 36) == (45, 36)
+    assert level_of_detail(32.0, 45, 36) == (22, 18)
+    assert level_of_detail(1.0, 45, 36) == (6, 8)
+
+
+def test_ply_round_trip_in_trimesh_and_meshlab(tmp_path, rng):
     meshes = build_meshes(_frame("two_apart", 0, rng), 45, 36)
     path = tmp_path / "frame.0001.ply"
     write_ply(path, meshes)
@@ -64,4 +121,7 @@ def test_ply_round_trip_keeps_geometry_and_bubble_ids(tmp_path, rng):
     np.testing.assert_allclose(loaded.vertices, np.vstack([m.vertices for m in meshes]))
     ids = loaded.metadata["_ply_raw"]["face"]["data"]["bubble_id"].ravel()
     assert ids.tolist() == [0] * 3240 + [1] * 3240
+    meshlab = pymeshlab.MeshSet()
+    meshlab.load_new_mesh(str(path))
+    assert meshlab.current_mesh().face_number() == 6480
     assert not list(tmp_path.glob(".*partial"))

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from bubble_render.scene import load_scene
 from bubble_render.sim import contour, simulate
 

@@ -3,6 +3,7 @@
 import numpy as np
 import OpenImageIO as oiio
 import pytest
+
 from bubble_render.pipeline import frame_paths, run
 from bubble_render.render.images import linear_to_srgb, over, read_image, srgb_to_linear
 from bubble_render.scene import load_scene

@@ -3,6 +3,7 @@
 from pathlib import Path
 
 import pytest
+
 from bubble_render.errors import SceneError
 from bubble_render.scene import load_scene, parse_scene, with_overrides
 

@@ -5,12 +5,13 @@ import itertools
 import numpy as np
 import pytest
 import shapely
+from bubble_sets import BUBBLE_SETS
+
 from bubble_render.scene import Simulation, parse_scene
 from bubble_render.sim import coalescence, contour, physics, simulate
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.revolution import revolved_volume
 from bubble_render.sim.simulate import Simulator
-from bubble_sets import BUBBLE_SETS
 
 RANDOM_SCENE = """\
 version: 1

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import OpenImageIO as oiio
 import pytest
+
 from bubble_render.cli import run
 from bubble_render.errors import SimulationError
 from bubble_render.scene import load_scene

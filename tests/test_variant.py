@@ -3,6 +3,7 @@
 import os
 
 import pytest
+
 from bubble_render.errors import RenderError
 from bubble_render.render import variant as variants
 
