@@ -9,6 +9,7 @@ under a temporary name and renamed, so an interrupted run leaves whole frames or
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -19,13 +20,22 @@ import numpy as np
 from bubble_render import __version__
 from bubble_render.errors import SceneError
 from bubble_render.frames import expand_template
-from bubble_render.scene import BUILTIN_BACKGROUND, Scene
+from bubble_render.scene import BUILTIN_BACKGROUND, Camera, Scene
 from bubble_render.sim import bspline, records, simulate
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.mesh import build_meshes, level_of_detail
 from bubble_render.sim.ply import write_ply
 
-__all__ = ["STAGES", "FrameDone", "check_frames", "frame_paths", "keyframe_frames", "run"]
+__all__ = [
+    "STAGES",
+    "FrameDone",
+    "check_frames",
+    "default_camera",
+    "frame_paths",
+    "keyframe_frames",
+    "run",
+    "scene_hash",
+]
 
 STAGES = ("all", "sim", "render", "keyframes")
 #: key frames drawn when none are asked for, as in the paper's figures
@@ -143,12 +153,46 @@ def run(scene: Scene, frames: list[int], stage: str, variant: str = "") -> Itera
     yield from _render(scene, source, variant)
 
 
+def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> Camera:
+    """A camera that frames the region the bubbles cover over the frames, at the plate's aspect.
+
+    It looks along -z at the centre of that region, from as far as the horizontal field of view
+    needs to show the region with a tenth of its size to spare on each side.
+    """
+    fov = Camera().fov
+    points = [b.control_points.reshape(-1, 2) for b in bubbles_per_frame if len(b)]
+    if not points:
+        return Camera()
+    every = np.concatenate(points)
+    low, high = every.min(axis=0), every.max(axis=0)
+    center = (low + high) / 2
+    half = (high - low) / 2 * 1.2 + 1e-9
+    width, height = scene.render.resolution
+    tangent = np.tan(np.radians(fov) / 2)
+    distance = max(half[0] / tangent, half[1] * width / height / tangent)
+    target = (float(center[0]), float(center[1]), 0.0)
+    return Camera(fov=fov, position=(target[0], target[1], float(distance)), target=target)
+
+
+def scene_hash(scene: Scene) -> str:
+    """SHA-256 of the scene file's bytes ('' for a scene not read from a file)."""
+    if scene.source is None:
+        return ""
+    return hashlib.sha256(Path(scene.source).read_bytes()).hexdigest()
+
+
 def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
-    from bubble_render.render.images import bubble_element, over, write_exr, write_png
-    from bubble_render.render.plate import underwater_sky
+    from bubble_render.render.images import bubble_element, denoise, over, write_exr, write_png
+    from bubble_render.render.lighting import environment_pixels
     from bubble_render.render.sequence import SequenceRenderer
 
-    plate, sky = _plate(scene), underwater_sky()
+    camera = scene.render.camera
+    if camera is None:  # the framing needs every frame's bubbles first
+        source = list(source)
+        camera = default_camera(scene, [bubbles for _, bubbles in source])
+    plate, sky = _plate(scene), environment_pixels(scene)
+    output = scene.output
+    digest = scene_hash(scene)
     renderer = None
     start = time.perf_counter()
     for frame, bubbles in source:
@@ -157,13 +201,14 @@ def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
             bubbles,
             scene.mesh.profile_points,
             scene.mesh.segments,
-            resolutions=_levels_of_detail(scene, bubbles),
+            resolutions=_levels_of_detail(scene, camera, bubbles),
         )
         render_start = time.perf_counter()
         if renderer is None:
-            renderer = SequenceRenderer(scene.render, plate, sky, meshes, variant)
+            renderer = SequenceRenderer(scene, camera, plate, sky, meshes, variant)
         seed = render_seed(scene, frame)
-        beauty, coverage = renderer.render(meshes, seed=seed)
+        result = renderer.render(meshes, seed=seed)
+        beauty = denoise(result.beauty) if scene.render.denoise else result.beauty
         write_start = time.perf_counter()
         paths = frame_paths(scene, frame)
         images = {key: path for key, path in paths.items() if key != "sim"}
@@ -171,19 +216,33 @@ def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
             path.parent.mkdir(parents=True, exist_ok=True)
         if "mesh" in images:
             write_ply(images["mesh"], meshes)
-        element = bubble_element(beauty, coverage, plate)
+        element = bubble_element(beauty, result.coverage, plate)
         if "exr" in images:
+            layers = {
+                "Z": result.depth,
+                "N.X": result.normals[..., 0],
+                "N.Y": result.normals[..., 1],
+                "N.Z": result.normals[..., 2],
+                "particleid": result.ids,
+            }
             attributes = {
                 "frame": frame,
                 "framesPerSecond": float(scene.frames.fps),
                 "spp": scene.render.spp,
                 "seed": seed,
+                "sceneHash": digest,
+                "renderSeconds": float(result.seconds),
                 "variant": variant,
                 "version": __version__,
             }
-            write_exr(images["exr"], element, attributes)
+            write_exr(images["exr"], element, layers, attributes, output.compression)
         if "png" in images:
-            write_png(images["png"], over(element, plate))
+            if output.png_alpha:
+                write_png(
+                    images["png"], element[..., :3], element[..., 3], output.display, output.view
+                )
+            else:
+                write_png(images["png"], over(element, plate), None, output.display, output.view)
         end = time.perf_counter()
         timings = {
             "simulate": mesh_start - start,
@@ -195,7 +254,9 @@ def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
         start = time.perf_counter()
 
 
-def _levels_of_detail(scene: Scene, bubbles: Bubbles) -> list[tuple[int, int]] | None:
+def _levels_of_detail(
+    scene: Scene, camera: Camera, bubbles: Bubbles
+) -> list[tuple[int, int]] | None:
     """Per-bubble mesh resolutions from their size on screen, when the scene asks for them."""
     if not scene.mesh.level_of_detail:
         return None
@@ -203,7 +264,7 @@ def _levels_of_detail(scene: Scene, bubbles: Bubbles) -> list[tuple[int, int]] |
 
     centers = np.column_stack([bubbles.centers, bubbles.depths])
     radii = bubbles.equivalent_radii(scene.simulation.dimension)
-    across = pixels_across(centers, radii, scene.render.camera, scene.render.resolution[0])
+    across = pixels_across(centers, radii, camera, scene.render.resolution[0])
     return [level_of_detail(d, scene.mesh.profile_points, scene.mesh.segments) for d in across]
 
 

@@ -64,7 +64,7 @@ class RandomBubbles(_Model):
 
 
 class Bubbles(_Model):
-    placed: list[PlacedBubble] | None = Field(None, min_length=1)
+    placed: list[PlacedBubble] | None = Field(None, description="empty: the plate alone")
     random: RandomBubbles | None = None
 
     @model_validator(mode="after")
@@ -129,6 +129,50 @@ class Camera(_Model):
         return self
 
 
+class Environment(_Model):
+    image: str = Field(
+        BUILTIN_BACKGROUND,
+        min_length=1,
+        description="builtin:underwater or an equirectangular image",
+    )
+    rotation: Finite = Field(0.0, description="degrees about the vertical axis")
+    intensity: NonNegative = 1.0
+
+
+DELTA_LIGHTS = ("point", "directional", "spot")
+Colour = tuple[NonNegative, NonNegative, NonNegative]
+
+
+class Light(_Model):
+    type: str = Field(description="disc or rectangle: an area light")
+    position: Point3
+    target: Point3 = (0.0, 0.0, 0.0)
+    size: PositiveFloat = Field(1.0, description="radius of a disc, half the side of a rectangle")
+    color: Colour = (1.0, 0.97, 0.9)
+    intensity: NonNegative = 10.0
+
+    @model_validator(mode="after")
+    def _area_light(self) -> Light:
+        if self.type in DELTA_LIGHTS:
+            raise ValueError(
+                f"a {self.type} light is a delta light, and smooth dielectric bubbles lit only by "
+                "delta lights render black in Mitsuba (they can never be seen through or in the "
+                "bubbles): use type disc or rectangle (an area light), or the environment"
+            )
+        if self.type not in ("disc", "rectangle"):
+            raise ValueError(
+                f"{self.type!r} is not a valid option, must be one of 'disc', 'rectangle'"
+            )
+        if self.position == self.target:
+            raise ValueError("position and target must differ")
+        return self
+
+
+class Water(_Model):
+    absorption: bool = Field(False, description="absorb light in water (Pope and Fry)")
+    metres_per_unit: PositiveFloat = Field(0.01, description="scene scale for the absorption")
+
+
 class Render(_Model):
     resolution: tuple[
         Annotated[int, Field(ge=8, le=16384)], Annotated[int, Field(ge=8, le=16384)]
@@ -142,9 +186,15 @@ class Render(_Model):
     sampler: Literal["independent", "ldsampler", "multijitter", "orthogonal"] = "ldsampler"
     background: str = Field(BUILTIN_BACKGROUND, min_length=1)
     background_distance: PositiveFloat = Field(
-        6.0, description="how far behind the bubbles' plane the plate stands"
+        6.0, description="how far behind the camera target the plate stands"
     )
-    camera: Camera = Camera()
+    camera: Camera | None = Field(None, description="none: frame the simulated region")
+    environment: Environment = Environment()
+    lights: list[Light] = Field(default_factory=list)
+    exposure: Finite = Field(0.0, description="stops on the environment and the lights")
+    roughness: Annotated[float, Field(ge=0, le=1)] = Field(0.0, description="bubble surface")
+    water: Water = Water()
+    denoise: bool = Field(False, description="Intel Open Image Denoise on the beauty")
 
 
 class Output(_Model):
@@ -152,6 +202,16 @@ class Output(_Model):
     name: str = Field("bubbles.####", min_length=1)
     formats: list[Literal["exr", "png"]] = Field(["exr", "png"], min_length=1)
     meshes: bool = Field(True, description="write meshes/frame.####.ply")
+    compression: Literal["zip", "piz"] = Field("zip", description="EXR compression, lossless")
+    display: str | None = Field(None, description="OpenColorIO display for the PNG")
+    view: str | None = Field(None, description="OpenColorIO view for the PNG")
+    png_alpha: bool = Field(False, description="write the coverage as unpremultiplied alpha")
+
+    @model_validator(mode="after")
+    def _display_and_view(self) -> Output:
+        if (self.display is None) != (self.view is None):
+            raise ValueError("give both display and view, or neither")
+        return self
 
 
 class Scene(_Model):
@@ -202,6 +262,7 @@ def parse_scene(text: str, source: Path | None = None) -> Scene:
         raise _scene_error(error, document, name) from None
     _check_background(scene, document, name)
     _check_in_water(scene, document, name)
+    _check_display(scene, document, name)
     return scene
 
 
@@ -225,6 +286,7 @@ def with_overrides(scene: Scene, overrides: dict[str, Any]) -> Scene:
         raise SceneError(first["msg"], source="command line", key=_key_path(first["loc"])) from None
     _check_background(updated, {}, "command line")
     _check_in_water(updated, {}, "command line")
+    _check_display(updated, {}, "command line")
     return updated
 
 
@@ -284,16 +346,21 @@ def _scene_error(error: ValidationError, document: Any, name: str) -> SceneError
 
 
 def _check_background(scene: Scene, document: Any, name: str) -> None:
-    background = scene.render.background
-    if background == BUILTIN_BACKGROUND:
-        return
-    if background.startswith("builtin:"):
-        problem = f"unknown built-in background {background!r}, must be {BUILTIN_BACKGROUND!r}"
-    else:
-        problem = _unreadable_image(scene.resolve_input(background))
-    if problem:
-        line, col = _position(document, ("render", "background"))
-        raise SceneError(problem, name, line, col, "render.background")
+    """Refuse a plate or environment image that is missing or unreadable, naming the file."""
+    images = {
+        ("render", "background"): scene.render.background,
+        ("render", "environment", "image"): scene.render.environment.image,
+    }
+    for loc, image in images.items():
+        if image == BUILTIN_BACKGROUND:
+            continue
+        if image.startswith("builtin:"):
+            problem = f"unknown built-in image {image!r}, must be {BUILTIN_BACKGROUND!r}"
+        else:
+            problem = _unreadable_image(scene.resolve_input(image))
+        if problem:
+            line, col = _position(document, loc)
+            raise SceneError(problem, name, line, col, ".".join(loc))
 
 
 def _check_in_water(scene: Scene, document: Any, name: str) -> None:
@@ -324,14 +391,46 @@ def _check_in_water(scene: Scene, document: Any, name: str) -> None:
         )
 
 
+def _check_display(scene: Scene, document: Any, name: str) -> None:
+    """Refuse an OpenColorIO display or view that the config (``$OCIO`` or built-in) lacks."""
+    output = scene.output
+    if output.display is None:
+        return
+    import OpenImageIO as oiio
+
+    config = oiio.ColorConfig()
+    displays = list(config.getDisplayNames())
+    if output.display not in displays:
+        line, col = _position(document, ("output", "display"))
+        raise SceneError(
+            f"{output.display!r} is not a display of the OpenColorIO config, must be one of "
+            + ", ".join(repr(d) for d in displays),
+            name,
+            line,
+            col,
+            "output.display",
+        )
+    views = list(config.getViewNames(output.display))
+    if output.view not in views:
+        line, col = _position(document, ("output", "view"))
+        raise SceneError(
+            f"{output.view!r} is not a view of {output.display!r}, must be one of "
+            + ", ".join(repr(v) for v in views),
+            name,
+            line,
+            col,
+            "output.view",
+        )
+
+
 def _unreadable_image(path: Path) -> str:
     """Why `path` cannot serve as a plate, or '' when OpenImageIO can read it."""
     import OpenImageIO as oiio
 
     if not path.is_file():
-        return f"background image {str(path)!r} does not exist"
+        return f"image {str(path)!r} does not exist"
     image = oiio.ImageInput.open(str(path))
     if image is None:
-        return f"background image {str(path)!r} is not readable: {oiio.geterror().strip()}"
+        return f"image {str(path)!r} is not readable: {oiio.geterror().strip()}"
     image.close()
     return ""

@@ -2,12 +2,12 @@
 # Sets up bubble-render on Debian 12 (or newer): the system packages it needs, a virtual
 # environment in .venv and the package in it. Safe to run again: it only adds what is missing.
 #   ./setup.sh          the renderer
-#   ./setup.sh --dev    the renderer and the test tools (pytest, ruff, trimesh)
+#   ./setup.sh --dev    the renderer, the test tools (pytest, ruff, trimesh) and the denoiser
 set -euo pipefail
 cd "$(dirname "$0")"
 
 extras=""
-[[ "${1:-}" == "--dev" ]] && extras="[test]"
+[[ "${1:-}" == "--dev" ]] && extras="[test,denoise]"
 
 missing=()
 python3 -c "import ensurepip, venv" 2>/dev/null || missing+=(python3-venv)

@@ -13,6 +13,7 @@ from bubble_render.errors import RenderError
 
 __all__ = [
     "bubble_element",
+    "denoise",
     "linear_to_srgb",
     "over",
     "read_image",
@@ -92,32 +93,91 @@ def _write(path: Path, spec: oiio.ImageSpec, pixels: np.ndarray) -> None:
     os.replace(partial, path)
 
 
-def write_exr(path: str | Path, element: np.ndarray, attributes: dict[str, object]) -> None:
-    """The premultiplied bubble element as a linear, half-float, ZIP-compressed RGBA EXR.
+def write_exr(
+    path: str | Path,
+    element: np.ndarray,
+    layers: dict[str, np.ndarray],
+    attributes: dict[str, object],
+    compression: str = "zip",
+) -> None:
+    """The bubble element and its data layers as one linear EXR.
 
     Parameters
     ----------
     element : (h, w, 4) float
-        R, G, B premultiplied by A, the bubbles' coverage.
+        R, G, B premultiplied by A, the bubbles' coverage: written as half float.
+    layers : dict of name to (h, w) float
+        Data channels (``Z``, ``N.X``, ``particleid``, ...): written as float32, never half.
     attributes : dict
         Header attributes, stored as ``bubble_render:<name>``.
+    compression : {'zip', 'piz'}
+        Lossless.
     """
+    if compression not in ("zip", "piz"):
+        raise ValueError(f"{compression!r} is not a valid option, must be one of 'zip', 'piz'")
     height, width, _ = element.shape
-    spec = oiio.ImageSpec(width, height, 4, oiio.HALF)
-    spec.channelnames = ("R", "G", "B", "A")
+    names = ("R", "G", "B", "A", *layers)
+    spec = oiio.ImageSpec(width, height, len(names), oiio.HALF)
+    spec.channelnames = names
+    spec.channelformats = (oiio.HALF,) * 4 + (oiio.FLOAT,) * len(layers)
     spec.alpha_channel = 3
-    spec.attribute("compression", "zip")
+    spec.attribute("compression", compression)
     spec.attribute("oiio:ColorSpace", "lin_rec709")
     spec.attribute("Software", f"bubble-render {__version__}")
     for name, value in attributes.items():
         spec.attribute(f"bubble_render:{name}", value)
-    _write(Path(path), spec, np.ascontiguousarray(element, dtype=np.float32))
+    pixels = np.dstack([element, *layers.values()]) if layers else element
+    _write(Path(path), spec, np.ascontiguousarray(pixels, dtype=np.float32))
 
 
-def write_png(path: str | Path, composite: np.ndarray) -> None:
-    """A linear (h, w, 3) composite as an 8-bit sRGB PNG."""
-    height, width, _ = composite.shape
-    encoded = np.round(np.clip(linear_to_srgb(composite), 0.0, 1.0) * 255.0).astype(np.uint8)
-    spec = oiio.ImageSpec(width, height, 3, oiio.UINT8)
+#: the colour space bubble-render renders in, as OpenColorIO configs name it
+SCENE_LINEAR = ("Linear Rec.709 (sRGB)", "lin_rec709", "scene_linear")
+
+
+def write_png(
+    path: str | Path,
+    colour: np.ndarray,
+    alpha: np.ndarray | None = None,
+    display: str | None = None,
+    view: str | None = None,
+) -> None:
+    """A linear (h, w, 3) image as an 8-bit PNG.
+
+    Through OpenColorIO's `display` and `view` when given (the config of ``$OCIO``, else
+    OpenImageIO's built-in one), plain sRGB encoding otherwise. With `alpha` (h, w), `colour` is
+    taken as premultiplied by it and written unassociated, as PNG wants: divided by the alpha
+    before the display encoding, the alpha a fourth channel.
+    """
+    height, width, _ = colour.shape
+    if alpha is not None:
+        weight = alpha[..., None]
+        colour = np.where(weight > 0, colour / np.where(weight > 0, weight, 1.0), 0.0)
+    if display is not None:
+        config = oiio.ColorConfig()
+        spaces = config.getColorSpaceNames()
+        source = next((name for name in SCENE_LINEAR if name in spaces), "scene_linear")
+        linear = oiio.ImageBuf(np.ascontiguousarray(colour, dtype=np.float32))
+        buffer = oiio.ImageBufAlgo.ociodisplay(linear, display, view, source)
+        if buffer.has_error:
+            raise RenderError(
+                f"OpenColorIO display {display!r}, view {view!r}: {buffer.geterror()}"
+            )
+        encoded = buffer.get_pixels(oiio.FLOAT)[..., :3]
+    else:
+        encoded = linear_to_srgb(colour)
+    if alpha is not None:
+        encoded = np.dstack([encoded, alpha])
+    spec = oiio.ImageSpec(width, height, encoded.shape[2], oiio.UINT8)
     spec.attribute("oiio:ColorSpace", "sRGB")
-    _write(Path(path), spec, encoded)
+    _write(Path(path), spec, np.round(np.clip(encoded, 0.0, 1.0) * 255.0).astype(np.uint8))
+
+
+def denoise(beauty: np.ndarray) -> np.ndarray:
+    """Intel Open Image Denoise (pyoidn, on the CPU) on a linear HDR (h, w, 3) image."""
+    try:
+        import pyoidn
+    except ImportError:
+        raise RenderError(
+            "render.denoise needs pyoidn: .venv/bin/pip install 'bubble-render[denoise]'"
+        ) from None
+    return pyoidn.denoise(np.ascontiguousarray(beauty, dtype=np.float32), hdr=True)

@@ -113,7 +113,7 @@ def dense(points: np.ndarray, oversample: int) -> np.ndarray:
     """
     taps = [tap[:, :, None, :] for tap in _rolled(fit(points))]
     curve = _blend(_basis(np.arange(oversample) / oversample), taps)
-    return curve.reshape(points.shape[0], -1, 2)
+    return curve.reshape(points.shape[0], points.shape[1] * oversample, 2)
 
 
 def _speeds(taps: list[np.ndarray], t: float) -> np.ndarray:

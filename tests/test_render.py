@@ -1,81 +1,108 @@
-"""Low-spp CPU smoke renders through the pipeline, in every variant this machine has."""
+"""Low-spp CPU renders, in every variant this machine has, that would catch a wrong picture."""
 
 import numpy as np
 import OpenImageIO as oiio
 import pytest
+from conftest import TINY_SCENE
 
+from bubble_render.errors import SceneError
 from bubble_render.pipeline import frame_paths, run
 from bubble_render.render.images import linear_to_srgb, over, read_image, srgb_to_linear
-from bubble_render.scene import load_scene
+from bubble_render.scene import load_scene, parse_scene
+
+WIDTH, HEIGHT = 64, 40
 
 
-def _asymmetric_plate(path, width=64, height=40):
+def _write_plate(path, pixels):
+    assert oiio.ImageBuf(np.ascontiguousarray(pixels, dtype=np.float32)).write(str(path))
+
+
+def _asymmetric(width=WIDTH, height=HEIGHT):
     """Left-to-right red ramp, top-to-bottom green ramp: any flip or shift shows."""
     v, u = np.meshgrid(np.linspace(0, 1, height), np.linspace(0, 1, width), indexing="ij")
-    pixels = np.stack([u, v, 0.3 + 0.4 * u * v], axis=-1)
-    buffer = oiio.ImageBuf(np.round(pixels * 255).astype(np.uint8))
-    assert buffer.write(str(path))
-    return srgb_to_linear(np.round(pixels * 255) / 255)
+    return np.stack([u, v, 0.3 + 0.4 * u * v], axis=-1)
+
+
+def _render(write_scene, tmp_path, variant, extra="", plate=None, frames=(1,), bubbles=None):
+    text = TINY_SCENE
+    if plate is not None:
+        _write_plate(tmp_path / "plate.exr", plate)
+        text = text.replace("  spp: 4\n", "  spp: 4\n  background: plate.exr\n")
+    if bubbles is not None:
+        text = text.replace(
+            "    - {center: [-0.8, 0.0], radius: 0.6}\n    - {center: [0.9, 0.1], radius: 0.5}\n",
+            bubbles,
+        )
+    scene = load_scene(write_scene(text + extra))
+    done = list(run(scene, list(frames), "all", variant))
+    return scene, done
+
+
+def _exr(path):
+    buffer = oiio.ImageBuf(str(path))
+    spec = buffer.spec()
+    pixels = buffer.get_pixels(oiio.FLOAT)
+    return spec, {name: pixels[..., i] for i, name in enumerate(spec.channelnames)}
 
 
 @pytest.fixture
 def rendered(write_scene, tmp_path, variant):
-    plate = _asymmetric_plate(tmp_path / "plate.png")
-    from conftest import TINY_SCENE
-
-    scene = load_scene(
-        write_scene(TINY_SCENE.replace("  spp: 4\n", "  spp: 4\n  background: plate.png\n"))
-    )
-    done = list(run(scene, [1, 3], "all", variant))
+    plate = _asymmetric()
+    scene, done = _render(write_scene, tmp_path, variant, plate=plate, frames=(1, 3))
     return scene, plate, done
 
 
-def _read(path):
-    buffer = oiio.ImageBuf(str(path))
-    return buffer.spec(), buffer.get_pixels(oiio.FLOAT)
-
-
-def test_smoke_render_writes_exr_png_and_meshes(rendered):
+def test_exr_has_premultiplied_rgba_half_and_float_data_layers(rendered):
     scene, _, done = rendered
     assert [d.frame for d in done] == [1, 3]
-    for frame in (1, 3):
-        paths = frame_paths(scene, frame)
-        assert all(path.is_file() for path in paths.values()), paths
-        spec, element = _read(paths["exr"])
-        assert list(spec.channelnames) == ["R", "G", "B", "A"]
-        assert spec.format == oiio.HALF
-        assert spec.get_string_attribute("compression") == "zip"
-        assert spec.get_int_attribute("bubble_render:frame") == frame
-        assert np.isfinite(element).all()
-        assert paths["exr"].name == f"bubbles.{frame:04d}.exr"
-    assert not list(paths["exr"].parent.glob(".*partial*"))
+    paths = frame_paths(scene, 3)
+    assert all(path.is_file() for path in paths.values()), paths
+    spec, channels = _exr(paths["exr"])
+    assert set(spec.channelnames) == {"R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "particleid"}
+    formats = dict(zip(spec.channelnames, spec.channelformats or [spec.format] * 9, strict=True))
+    assert all(formats[c] == oiio.HALF for c in "RGBA")
+    assert all(formats[c] == oiio.FLOAT for c in ("Z", "N.X", "particleid"))
+    assert spec.get_string_attribute("compression") == "zip"
+    assert spec.get_int_attribute("bubble_render:frame") == 3
+    assert spec.get_int_attribute("bubble_render:spp") == 4
+    assert len(spec.get_string_attribute("bubble_render:sceneHash")) == 64
+    assert spec.get_float_attribute("bubble_render:renderSeconds") > 0
+    assert spec.get_string_attribute("bubble_render:version")
+    for values in channels.values():
+        assert np.isfinite(values).all()
+    covered = channels["A"] > 0.99
+    ids = channels["particleid"]
+    assert set(np.unique(ids[covered])) <= {0.0, 1.0} and (ids[channels["A"] == 0] == -1).all()
+    normal = np.stack([channels["N.X"], channels["N.Y"], channels["N.Z"]], axis=-1)[covered]
+    np.testing.assert_allclose(np.linalg.norm(normal, axis=-1), 1.0, atol=1e-2)
+    assert (normal[:, 2] > 0).mean() > 0.9  # facing the camera (on +z)
+    depth = channels["Z"]
+    assert depth[covered].min() > 6.5 and depth[covered].max() < 8.0  # bubbles near z = 0
+    assert depth[channels["A"] == 0].min() > 13.0  # the plate, 6 behind the target
 
 
 def test_plate_shows_unchanged_away_from_bubbles_and_changed_through_them(rendered):
     scene, plate, _ = rendered
     paths = frame_paths(scene, 1)
-    _, element = _read(paths["exr"])
+    _, channels = _exr(paths["exr"])
     composite, _ = read_image(paths["png"])
-    alpha = element[..., 3]
-    # Corners are far from both bubbles: coverage 0 and the plate itself.
+    alpha = channels["A"]
     for row, col in [(1, 1), (1, 62), (38, 1), (38, 62), (2, 32)]:
         assert alpha[row, col] == 0
         np.testing.assert_allclose(
             composite[row, col], linear_to_srgb(plate[row, col]), atol=1 / 255
         )
-    # The centre of the left bubble (x = -0.8 at z = 0 seen from z = 8, fov 40): fully covered,
-    # and the plate seen through it is shrunk, so it differs from the plate behind that pixel.
-    row, col = 20, 23
+    row, col = 20, 23  # the left bubble's centre (x = -0.8 at z = 0 seen from z = 8, fov 40)
     assert alpha[row, col] == pytest.approx(1.0)
     assert np.abs(composite[row, col] - linear_to_srgb(plate[row, col])).max() > 0.02
-    covered = alpha > 0
-    assert 0.05 < covered.mean() < 0.5
+    assert 0.05 < (alpha > 0).mean() < 0.5
 
 
 def test_exr_over_plate_gives_the_png(rendered):
     scene, plate, _ = rendered
     paths = frame_paths(scene, 3)
-    _, element = _read(paths["exr"])
+    _, channels = _exr(paths["exr"])
+    element = np.stack([channels[c] for c in "RGBA"], axis=-1)
     composite, _ = read_image(paths["png"])
     np.testing.assert_allclose(
         np.clip(linear_to_srgb(over(element, plate)), 0, 1),
@@ -83,3 +110,195 @@ def test_exr_over_plate_gives_the_png(rendered):
         atol=1.5 / 255,
         err_msg="the EXR is half float and the PNG 8-bit, clipped at 1",
     )
+
+
+def test_with_no_bubbles_the_composite_is_the_plate(write_scene, tmp_path, variant):
+    plate = _asymmetric()
+    scene, _ = _render(write_scene, tmp_path, variant, plate=plate, bubbles="    []\n")
+    composite, _ = read_image(frame_paths(scene, 1)["png"])
+    np.testing.assert_allclose(srgb_to_linear(composite), plate, atol=1e-3 + 0.5 / 255 * 2)
+    _, channels = _exr(frame_paths(scene, 1)["exr"])
+    assert (channels["A"] == 0).all() and (channels["R"] == 0).all()
+
+
+def test_through_a_bubble_the_plate_is_upright_and_shrunk(write_scene, tmp_path, variant):
+    """An air bubble in water is a diverging lens: what shows through is upright and smaller."""
+    width, height = 96, 96
+    plate = _asymmetric(width, height)
+    one = "    - {center: [0.0, 0.0], radius: 1.4}\n"
+    text = TINY_SCENE.replace("resolution: [64, 40]", "resolution: [96, 96]").replace(
+        "spp: 4", "spp: 16"
+    )
+    _write_plate(tmp_path / "plate.exr", plate)
+    text = text.replace(
+        "  spp: 16\n", "  spp: 16\n  background: plate.exr\n  environment: {intensity: 0}\n"
+    )
+    text = text.replace(
+        "    - {center: [-0.8, 0.0], radius: 0.6}\n    - {center: [0.9, 0.1], radius: 0.5}\n", one
+    )
+    scene = load_scene(write_scene(text))
+    list(run(scene, [1], "all", variant))
+    image, _ = read_image(frame_paths(scene, 1)["png"])
+    linear = srgb_to_linear(image)
+    middle = slice(40, 56)  # the central sixth of the bubble, which spans about 0.7 of the view
+    red_step = np.diff(linear[middle, middle, 0], axis=1).mean()
+    green_step = np.diff(linear[middle, middle, 1], axis=0).mean()
+    plate_red, plate_green = (
+        np.diff(plate[..., 0], axis=1).mean(),
+        np.diff(plate[..., 1], axis=0).mean(),
+    )
+    assert red_step > 0 and green_step > 0  # upright: not mirrored, not upside down
+    assert red_step > 1.3 * plate_red and green_step > 1.3 * plate_green  # shrunk: more per pixel
+
+
+def test_total_internal_reflection_darkens_the_rim(write_scene, tmp_path, variant):
+    width = height = 96
+    bright = np.full((height, width, 3), 0.8)
+    text = TINY_SCENE.replace("resolution: [64, 40]", "resolution: [96, 96]").replace(
+        "spp: 4", "spp: 16"
+    )
+    _write_plate(tmp_path / "plate.exr", bright)
+    text = text.replace(
+        "  spp: 16\n", "  spp: 16\n  background: plate.exr\n  environment: {intensity: 0}\n"
+    )
+    text = text.replace(
+        "    - {center: [-0.8, 0.0], radius: 0.6}\n    - {center: [0.9, 0.1], radius: 0.5}\n",
+        "    - {center: [0.0, 0.0], radius: 1.4}\n",
+    )
+    scene = load_scene(write_scene(text))
+    list(run(scene, [1], "all", variant))
+    _, channels = _exr(frame_paths(scene, 1)["exr"])
+    luminance = (channels["R"] + channels["G"] + channels["B"]) / 3
+    rows, cols = np.indices(luminance.shape)
+    covered = channels["A"] > 0.99
+    centre_row, centre_col = (rows[covered].mean(), cols[covered].mean())
+    radius = np.sqrt(covered.sum() / np.pi)
+    distance = np.hypot(rows - centre_row, cols - centre_col) / radius
+    centre = luminance[covered & (distance < 0.5)].mean()
+    ring = luminance[covered & (distance > 0.8) & (distance < 0.97)].mean()
+    assert ring < 0.5 * centre
+
+
+def test_delta_lights_are_refused_with_what_to_use_instead():
+    text = (
+        TINY_SCENE.replace("OUT", "/tmp/unused")
+        + "  lights: [{type: point, position: [0, 5, 0]}]\n"
+    )
+    text = (
+        text.replace("output:\n  directory: /tmp/unused\n", "")
+        + "output: {directory: /tmp/unused}\n"
+    )
+    with pytest.raises(SceneError, match=r"delta light.*black.*disc or rectangle"):
+        parse_scene(text)
+
+
+def test_area_light_environment_file_exposure_and_roughness_render(write_scene, tmp_path, variant):
+    sky = np.zeros((32, 64, 3), np.float32)
+    sky[:8] = 2.0
+    assert oiio.ImageBuf(sky).write(str(tmp_path / "sky.exr"))
+    extra = (
+        "  environment: {image: sky.exr, rotation: 90, intensity: 1.5}\n"
+        "  lights: [{type: disc, position: [0, 6, 2], size: 1.5, intensity: 20}]\n"
+        "  exposure: 1.0\n"
+        "  roughness: 0.1\n"
+    )
+    text = TINY_SCENE.replace("output:", extra + "output:")
+    scene = load_scene(write_scene(text))
+    list(run(scene, [1], "all", variant))
+    _, channels = _exr(frame_paths(scene, 1)["exr"])
+    assert np.isfinite(channels["R"]).all() and channels["R"][channels["A"] > 0.99].mean() > 0.01
+
+
+def test_water_absorption_keeps_the_plate_and_tints_the_bubbles(write_scene, tmp_path, variant):
+    plate = _asymmetric()
+    scene, _ = _render(write_scene, tmp_path, variant, plate=plate, extra="")
+    base, _ = read_image(frame_paths(scene, 1)["png"])
+    text = TINY_SCENE.replace(
+        "  spp: 4\n",
+        "  spp: 4\n  background: plate.exr\n  water: {absorption: true, metres_per_unit: 0.5}\n",
+    )
+    scene = load_scene(write_scene(text, name="water.yaml"))
+    list(run(scene, [1], "all", variant))
+    watered, _ = read_image(frame_paths(scene, 1)["png"])
+    _, channels = _exr(frame_paths(scene, 1)["exr"])
+    free = channels["A"] == 0
+    np.testing.assert_allclose(watered[free], base[free], atol=2 / 255)  # the plate stays itself
+    covered = channels["A"] > 0.99
+    assert watered[covered][:, 0].mean() < base[covered][:, 0].mean()  # red is absorbed most
+
+
+def test_default_camera_frames_the_simulated_region(write_scene, tmp_path, variant):
+    from bubble_render.pipeline import default_camera
+    from bubble_render.sim import simulate
+
+    text = TINY_SCENE.replace("  camera: {fov: 40, position: [0, 0, 8], target: [0, 0, 0]}\n", "")
+    scene = load_scene(write_scene(text))
+    assert scene.render.camera is None
+    frames = [b for _, b in simulate.frames(scene, np.random.default_rng(scene.seed))]
+    camera = default_camera(scene, frames)
+    every = np.concatenate([b.control_points.reshape(-1, 2) for b in frames])
+    half_width = camera.position[2] * np.tan(np.radians(camera.fov) / 2)
+    half_height = half_width * HEIGHT / WIDTH
+    assert (np.abs(every[:, 0] - camera.target[0]) < half_width).all()
+    assert (np.abs(every[:, 1] - camera.target[1]) < half_height).all()
+    assert (
+        max(np.ptp(every[:, 0]) / (2 * half_width), np.ptp(every[:, 1]) / (2 * half_height)) > 0.75
+    )
+    list(run(scene, [1], "all", variant))
+    _, channels = _exr(frame_paths(scene, 1)["exr"])
+    assert (channels["A"] > 0).mean() > 0.05
+
+
+def test_png_through_opencolorio_and_with_unassociated_alpha(write_scene, tmp_path, variant):
+    view = "Un-tone-mapped"
+    extra = (
+        f"  display: 'sRGB - Display'\n  view: '{view}'\n  compression: piz\n  png_alpha: true\n"
+    )
+    scene = load_scene(write_scene(TINY_SCENE + extra))
+    list(run(scene, [1], "all", variant))
+    buffer = oiio.ImageBuf(str(frame_paths(scene, 1)["png"]))
+    assert buffer.spec().nchannels == 4
+    png = buffer.get_pixels(oiio.FLOAT)
+    spec, channels = _exr(frame_paths(scene, 1)["exr"])
+    assert spec.get_string_attribute("compression") == "piz"
+    alpha = channels["A"]
+    np.testing.assert_allclose(png[..., 3], alpha, atol=1 / 255)
+    full = alpha > 0.99
+    # un-tone-mapped sRGB display of the element: the plain sRGB curve where the bubble is opaque
+    expected = linear_to_srgb(np.stack([channels[c] for c in "RGB"], axis=-1)[full])
+    np.testing.assert_allclose(png[..., :3][full], np.clip(expected, 0, 1), atol=3 / 255)
+
+
+def test_unknown_display_is_refused_with_the_choices(write_scene):
+    with pytest.raises(
+        SceneError, match=r"output.display: 'Cinema' is not a display.*sRGB - Display"
+    ):
+        load_scene(write_scene(TINY_SCENE + "  display: Cinema\n  view: Raw\n"))
+
+
+def test_denoiser_brings_a_one_sample_beauty_closer_to_the_converged_one(
+    write_scene, tmp_path, variant
+):
+    pytest.importorskip("pyoidn", reason="the denoise extra is not installed")
+    renders = {}
+    for name, settings in [
+        ("noisy", "spp: 1"),
+        ("denoised", "spp: 1\n  denoise: true"),
+        ("reference", "spp: 64"),
+    ]:
+        text = TINY_SCENE.replace("spp: 4", settings).replace("OUT", f"OUT-{name}")
+        text = text.replace("resolution: [64, 40]", "resolution: [128, 128]").replace(
+            "    - {center: [-0.8, 0.0], radius: 0.6}\n    - {center: [0.9, 0.1], radius: 0.5}\n",
+            "    - {center: [0.0, 0.0], radius: 1.4}\n",
+        )
+        scene = load_scene(write_scene(text, f"{name}.yaml"))
+        list(run(scene, [1], "all", variant))
+        renders[name] = _exr(frame_paths(scene, 1)["exr"])[1]
+    covered = renders["reference"]["A"] > 0.99  # inside the bubble: noise, not edges
+
+    def error(name):
+        return np.sqrt(
+            np.mean([(renders[name][c] - renders["reference"][c])[covered] ** 2 for c in "RGB"])
+        )
+
+    assert error("denoised") < 0.8 * error("noisy")

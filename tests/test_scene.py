@@ -82,9 +82,7 @@ def test_unreadable_background_is_named(tmp_path):
     (tmp_path / "broken.png").write_bytes(b"not a png at all")
     scene = tmp_path / "scene.yaml"
     scene.write_text(MINIMAL + "render: {background: broken.png}\n")
-    with pytest.raises(
-        SceneError, match=r"render.background: background image .*broken.png.* not readable"
-    ):
+    with pytest.raises(SceneError, match=r"render.background: image .*broken.png.* not readable"):
         load_scene(scene)
 
 

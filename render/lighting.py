@@ -1,0 +1,67 @@
+"""Lights of the Mitsuba scene: the environment map and the optional area lights.
+
+The exposure (in stops) scales both; the plate is footage and keeps its own pixels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bubble_render.render.images import read_image, srgb_to_linear
+from bubble_render.render.plate import underwater_sky
+from bubble_render.scene import BUILTIN_BACKGROUND, Scene
+
+__all__ = ["environment_pixels", "exposure_scale", "mitsuba_lights"]
+
+
+def exposure_scale(scene: Scene) -> float:
+    """``2 ** exposure``."""
+    return float(2.0**scene.render.exposure)
+
+
+def environment_pixels(scene: Scene) -> np.ndarray:
+    """The equirectangular environment, linear (h, w, 3) float32, before intensity and exposure."""
+    image = scene.render.environment.image
+    if image == BUILTIN_BACKGROUND:
+        return underwater_sky()
+    pixels, linear = read_image(scene.resolve_input(image))
+    return np.ascontiguousarray(pixels if linear else srgb_to_linear(pixels), dtype=np.float32)
+
+
+def mitsuba_lights(scene: Scene, sky: np.ndarray) -> dict:
+    """Scene-dictionary entries of the environment and of every area light (variant set)."""
+    import mitsuba as mi
+
+    settings = scene.render
+    scale = exposure_scale(scene)
+    entries = {
+        "sky": {
+            "type": "envmap",
+            "bitmap": mi.Bitmap(np.ascontiguousarray(sky, dtype=np.float32)),
+            "scale": settings.environment.intensity * scale,
+            "to_world": mi.ScalarTransform4f().rotate(
+                [0.0, 1.0, 0.0], settings.environment.rotation
+            ),
+        }
+    }
+    for index, light in enumerate(settings.lights):
+        to_world = mi.ScalarTransform4f().look_at(
+            origin=list(light.position), target=list(light.target), up=_up(light)
+        ) @ mi.ScalarTransform4f().scale([light.size, light.size, 1.0])
+        entries[f"light_{index}"] = {
+            "type": "disk" if light.type == "disc" else "rectangle",
+            "to_world": to_world,
+            "emitter": {
+                "type": "area",
+                "radiance": {
+                    "type": "rgb",
+                    "value": [c * light.intensity * scale for c in light.color],
+                },
+            },
+        }
+    return entries
+
+
+def _up(light) -> list[float]:
+    direction = np.subtract(light.target, light.position)
+    return [0.0, 0.0, 1.0] if abs(direction[0]) + abs(direction[2]) < 1e-9 else [0.0, 1.0, 0.0]
