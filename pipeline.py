@@ -12,7 +12,8 @@ from __future__ import annotations
 import hashlib
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -46,8 +47,9 @@ KEYFRAMES = 10
 class FrameDone:
     """A finished frame: its number, the wall seconds it took, and the files it wrote.
 
-    `timings` splits the seconds of a rendered frame: ``simulate``, ``mesh`` (revolve, clean,
-    check), ``render`` (both Mitsuba passes) and ``write`` (images and meshes).
+    `seconds` is the wall time since the previous frame was done. `timings` gives the seconds of
+    a rendered frame's stages, which overlap: ``mesh`` (revolve, clean, check), ``render``
+    (Mitsuba and the layers) and ``write`` (denoise, images and meshes).
     """
 
     frame: int
@@ -182,7 +184,12 @@ def scene_hash(scene: Scene) -> str:
 
 
 def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
-    from bubble_render.render.images import bubble_element, denoise, over, write_exr, write_png
+    """Render the frames of `source`, three stages deep.
+
+    While Mitsuba renders frame N (it releases the GIL), one worker builds frame N+1's meshes
+    (pymeshlab releases it too) and another writes frame N-1's files, so a frame costs little
+    more than its render. A frame is reported done once its files are on disk.
+    """
     from bubble_render.render.lighting import environment_pixels
     from bubble_render.render.sequence import SequenceRenderer
 
@@ -191,67 +198,95 @@ def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
         source = list(source)
         camera = default_camera(scene, [bubbles for _, bubbles in source])
     plate, sky = _plate(scene), environment_pixels(scene)
-    output = scene.output
     digest = scene_hash(scene)
+    frames = iter(source)
     renderer = None
-    start = time.perf_counter()
-    for frame, bubbles in source:
-        mesh_start = time.perf_counter()
-        meshes = build_meshes(
-            bubbles,
-            scene.mesh.profile_points,
-            scene.mesh.segments,
-            resolutions=_levels_of_detail(scene, camera, bubbles),
-        )
-        render_start = time.perf_counter()
-        if renderer is None:
-            renderer = SequenceRenderer(scene, camera, plate, sky, meshes, variant)
-        seed = render_seed(scene, frame)
-        result = renderer.render(meshes, seed=seed)
-        beauty = denoise(result.beauty) if scene.render.denoise else result.beauty
-        write_start = time.perf_counter()
-        paths = frame_paths(scene, frame)
-        images = {key: path for key, path in paths.items() if key != "sim"}
-        for path in images.values():
-            path.parent.mkdir(parents=True, exist_ok=True)
-        if "mesh" in images:
-            write_ply(images["mesh"], meshes)
-        element = bubble_element(beauty, result.coverage, plate)
-        if "exr" in images:
-            layers = {
-                "Z": result.depth,
-                "N.X": result.normals[..., 0],
-                "N.Y": result.normals[..., 1],
-                "N.Z": result.normals[..., 2],
-                "particleid": result.ids,
-            }
-            attributes = {
-                "frame": frame,
-                "framesPerSecond": float(scene.frames.fps),
-                "spp": scene.render.spp,
-                "seed": seed,
-                "sceneHash": digest,
-                "renderSeconds": float(result.seconds),
-                "variant": variant,
-                "version": __version__,
-            }
-            write_exr(images["exr"], element, layers, attributes, output.compression)
-        if "png" in images:
-            if output.png_alpha:
-                write_png(
-                    images["png"], element[..., :3], element[..., 3], output.display, output.view
-                )
-            else:
-                write_png(images["png"], over(element, plate), None, output.display, output.view)
-        end = time.perf_counter()
-        timings = {
-            "simulate": mesh_start - start,
-            "mesh": render_start - mesh_start,
-            "render": write_start - render_start,
-            "write": end - write_start,
-        }
-        yield FrameDone(frame, end - start, len(bubbles), tuple(images.values()), timings)
+
+    def meshed(item):
+        if item is None:
+            return None
+        frame, bubbles = item
         start = time.perf_counter()
+        resolutions = _levels_of_detail(scene, camera, bubbles)
+        meshes = build_meshes(
+            bubbles, scene.mesh.profile_points, scene.mesh.segments, resolutions=resolutions
+        )
+        return frame, bubbles, meshes, time.perf_counter() - start
+
+    with ThreadPoolExecutor(max_workers=1) as mesher, ThreadPoolExecutor(max_workers=1) as writer:
+        upcoming = mesher.submit(meshed, next(frames, None))
+        pending = None
+        start = time.perf_counter()
+        while (current := upcoming.result()) is not None:
+            frame, bubbles, meshes, mesh_seconds = current
+            upcoming = mesher.submit(meshed, next(frames, None))
+            render_start = time.perf_counter()
+            if renderer is None:
+                renderer = SequenceRenderer(scene, camera, plate, sky, meshes, variant)
+            seed = render_seed(scene, frame)
+            result = renderer.render(meshes, seed=seed)
+            timings = {"mesh": mesh_seconds, "render": time.perf_counter() - render_start}
+            if pending is not None:
+                done = pending.result()
+                yield replace(done, seconds=time.perf_counter() - start)
+                start = time.perf_counter()
+            job = (
+                scene,
+                frame,
+                len(bubbles),
+                meshes,
+                result,
+                plate,
+                seed,
+                variant,
+                digest,
+                timings,
+            )
+            pending = writer.submit(_write_frame, *job)
+        if pending is not None:
+            yield replace(pending.result(), seconds=time.perf_counter() - start)
+
+
+def _write_frame(scene, frame, count, meshes, result, plate, seed, variant, digest, timings):
+    """Denoise if asked, compose and write one frame's files; its `FrameDone`."""
+    from bubble_render.render.images import bubble_element, denoise, over, write_exr, write_png
+
+    start = time.perf_counter()
+    output = scene.output
+    beauty = denoise(result.beauty) if scene.render.denoise else result.beauty
+    paths = frame_paths(scene, frame)
+    images = {key: path for key, path in paths.items() if key != "sim"}
+    for path in images.values():
+        path.parent.mkdir(parents=True, exist_ok=True)
+    if "mesh" in images:
+        write_ply(images["mesh"], meshes)
+    element = bubble_element(beauty, result.coverage, plate)
+    if "exr" in images:
+        layers = {
+            "Z": result.depth,
+            "N.X": result.normals[..., 0],
+            "N.Y": result.normals[..., 1],
+            "N.Z": result.normals[..., 2],
+            "particleid": result.ids,
+        }
+        attributes = {
+            "frame": frame,
+            "framesPerSecond": float(scene.frames.fps),
+            "spp": scene.render.spp,
+            "seed": seed,
+            "sceneHash": digest,
+            "renderSeconds": float(result.seconds),
+            "variant": variant,
+            "version": __version__,
+        }
+        write_exr(images["exr"], element, layers, attributes, output.compression)
+    if "png" in images:
+        if output.png_alpha:
+            write_png(images["png"], element[..., :3], element[..., 3], output.display, output.view)
+        else:
+            write_png(images["png"], over(element, plate), None, output.display, output.view)
+    timings = {**timings, "write": time.perf_counter() - start}
+    return FrameDone(frame, 0.0, count, tuple(images.values()), timings)
 
 
 def _levels_of_detail(

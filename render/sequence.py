@@ -18,7 +18,7 @@ pass the depth, normals and ids.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -37,32 +37,65 @@ PARK_SCALE = 1e-7
 POPE_FRY = (0.34, 0.0325, 0.0114)
 
 
-@dataclass(frozen=True)
 class FrameRender:
-    """One rendered frame.
+    """One rendered frame: the film's channels, and the layers derived from them on first use
+    (so that the writer's thread, not the renderer's, does that work).
 
-    Attributes
+    Parameters
     ----------
-    beauty : (h, w, 3) float32
-        Linear radiance: the bubbles over the plate.
-    coverage : (h, w) float32
-        Fraction of each pixel's camera rays whose first hit is a bubble.
-    depth : (h, w) float32
-        Camera z-depth of the bubble at the pixel; of the plate where no bubble covers it.
-    normals : (h, w, 3) float32
-        World-space unit normal of the bubble at the pixel; 0 where none.
-    ids : (h, w) float32
-        The bubble's id; -1 where none.
+    image : (h, w, 9) float32
+        R, G, B; then, averaged over each pixel's samples, A (1 where the first hit is a bubble)
+        and, premultiplied by it, the bubble's camera depth, normal (x, y, z) and pool slot + 1.
+    plate_distance : float
+        Camera depth of the plate.
+    bubble_ids : (pool,) float
+        The bubble id in each pool slot (-1 for a parked shape).
     seconds : float
         Wall seconds spent in Mitsuba.
     """
 
-    beauty: np.ndarray
-    coverage: np.ndarray
-    depth: np.ndarray
-    normals: np.ndarray
-    ids: np.ndarray
-    seconds: float
+    def __init__(
+        self, image: np.ndarray, plate_distance: float, bubble_ids: np.ndarray, seconds: float
+    ):
+        self.image = image
+        self.plate_distance = plate_distance
+        self.bubble_ids = bubble_ids
+        self.seconds = seconds
+
+    @property
+    def beauty(self) -> np.ndarray:
+        """(h, w, 3) linear radiance: the bubbles over the plate."""
+        return self.image[..., :3]
+
+    @cached_property
+    def coverage(self) -> np.ndarray:
+        """(h, w) fraction of each pixel's camera rays whose first hit is a bubble."""
+        return np.clip(self.image[..., 3], 0.0, 1.0)
+
+    @cached_property
+    def _weight(self) -> np.ndarray:
+        return np.where(self.image[..., 3] > 0, self.image[..., 3], 1.0)
+
+    @cached_property
+    def depth(self) -> np.ndarray:
+        """(h, w) camera z-depth of the bubble at the pixel; of the plate where none covers it."""
+        depth = np.where(self.coverage > 0, self.image[..., 4] / self._weight, self.plate_distance)
+        return depth.astype(np.float32)
+
+    @cached_property
+    def normals(self) -> np.ndarray:
+        """(h, w, 3) world-space unit normal of the bubble at the pixel; 0 where none."""
+        normals = self.image[..., 5:8] / self._weight[..., None]
+        length = np.linalg.norm(normals, axis=-1, keepdims=True)
+        return (normals / np.where(length > 0, length, 1.0)).astype(np.float32)
+
+    @cached_property
+    def ids(self) -> np.ndarray:
+        """(h, w) the id of the bubble at the pixel; -1 where none. Where two bubbles share a
+        pixel, the slot their average rounds to."""
+        slot = np.rint(np.where(self.coverage > 0, self.image[..., 8] / self._weight, 0.0))
+        slot = np.clip(slot.astype(int), 0, len(self.bubble_ids))
+        return np.r_[-1.0, self.bubble_ids][slot].astype(np.float32)
 
 
 class SequenceRenderer:
@@ -195,9 +228,11 @@ class SequenceRenderer:
         self._plate_key = "plate.emitter.radiance.data"
         self._parked = _point_mesh(self._park_point, template)
         self._slots = self._slot_lookup()
+        #: what the beauty pass renders with: everything at once in the JIT variants
+        self.integrator = self._inner
         if self.jit:
             table = mi.Float(self._slots.astype(np.float32))
-            self._integrator = make_layered_integrator(self._inner, self.forward, table)
+            self.integrator = make_layered_integrator(self._inner, self.forward, table)
         else:
             self._coverage_integrator = mi.load_dict({"type": "path", "max_depth": 1})
             self._aov_integrator = mi.load_dict(
@@ -272,44 +307,25 @@ class SequenceRenderer:
         """Beauty and bubble layers of one frame."""
         self.set_bubbles(meshes)
         start = time.perf_counter()
-        channels = self._render_jit(seed) if self.jit else self._render_scalar(seed)
-        seconds = time.perf_counter() - start
-        beauty, coverage, depth, normals, slots = channels
-        covered = coverage > 0
-        weight = np.where(covered, coverage, 1.0)
-        slot = np.rint(np.where(covered, slots / weight, 0.0)).astype(int)
-        ids = np.where(
-            slot > 0, np.r_[-1.0, self._bubble_ids][np.clip(slot, 0, self.pool_size)], -1.0
-        )
+        image = self._render_jit(seed) if self.jit else self._render_scalar(seed)
         return FrameRender(
-            beauty=beauty,
-            coverage=coverage,
-            depth=depth,
-            normals=np.where(covered[..., None], normals, 0.0).astype(np.float32),
-            ids=ids.astype(np.float32),
-            seconds=seconds,
+            image, self._plate_distance, self._bubble_ids, time.perf_counter() - start
         )
 
-    def _render_jit(self, seed: int):
+    def _render_jit(self, seed: int) -> np.ndarray:
         mi = self._mi
-        image = np.array(
-            mi.render(self.scene, integrator=self._integrator, spp=self.settings.spp, seed=seed),
-            dtype=np.float32,
+        spp = self.settings.spp
+        return np.array(
+            mi.render(self.scene, integrator=self.integrator, spp=spp, seed=seed), dtype=np.float32
         )
-        coverage = np.clip(image[..., 3], 0.0, 1.0)
-        weight = np.where(coverage > 0, image[..., 3], 1.0)[..., None]
-        normals = image[..., 5:8] / weight
-        length = np.linalg.norm(normals, axis=-1, keepdims=True)
-        normals = normals / np.where(length > 0, length, 1.0)
-        bubble_depth = image[..., 4] / weight[..., 0]
-        depth = np.where(coverage > 0, bubble_depth, self._plate_distance)
-        return image[..., :3], coverage, depth.astype(np.float32), normals, image[..., 8]
 
-    def _render_scalar(self, seed: int):
+    def _render_scalar(self, seed: int) -> np.ndarray:
+        """The JIT pass's channels from three scalar passes: beauty; coverage with the plate
+        white, one bounce, the same samples; depth, normal and shape from one sample a pixel."""
         mi = self._mi
         spp = self.settings.spp
         beauty = np.array(
-            mi.render(self.scene, integrator=self._inner, spp=spp, seed=seed), dtype=np.float32
+            mi.render(self.scene, integrator=self.integrator, spp=spp, seed=seed), dtype=np.float32
         )[..., :3]
         self._set_plate(self._white)
         try:
@@ -325,14 +341,13 @@ class SequenceRenderer:
             dtype=np.float32,
         )[..., -5:]
         slot = self._slots[np.clip(np.rint(layers[..., 4]).astype(int), 0, len(self._slots) - 1)]
-        hit = slot > 0
+        # where the one sample missed the bubbles its layers are the plate's: none of them
+        hit = (slot > 0).astype(np.float32)
         depth = layers[..., 0] * self._pixel_cosine
-        length = np.linalg.norm(layers[..., 1:4], axis=-1, keepdims=True)
-        normals = np.where(
-            hit[..., None], layers[..., 1:4] / np.where(length > 0, length, 1.0), 0.0
+        premultiplied = [depth * hit, *(layers[..., 1:4] * hit[..., None]).transpose(2, 0, 1), slot]
+        return np.dstack([beauty, coverage, *(layer * coverage for layer in premultiplied)]).astype(
+            np.float32
         )
-        # one sample per pixel: its slot, weighted by the coverage like the JIT layers
-        return beauty, coverage, depth.astype(np.float32), normals, slot * coverage
 
     def _set_plate(self, texels: np.ndarray) -> None:
         self.params[self._plate_key] = type(self.params[self._plate_key])(texels)

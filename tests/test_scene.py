@@ -125,3 +125,21 @@ def test_impossible_initial_states_are_refused(text, key, message):
     with pytest.raises(SceneError, match=message) as caught:
         parse_scene(text, source=Path("scene.yaml"))
     assert caught.value.key == key and caught.value.line > 1
+
+
+@pytest.mark.parametrize("name", ["swap-murky-lake.yaml", "swap-dusk-reef.yaml"])
+def test_swap_scenes_simulate_exactly_the_default(name):
+    import numpy as np
+
+    from bubble_render.sim import simulate
+
+    def frames(path):
+        scene = load_scene(path)
+        return [
+            b.control_points for _, b in simulate.frames(scene, np.random.default_rng(scene.seed))
+        ]
+
+    default, swapped = frames(ROOT / "scenes" / "default.yaml"), frames(ROOT / "scenes" / name)
+    assert len(default) == len(swapped)
+    assert all(np.array_equal(a, b) for a, b in zip(default, swapped, strict=True))
+    assert load_scene(ROOT / "scenes" / name).render.background != "builtin:underwater"
