@@ -183,7 +183,7 @@ class Render(_Model):
     spp: int = Field(64, ge=1, le=1 << 20)
     max_depth: int = Field(17, ge=2, le=256, description="path length, emitter hit included")
     variant: Literal[VARIANTS] = "auto"  # type: ignore[valid-type]
-    sampler: Literal["independent", "ldsampler", "multijitter", "orthogonal"] = "ldsampler"
+    sampler: Literal["independent", "ldsampler", "multijitter", "orthogonal"] = "multijitter"
     background: str = Field(BUILTIN_BACKGROUND, min_length=1)
     background_distance: PositiveFloat = Field(
         6.0, description="how far behind the camera target the plate stands"

@@ -3,11 +3,11 @@
 Run by hand from the repository root: ``.venv/bin/python benchmarks/rendering.py``
 (about five minutes on 2 cores; ``--quick`` shortens the memory run and the reference).
 
-1. Overhead: a frame's wall time through the pipeline (meshes, geometry update, render, layers,
+1. Kernel compiles: kernels the JIT had to build (not found in its in-memory cache) per frame of
+   a sequence, and resident memory after frame 10 and after frame 500 of a small sequence.
+2. Overhead: a frame's wall time through the pipeline (meshes, geometry update, render, layers,
    files) minus a bare ``mi.render`` of the same prepared scene, as a share of the frame, for the
    default scene at 16, 64 and 256 spp.
-2. Kernel compiles: kernels the JIT had to build (not found in its in-memory cache) per frame of
-   a sequence, and resident memory after frame 10 and after frame 500 of a small sequence.
 3. Samplers: the default scene's frame 26 with each candidate sampler at 16, 64 and 256 spp,
    noise (RMSE over the bubbles) against a high-spp reference versus render seconds, and the
    sampler that reaches a given noise fastest.
@@ -63,7 +63,7 @@ def _renderer(scene, variant, meshes):
 def overhead(variant: str) -> None:
     import mitsuba as mi
 
-    print("1. overhead per frame (default scene, frames 2-7, medians)")
+    print("2. overhead per frame (default scene, frames 2-7, medians)")
     print(f"   {'spp':>5} {'frame s':>9} {'bare mi.render s':>17} {'overhead':>9}")
     frames = list(range(1, 8))
     for spp in (16, 64, 256):
@@ -93,7 +93,7 @@ def overhead(variant: str) -> None:
 def kernels_and_memory(variant: str) -> None:
     import drjit as dr
 
-    print("2. kernel compiles and memory")
+    print("1. kernel compiles and memory")
     with tempfile.TemporaryDirectory() as folder:
         scene = _scene(
             folder, **{"render.spp": 4, "render.resolution": [160, 90], "output.meshes": False}
@@ -188,25 +188,26 @@ def samplers(variant: str) -> None:
                 row.append((spp, rmse, seconds))
             results[sampler] = row
             print(f"   {sampler:<12} " + "  ".join(f"{r:.4f} / {s:6.2f} s" for _, r, s in row))
-    target = results["independent"][1][1]  # the noise of independent at 64 spp
+    targets = [results["independent"][k][1] for k in (1, 2)]  # its noise at 64 and 256 spp
     print(
-        f"   seconds to reach independent's 64-spp noise ({target:.4f}), interpolated in log-log:"
+        "   seconds to reach independent's 64- and 256-spp noise "
+        f"({targets[0]:.4f}, {targets[1]:.4f}), interpolated in log-log:"
     )
-    best = None
+    totals = {}
     for sampler, row in results.items():
         rmse = np.log([r for _, r, _ in row])
         secs = np.log([s for _, _, s in row])
-        seconds = float(np.exp(np.interp(np.log(target), rmse[::-1], secs[::-1])))
-        print(f"     {sampler:<12} {seconds:6.2f} s")
-        best = min(best or (seconds, sampler), (seconds, sampler))
-    print(f"   fastest to that noise: {best[1]}")
+        reach = [float(np.exp(np.interp(np.log(t), rmse[::-1], secs[::-1]))) for t in targets]
+        totals[sampler] = sum(reach)
+        print(f"     {sampler:<12} {reach[0]:6.2f} s  {reach[1]:6.2f} s")
+    print(f"   fastest to those noise levels: {min(totals, key=totals.get)}")
 
 
 def main() -> None:
     variant = choose_variant("auto").variant
     print(f"variant {variant}")
+    kernels_and_memory(variant)  # first: later sections would find its kernels in the cache
     overhead(variant)
-    kernels_and_memory(variant)
     samplers(variant)
 
 

@@ -102,5 +102,5 @@ def set_variant(variant: str) -> None:
         mi.set_variant(variant)
     except (ImportError, AttributeError, RuntimeError) as error:
         raise RenderError(f"cannot use the Mitsuba variant {variant!r}: {error}") from None
-    # Mitsuba's own warnings (e.g. ldsampler rounding spp) would break the one-line-per-frame log.
+    # Mitsuba's own warnings (a sampler rounding spp, say) would break the one-line-per-frame log.
     mi.set_log_level(mi.LogLevel.Error)

@@ -28,7 +28,7 @@ render:
   spp: 64
   max_depth: 17
   variant: auto
-  sampler: ldsampler
+  sampler: multijitter
   background: builtin:underwater
   background_distance: 6.0
   camera:

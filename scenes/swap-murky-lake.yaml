@@ -29,7 +29,7 @@ render:
   resolution: [640, 360]
   spp: 64
   max_depth: 17
-  sampler: ldsampler
+  sampler: multijitter
   background: plates/murky-lake.jpg
   background_distance: 6.0
   camera:
