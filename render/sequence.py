@@ -341,10 +341,10 @@ class SequenceRenderer:
             dtype=np.float32,
         )[..., -5:]
         slot = self._slots[np.clip(np.rint(layers[..., 4]).astype(int), 0, len(self._slots) - 1)]
-        # where the one sample missed the bubbles its layers are the plate's: none of them
+        # where the one sample missed the bubbles it saw the plate: its depth, and no normal
         hit = (slot > 0).astype(np.float32)
         depth = layers[..., 0] * self._pixel_cosine
-        premultiplied = [depth * hit, *(layers[..., 1:4] * hit[..., None]).transpose(2, 0, 1), slot]
+        premultiplied = [depth, *(layers[..., 1:4] * hit[..., None]).transpose(2, 0, 1), slot]
         return np.dstack([beauty, coverage, *(layer * coverage for layer in premultiplied)]).astype(
             np.float32
         )
