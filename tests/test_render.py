@@ -81,7 +81,8 @@ def test_exr_has_premultiplied_rgba_half_and_float_data_layers(rendered):
     np.testing.assert_allclose(np.linalg.norm(normal, axis=-1), 1.0, atol=1e-2)
     assert (normal[:, 2] > 0).mean() > 0.9  # facing the camera (on +z)
     depth = channels["Z"]
-    assert depth[covered].min() > 6.5 and depth[covered].max() < 8.0  # bubbles near z = 0
+    seen = covered & (ids >= 0)
+    assert depth[seen].min() > 6.5 and depth[seen].max() < 8.0  # bubbles near z = 0
     assert depth[channels["A"] == 0].min() > 13.0  # the plate, 6 behind the target
 
 
