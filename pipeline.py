@@ -201,6 +201,7 @@ def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
     digest = scene_hash(scene)
     frames = iter(source)
     renderer = None
+    cache: dict = {}  # the mesher's own: unchanged bubbles keep their meshes
 
     def meshed(item):
         if item is None:
@@ -209,7 +210,11 @@ def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
         start = time.perf_counter()
         resolutions = _levels_of_detail(scene, camera, bubbles)
         meshes = build_meshes(
-            bubbles, scene.mesh.profile_points, scene.mesh.segments, resolutions=resolutions
+            bubbles,
+            scene.mesh.profile_points,
+            scene.mesh.segments,
+            resolutions=resolutions,
+            cache=cache,
         )
         return frame, bubbles, meshes, time.perf_counter() - start
 

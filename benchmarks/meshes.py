@@ -1,10 +1,11 @@
 """Figures of "Meshes": build and clean time per bubble and per frame, and its share of a frame.
 
 Run by hand from the repository root: ``.venv/bin/python benchmarks/meshes.py [FRAMES]``
-(default ``1-24``). It renders those frames of ``scenes/default.yaml`` at the scene's settings
-into a temporary folder and reports, from the pipeline's own per-frame timings, the seconds spent
-revolving, cleaning (pymeshlab) and checking the meshes, per bubble and per frame, against the
-whole frame (simulate, mesh, render, write).
+(default ``1-24``). For those frames of ``scenes/default.yaml`` it reports the seconds to build
+one bubble's mesh from scratch (revolve, pymeshlab clean and smoothing, volume, checks), then
+renders them at the scene's settings and reports, from the pipeline's own timings, the mesh
+stage per frame (with its cache of unchanged bubbles) against the whole frame. The mesh stage
+runs on its own thread while the previous frame renders.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ def main() -> None:
     print(f"  whole frame:                             {statistics.median(total) * 1e3:7.1f} ms")
     share = statistics.median(m / t for m, t in zip(mesh, total, strict=True))
     print(f"  share of the frame:                      {share:7.1%}")
-    for phase in ("simulate", "mesh", "render", "write"):
+    for phase in ("mesh", "render", "write"):
         seconds = statistics.median(d.timings[phase] for d in steady)
         print(f"    {phase:<10} {seconds * 1e3:8.1f} ms")
 

@@ -26,21 +26,25 @@ STEPS = 20
 
 
 def paper_case(seed: int = 35) -> tuple[float, float, float]:
-    """Median seconds per step: simulation; revolving the 3D meshes; cleaning them (pymeshlab)."""
+    """Median seconds per step: simulation; building the 3D meshes from scratch (revolve,
+    pymeshlab clean, checks); the same with the pipeline's cache of unchanged shapes."""
     rng = np.random.default_rng(seed)
     centers = rng.uniform((-3, -3), (3, -1), size=(5, 2))
     bubbles = Bubbles.circles(centers, rng.uniform(0.4, 0.8, 5), 90)
     simulator = Simulator(Simulation(), 24.0, rng)
-    simulation, revolving, cleaning = [], [], []
+    simulation, building, cached = [], [], []
+    cache: dict = {}
     for _ in range(60):
         start = time.perf_counter()
         bubbles = simulator.step(bubbles)
         simulation.append(time.perf_counter() - start)
         timings: dict[str, float] = {}
         build_meshes(bubbles, 45, 36, timings)
-        revolving.append(timings["revolve"])
-        cleaning.append(timings["clean"])
-    return tuple(statistics.median(times) for times in (simulation, revolving, cleaning))
+        building.append(timings["build"])
+        timings = {}
+        build_meshes(bubbles, 45, 36, timings, cache=cache)
+        cached.append(timings["build"])
+    return tuple(statistics.median(times) for times in (simulation, building, cached))
 
 
 def crowd(count: int, seed: int = 1) -> tuple[float, int, int, dict[str, float]]:
@@ -63,12 +67,12 @@ def crowd(count: int, seed: int = 1) -> tuple[float, int, int, dict[str, float]]
 
 
 def main() -> None:
-    sim, revolve, clean = paper_case()
+    sim, build, cached = paper_case()
     print("paper 3.5 case (5 bubbles, 90 points; paper: 100 ms per step)")
     rows = [
         ("simulation", sim, "(target <= 1 ms)"),
-        ("+ revolved 3D meshes", sim + revolve, "(target <= 5 ms)"),
-        ("+ pymeshlab clean, normals", sim + revolve + clean, ""),
+        ("+ 3D meshes, cached", sim + cached, "(target <= 5 ms)"),
+        ("+ 3D meshes, all rebuilt", sim + build, ""),
     ]
     for name, seconds, target in rows:
         print(f"  {name:<28} {seconds * 1e3:7.2f} ms per step  {target}")

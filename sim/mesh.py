@@ -263,12 +263,35 @@ def _finished(surface, center: np.ndarray, volume: float):
     return vertices, faces, normals, found, quality.max_dihedral_degrees(vertices, faces)
 
 
+@dataclass
+class _Cached:
+    """A bubble's last mesh, about its centre, and the shape it was built from."""
+
+    offsets: np.ndarray  # (n, 2) control points minus the centroid
+    axis: np.ndarray
+    volume: float
+    resolution: tuple[int, int]
+    vertices: np.ndarray  # (v, 3) float64, about the centre
+    faces: np.ndarray
+    normals: np.ndarray
+
+    def fits(self, offsets, axis, volume, resolution) -> bool:
+        scale = float(np.abs(offsets).max())
+        return (
+            resolution == self.resolution
+            and volume == self.volume
+            and np.array_equal(axis, self.axis)
+            and np.abs(offsets - self.offsets).max() <= 1e-12 * scale
+        )
+
+
 def build_meshes(
     bubbles: Bubbles,
     profile_points: int,
     segments: int,
     timings: dict[str, float] | None = None,
     resolutions: list[tuple[int, int]] | None = None,
+    cache: dict[int, _Cached] | None = None,
 ) -> list[BubbleMesh]:
     """The cleaned, checked mesh of every bubble of one step, in id order.
 
@@ -283,7 +306,11 @@ def build_meshes(
     profile_points, segments : int
         The resolution, unless `resolutions` gives one per bubble (level of detail).
     timings : dict, optional
-        Gathers the wall seconds spent revolving and cleaning (checks included).
+        Gathers the wall seconds spent building (revolve, clean, checks).
+    cache : dict, optional
+        Kept by the caller from frame to frame: a bubble whose shape has not changed since
+        (only moved, as a settled circle does) reuses its mesh, moved, since every step of the
+        construction commutes with a translation.
 
     Raises
     ------
@@ -294,37 +321,45 @@ def build_meshes(
     resolutions = resolutions or [(profile_points, segments)] * len(bubbles)
     curves = bspline.dense(bubbles.control_points, PROFILE_OVERSAMPLE)
     centers = contour.centroid(bubbles.control_points)
-    surfaces = [
-        revolve(curve, center, axis, *resolution)
-        for curve, center, axis, resolution in zip(
-            curves, centers, bubbles.axes, resolutions, strict=True
-        )
-    ]
-    middle = time.perf_counter()
+    fresh = {} if cache is not None else None
     meshes = []
-    bound = quality.TOLERANCES.dihedral_degrees
-    for index, surface in enumerate(surfaces):
-        volume, center = bubbles.volumes[index], np.array([*centers[index], 0.0])
-        results = [_finished(surface, center, volume)]
-        if results[0][3] or results[0][4] > bound:
-            # its axis does not revolve this contour cleanly: try the star-shaped surface
-            star = star_surface(curves[index], centers[index], *resolutions[index])
-            results.append(_finished(star, center, volume))
-        sound = [result for result in results if not result[3]]
-        if not sound:
-            found = ", ".join(results[0][3])
-            raise SimulationError(f"bubble {bubbles.ids[index]}: its mesh is {found}")
-        vertices, faces, normals, _, _ = min(sound, key=lambda result: result[4])
-        vertices[:, 2] += bubbles.depths[index]
+    for index, bubble_id in enumerate(bubbles.ids.tolist()):
+        offsets = bubbles.control_points[index] - centers[index]
+        shape = (offsets, bubbles.axes[index], float(bubbles.volumes[index]), resolutions[index])
+        entry = cache.get(bubble_id) if cache is not None else None
+        if entry is None or not entry.fits(*shape):
+            built = _bubble_mesh(bubble_id, curves[index] - centers[index], *shape[1:])
+            entry = _Cached(offsets, *shape[1:], *built)
+        if fresh is not None:
+            fresh[bubble_id] = entry
+        position = np.array([*centers[index], bubbles.depths[index]])
         meshes.append(
             BubbleMesh(
-                int(bubbles.ids[index]),
-                vertices.astype(np.float32),
-                faces.astype(np.int32),
-                normals.astype(np.float32),
+                bubble_id,
+                (entry.vertices + position).astype(np.float32),
+                entry.faces.astype(np.int32),
+                entry.normals.astype(np.float32),
             )
         )
+    if cache is not None:
+        cache.clear()
+        cache.update(fresh)
     if timings is not None:
-        timings["revolve"] = timings.get("revolve", 0.0) + middle - start
-        timings["clean"] = timings.get("clean", 0.0) + time.perf_counter() - middle
+        timings["build"] = timings.get("build", 0.0) + time.perf_counter() - start
     return meshes
+
+
+def _bubble_mesh(bubble_id, curve, axis, volume, resolution):
+    """One bubble's finished mesh about its centre (the origin): vertices, faces, normals."""
+    origin = np.zeros(2)
+    bound = quality.TOLERANCES.dihedral_degrees
+    results = [_finished(revolve(curve, origin, axis, *resolution), np.zeros(3), volume)]
+    if results[0][3] or results[0][4] > bound:
+        # its axis does not revolve this contour cleanly: try the star-shaped surface
+        star = star_surface(curve, origin, *resolution)
+        results.append(_finished(star, np.zeros(3), volume))
+    sound = [result for result in results if not result[3]]
+    if not sound:
+        raise SimulationError(f"bubble {bubble_id}: its mesh is {', '.join(results[0][3])}")
+    vertices, faces, normals, _, _ = min(sound, key=lambda result: result[4])
+    return vertices, faces, normals

@@ -125,3 +125,21 @@ def test_ply_round_trip_in_trimesh_and_meshlab(tmp_path, rng):
     meshlab.load_new_mesh(str(path))
     assert meshlab.current_mesh().face_number() == 6480
     assert not list(tmp_path.glob(".*partial"))
+
+
+def test_cache_reuses_the_mesh_of_a_bubble_that_only_moved(rng):
+    bubbles = _frame("two_apart", 0, rng)
+    simulator = Simulator(Simulation(swing_sigma=0.3), 24.0, rng)
+    cache: dict = {}
+    build_meshes(bubbles, 45, 36, cache=cache)
+    entries = dict(cache)
+    moved = simulator.step(bubbles)
+    reused = build_meshes(moved, 45, 36, cache=cache)
+    assert all(cache[i] is entries[i] for i in (0, 1))  # the circles only moved
+    fresh = build_meshes(moved, 45, 36)
+    for a, b in zip(reused, fresh, strict=True):
+        np.testing.assert_allclose(a.vertices, b.vertices, atol=1e-5)
+        assert np.array_equal(a.faces, b.faces)
+    merged = Simulator(Simulation(), 24.0, rng).step(_frame("two_touching", 0, rng))
+    build_meshes(merged, 45, 36, cache=cache)
+    assert set(cache) == {int(merged.ids[0])}  # departed bubbles leave the cache
