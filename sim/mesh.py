@@ -279,7 +279,7 @@ class _Cached:
         scale = float(np.abs(offsets).max())
         return (
             resolution == self.resolution
-            and volume == self.volume
+            and abs(volume - self.volume) <= 1e-12 * self.volume
             and np.array_equal(axis, self.axis)
             and np.abs(offsets - self.offsets).max() <= 1e-12 * scale
         )
