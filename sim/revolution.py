@@ -86,6 +86,8 @@ def split_at_poles(curve: np.ndarray, center: np.ndarray, axis: np.ndarray):
     """
     s, h = axis_frame(curve[None], center[None], axis[None])
     s, h = s[0], h[0]
+    # A point within rounding of the axis is on it: noise must not add crossings at a pole.
+    h = np.where(np.abs(h) <= 1e-9 * np.abs(h).max(), 0.0, h)
     following = np.roll(np.arange(len(curve)), -1)
     crossing = np.flatnonzero((h <= 0) != (h[following] <= 0))
     fraction = h[crossing] / (h[crossing] - h[following[crossing]])
@@ -102,7 +104,14 @@ def split_at_poles(curve: np.ndarray, center: np.ndarray, axis: np.ndarray):
     # Counter-clockwise, the curve runs from the greatest-s pole to the least on the left side.
     half_a = np.vstack([points[second], between(j, i), points[first]])[::-1]
     half_b = np.vstack([points[first], between(i, j), points[second]])
-    return half_a, half_b
+    return _distinct(half_a), _distinct(half_b)
+
+
+def _distinct(polyline: np.ndarray) -> np.ndarray:
+    """The polyline without points that repeat their predecessor (a crossing at a vertex)."""
+    steps = np.sqrt(np.sum(np.diff(polyline, axis=0) ** 2, axis=1))
+    keep = np.r_[True, steps > 1e-12 * max(float(steps.sum()), 1e-300)]
+    return polyline[keep]
 
 
 def along_profile(polyline: np.ndarray, fractions: np.ndarray) -> np.ndarray:
