@@ -169,6 +169,8 @@ def write_png(
         encoded = np.dstack([encoded, alpha])
     spec = oiio.ImageSpec(width, height, encoded.shape[2], oiio.UINT8)
     spec.attribute("oiio:ColorSpace", "sRGB")
+    # zlib level 3: half the time of the default 6 for files about a sixth larger
+    spec.attribute("png:compressionLevel", 3)
     _write(Path(path), spec, np.round(np.clip(encoded, 0.0, 1.0) * 255.0).astype(np.uint8))
 
 
