@@ -283,7 +283,8 @@ def with_overrides(scene: Scene, overrides: dict[str, Any]) -> Scene:
         updated = Scene.model_validate({**data, "source": scene.source})
     except ValidationError as error:
         first = error.errors()[0]
-        raise SceneError(first["msg"], source="command line", key=_key_path(first["loc"])) from None
+        message = first["msg"].removeprefix("Value error, ")
+        raise SceneError(message, source="command line", key=_key_path(first["loc"])) from None
     _check_background(updated, {}, "command line")
     _check_in_water(updated, {}, "command line")
     _check_display(updated, {}, "command line")

@@ -1,7 +1,8 @@
 """Figures of "Rendering": overhead per frame, kernel compiles, memory, and the sampler choice.
 
-Run by hand from the repository root: ``.venv/bin/python benchmarks/rendering.py``
-(about five minutes on 2 cores; ``--quick`` shortens the memory run and the reference).
+Run by hand from the repository root: ``.venv/bin/python benchmarks/rendering.py [SECTION ...]``
+(sections ``kernels overhead samplers``, all by default: about five minutes on 2 cores;
+``--quick`` shortens the memory run and the reference).
 
 1. Kernel compiles: kernels the JIT had to build (not found in its in-memory cache) per frame of
    a sequence, and resident memory after frame 10 and after frame 500 of a small sequence.
@@ -206,9 +207,19 @@ def samplers(variant: str) -> None:
 def main() -> None:
     variant = choose_variant("auto").variant
     print(f"variant {variant}")
-    kernels_and_memory(variant)  # first: later sections would find its kernels in the cache
-    overhead(variant)
-    samplers(variant)
+    sections = [a for a in sys.argv[1:] if not a.startswith("--")] or [
+        "kernels",
+        "overhead",
+        "samplers",
+    ]
+    # kernels first: a later section would leave its kernels in the cache
+    for name, section in (
+        ("kernels", kernels_and_memory),
+        ("overhead", overhead),
+        ("samplers", samplers),
+    ):
+        if name in sections:
+            section(variant)
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import re
 import sys
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -63,6 +64,32 @@ def llvm_usable() -> bool:
     return Path(os.environ.get(ENV, _NO_LLVM)).is_file()
 
 
+@contextmanager
+def _drjit_silenced():
+    """Keep drjit's own two lines about the missing libLLVM off stderr while it loads: the
+    caller reports the fallback in one line. Only while no usable libLLVM is configured."""
+    if llvm_usable() or "drjit" in sys.modules:
+        yield
+        return
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with open(os.devnull, "w") as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+
+
+def load_mitsuba():
+    """Import mitsuba (and drjit), quietly when it will find no libLLVM."""
+    with _drjit_silenced():
+        import mitsuba
+
+    return mitsuba
+
+
 def choose_variant(requested: str) -> VariantChoice:
     """The variant for ``auto`` or an explicit name, checked against what this machine has.
 
@@ -71,8 +98,7 @@ def choose_variant(requested: str) -> VariantChoice:
     RenderError
         When an explicitly requested variant cannot run here.
     """
-    import mitsuba as mi
-
+    mi = load_mitsuba()
     available = mi.variants()
     if requested == "auto":
         if llvm_usable() and "llvm_ad_rgb" in available:
@@ -96,7 +122,7 @@ def choose_variant(requested: str) -> VariantChoice:
 
 def set_variant(variant: str) -> None:
     """Activate `variant` in Mitsuba, turning its failure into a `RenderError`."""
-    import mitsuba as mi
+    mi = load_mitsuba()
 
     try:
         mi.set_variant(variant)

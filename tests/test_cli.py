@@ -123,3 +123,18 @@ def test_help_explains_every_flag():
     for flag in ("--frames", "--out", "--spp", "--resolution", "--variant", "--seed"):
         assert flag in text
     assert "1-48x2" in text
+
+
+def test_without_a_usable_llvm_it_falls_back_to_scalar_with_one_line(write_scene, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    scene = write_scene()
+    environment = {**os.environ, "DRJIT_LIBLLVM_PATH": str(tmp_path / "no-libLLVM.so")}
+    command = [sys.executable, "-m", "bubble_render.cli", str(scene), "--frames", "1"]
+    result = subprocess.run(command, env=environment, capture_output=True, text=True, check=False)
+    assert result.returncode == 0, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "scalar_rgb" in lines[0] and "libllvm19" in lines[0]
+    assert "scalar_rgb" in result.stdout and (tmp_path / "out" / "bubbles.0001.exr").is_file()
