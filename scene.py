@@ -400,28 +400,20 @@ def _check_display(scene: Scene, document: Any, name: str) -> None:
     import OpenImageIO as oiio
 
     config = oiio.ColorConfig()
-    displays = list(config.getDisplayNames())
-    if output.display not in displays:
-        line, col = _position(document, ("output", "display"))
-        raise SceneError(
-            f"{output.display!r} is not a display of the OpenColorIO config, must be one of "
-            + ", ".join(repr(d) for d in displays),
-            name,
-            line,
-            col,
-            "output.display",
-        )
-    views = list(config.getViewNames(output.display))
-    if output.view not in views:
-        line, col = _position(document, ("output", "view"))
-        raise SceneError(
-            f"{output.view!r} is not a view of {output.display!r}, must be one of "
-            + ", ".join(repr(v) for v in views),
-            name,
-            line,
-            col,
-            "output.view",
-        )
+    choices = {
+        "display": (
+            output.display,
+            "a display of the OpenColorIO config",
+            config.getDisplayNames(),
+        ),
+        "view": (output.view, f"a view of {output.display!r}", config.getViewNames(output.display)),
+    }
+    for key, (value, what, allowed) in choices.items():
+        if value not in allowed:
+            line, col = _position(document, ("output", key))
+            listed = ", ".join(repr(choice) for choice in allowed)
+            message = f"{value!r} is not {what}, must be one of {listed}"
+            raise SceneError(message, name, line, col, f"output.{key}")
 
 
 def _unreadable_image(path: Path) -> str:

@@ -126,45 +126,13 @@ def test_with_no_bubbles_the_composite_is_the_plate(write_scene, tmp_path, varia
     assert (channels["A"] == 0).all() and (channels["R"] == 0).all()
 
 
-def test_through_a_bubble_the_plate_is_upright_and_shrunk(write_scene, tmp_path, variant):
-    """An air bubble in water is a diverging lens: what shows through is upright and smaller."""
-    width, height = 96, 96
-    plate = _asymmetric(width, height)
-    one = "    - {center: [0.0, 0.0], radius: 1.4}\n"
-    text = TINY_SCENE.replace("resolution: [64, 40]", "resolution: [96, 96]").replace(
-        "spp: 4", "spp: 16"
-    )
+def _one_big_bubble(write_scene, tmp_path, variant, plate):
+    """Render one bubble of radius 1.4 at the centre of a 96 x 96 view over `plate`, lit by
+    nothing but the plate; return its scene."""
     _write_plate(tmp_path / "plate.exr", plate)
+    text = TINY_SCENE.replace("resolution: [64, 40]", "resolution: [96, 96]")
     text = text.replace(
-        "  spp: 16\n", "  spp: 16\n  background: plate.exr\n  environment: {intensity: 0}\n"
-    )
-    text = text.replace(
-        "    - {center: [-0.8, 0.0], radius: 0.6}\n    - {center: [0.9, 0.1], radius: 0.5}\n", one
-    )
-    scene = load_scene(write_scene(text))
-    list(run(scene, [1], "all", variant))
-    image, _ = read_image(frame_paths(scene, 1)["png"])
-    linear = srgb_to_linear(image)
-    middle = slice(40, 56)  # the central sixth of the bubble, which spans about 0.7 of the view
-    red_step = np.diff(linear[middle, middle, 0], axis=1).mean()
-    green_step = np.diff(linear[middle, middle, 1], axis=0).mean()
-    plate_red, plate_green = (
-        np.diff(plate[..., 0], axis=1).mean(),
-        np.diff(plate[..., 1], axis=0).mean(),
-    )
-    assert red_step > 0 and green_step > 0  # upright: not mirrored, not upside down
-    assert red_step > 1.3 * plate_red and green_step > 1.3 * plate_green  # shrunk: more per pixel
-
-
-def test_total_internal_reflection_darkens_the_rim(write_scene, tmp_path, variant):
-    width = height = 96
-    bright = np.full((height, width, 3), 0.8)
-    text = TINY_SCENE.replace("resolution: [64, 40]", "resolution: [96, 96]").replace(
-        "spp: 4", "spp: 16"
-    )
-    _write_plate(tmp_path / "plate.exr", bright)
-    text = text.replace(
-        "  spp: 16\n", "  spp: 16\n  background: plate.exr\n  environment: {intensity: 0}\n"
+        "  spp: 4\n", "  spp: 16\n  background: plate.exr\n  environment: {intensity: 0}\n"
     )
     text = text.replace(
         "    - {center: [-0.8, 0.0], radius: 0.6}\n    - {center: [0.9, 0.1], radius: 0.5}\n",
@@ -172,6 +140,28 @@ def test_total_internal_reflection_darkens_the_rim(write_scene, tmp_path, varian
     )
     scene = load_scene(write_scene(text))
     list(run(scene, [1], "all", variant))
+    return scene
+
+
+def test_through_a_bubble_the_plate_is_upright_and_shrunk(write_scene, tmp_path, variant):
+    """An air bubble in water is a diverging lens: what shows through is upright and smaller."""
+    plate = _asymmetric(96, 96)
+    scene = _one_big_bubble(write_scene, tmp_path, variant, plate)
+    image, _ = read_image(frame_paths(scene, 1)["png"])
+    linear = srgb_to_linear(image)
+    middle = slice(40, 56)  # the central sixth of the bubble, which spans about 0.7 of the view
+    red_step = np.diff(linear[middle, middle, 0], axis=1).mean()
+    green_step = np.diff(linear[middle, middle, 1], axis=0).mean()
+    plate_red = np.diff(plate[..., 0], axis=1).mean()
+    plate_green = np.diff(plate[..., 1], axis=0).mean()
+    assert red_step > 0 and green_step > 0  # upright: not mirrored, not upside down
+    assert red_step > 1.3 * plate_red and green_step > 1.3 * plate_green  # shrunk: more per pixel
+
+
+def test_total_internal_reflection_darkens_the_rim(write_scene, tmp_path, variant):
+    """Against a bright plate and dark surroundings, the ring from 0.75 R to R reflects the
+    dark: it is darker than the centre, which shows the plate."""
+    scene = _one_big_bubble(write_scene, tmp_path, variant, np.full((96, 96, 3), 0.8))
     _, channels = _exr(frame_paths(scene, 1)["exr"])
     luminance = (channels["R"] + channels["G"] + channels["B"]) / 3
     rows, cols = np.indices(luminance.shape)
