@@ -34,6 +34,7 @@ __all__ = [
     "default_camera",
     "frame_paths",
     "keyframe_frames",
+    "render_seed",
     "run",
     "scene_hash",
 ]

@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import OpenImageIO as oiio
 
 from bubble_render.render.images import read_image, srgb_to_linear
 
@@ -91,8 +92,6 @@ def underwater_sky(width: int = 256, height: int = 128, intensity: float = 1.0) 
 
 def fit_to_view(image: np.ndarray, width: int, height: int) -> np.ndarray:
     """Centre-crop to the view's aspect ratio, then resize to (height, width, 3)."""
-    import OpenImageIO as oiio
-
     rows, cols = image.shape[:2]
     if cols * height > rows * width:
         keep = max(1, round(rows * width / height))

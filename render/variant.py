@@ -18,7 +18,16 @@ from pathlib import Path
 
 from bubble_render.errors import RenderError
 
-__all__ = ["MIN_LLVM", "VariantChoice", "choose_variant", "configure_libllvm", "find_libllvm"]
+__all__ = [
+    "MIN_LLVM",
+    "VariantChoice",
+    "choose_variant",
+    "configure_libllvm",
+    "find_libllvm",
+    "llvm_usable",
+    "load_mitsuba",
+    "set_variant",
+]
 
 MIN_LLVM = 17
 ENV = "DRJIT_LIBLLVM_PATH"
