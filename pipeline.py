@@ -50,7 +50,8 @@ class FrameDone:
 
     `seconds` is the wall time since the previous frame was done. `timings` gives the seconds of
     a rendered frame's stages, which overlap: ``mesh`` (revolve, clean, check), ``render``
-    (Mitsuba and the layers) and ``write`` (denoise, images and meshes).
+    (the geometry update and Mitsuba), ``mitsuba`` (the ``mi.render`` call alone) and ``write``
+    (denoise, layers, images and meshes).
     """
 
     frame: int
@@ -231,7 +232,11 @@ def _render(scene: Scene, source, variant: str) -> Iterator[FrameDone]:
                 renderer = SequenceRenderer(scene, camera, plate, sky, meshes, variant)
             seed = render_seed(scene, frame)
             result = renderer.render(meshes, seed=seed)
-            timings = {"mesh": mesh_seconds, "render": time.perf_counter() - render_start}
+            timings = {
+                "mesh": mesh_seconds,
+                "render": time.perf_counter() - render_start,
+                "mitsuba": result.seconds,
+            }
             if pending is not None:
                 done = pending.result()
                 yield replace(done, seconds=time.perf_counter() - start)

@@ -7,8 +7,8 @@ Run by hand from the repository root: ``.venv/bin/python benchmarks/rendering.py
 1. Kernel compiles: kernels the JIT had to build (not found in its in-memory cache) per frame of
    a sequence, and resident memory after frame 10 and after frame 500 of a small sequence.
 2. Overhead: a frame's wall time through the pipeline (meshes, geometry update, render, layers,
-   files) minus a bare ``mi.render`` of the same prepared scene, as a share of the frame, for the
-   default scene at 16, 64 and 256 spp.
+   files) minus the bare ``mi.render`` of the prepared scene inside it, as a share of the frame,
+   for the default scene at 16, 64 and 256 spp.
 3. Samplers: the default scene's frame 26 with each candidate sampler at 16, 64 and 256 spp,
    noise (RMSE over the bubbles) against a high-spp reference versus render seconds, and the
    sampler that reaches a given noise fastest.
@@ -62,33 +62,40 @@ def _renderer(scene, variant, meshes):
 
 
 def overhead(variant: str) -> None:
+    """Frame wall time against a bare ``mi.render`` of the same prepared scene: the one inside
+    the frame (timed where the pipeline makes it), and one run on its own afterwards, with no
+    meshes being built or files written beside it."""
     import mitsuba as mi
 
-    print("2. overhead per frame (default scene, frames 2-7, medians)")
-    print(f"   {'spp':>5} {'frame s':>9} {'bare mi.render s':>17} {'overhead':>9}")
-    frames = list(range(1, 8))
+    print("2. overhead per frame (default scene, frames 2-13, medians; seconds)")
+    print(
+        f"   {'spp':>5} {'frame':>7} {'mi.render in it':>16} {'on its own':>11}"
+        f"  {'overhead: vs in it':>19} {'vs on its own':>14}"
+    )
+    frames = list(range(1, 14))
     for spp in (16, 64, 256):
         with tempfile.TemporaryDirectory() as folder:
             scene = _scene(folder, **{"render.spp": spp})
-            done = list(run(scene, frames, "all", variant))
-            wall = statistics.median(d.seconds for d in done[1:])
-            states = _frames(scene, set(frames))
-            meshes = {f: build_meshes(b, 45, 36) for f, b in states.items()}
-            renderer = _renderer(scene, variant, meshes[1])
-            bare = []
-            for frame in frames:
-                renderer.set_bubbles(meshes[frame])
-                start = time.perf_counter()
-                image = mi.render(
-                    renderer.scene,
-                    integrator=renderer.integrator,
-                    spp=spp,
-                    seed=render_seed(scene, frame),
-                )
-                np.asarray(image)
-                bare.append(time.perf_counter() - start)
-            bare_s = statistics.median(bare[1:])
-        print(f"   {spp:>5} {wall:>9.3f} {bare_s:>17.3f} {(wall - bare_s) / wall:>9.1%}")
+            steady = list(run(scene, frames, "all", variant))[1:]
+        wall = statistics.median(d.seconds for d in steady)
+        inside = statistics.median(d.timings["mitsuba"] for d in steady)
+        states = _frames(scene, set(frames))
+        meshes = {f: build_meshes(b, 45, 36) for f, b in states.items()}
+        renderer = _renderer(scene, variant, meshes[1])
+        alone = []
+        for frame in frames:
+            renderer.set_bubbles(meshes[frame])
+            seed = render_seed(scene, frame)
+            start = time.perf_counter()
+            np.asarray(
+                mi.render(renderer.scene, integrator=renderer.integrator, spp=spp, seed=seed)
+            )
+            alone.append(time.perf_counter() - start)
+        alone_s = statistics.median(alone[1:])
+        print(
+            f"   {spp:>5} {wall:>7.3f} {inside:>16.3f} {alone_s:>11.3f}"
+            f"  {(wall - inside) / wall:>19.1%} {(wall - alone_s) / wall:>14.1%}"
+        )
 
 
 def kernels_and_memory(variant: str) -> None:

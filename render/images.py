@@ -57,9 +57,11 @@ def bubble_element(beauty: np.ndarray, coverage: np.ndarray, plate: np.ndarray) 
         ``beauty - (1 - A) plate`` and ``A``; exactly 0 where no bubble covers the pixel, which
         drops the texel-boundary rounding of the plate lookup there.
     """
-    rgb = beauty - (1.0 - coverage[..., None]) * plate
-    rgb = np.where(coverage[..., None] > 0, rgb, 0.0)
-    return np.dstack([rgb, coverage]).astype(np.float32)
+    element = np.empty((*coverage.shape, 4), dtype=np.float32)
+    np.subtract(beauty, (1.0 - coverage[..., None]) * plate, out=element[..., :3])
+    element[coverage <= 0, :3] = 0.0
+    element[..., 3] = coverage
+    return element
 
 
 def read_image(path: str | Path) -> tuple[np.ndarray, bool]:
@@ -126,8 +128,11 @@ def write_exr(
     spec.attribute("Software", f"bubble-render {__version__}")
     for name, value in attributes.items():
         spec.attribute(f"bubble_render:{name}", value)
-    pixels = np.dstack([element, *layers.values()]) if layers else element
-    _write(Path(path), spec, np.ascontiguousarray(pixels, dtype=np.float32))
+    pixels = np.empty((height, width, len(names)), dtype=np.float32)
+    pixels[..., :4] = element
+    for index, layer in enumerate(layers.values(), start=4):
+        pixels[..., index] = layer
+    _write(Path(path), spec, pixels)
 
 
 #: the colour space bubble-render renders in, as OpenColorIO configs name it
