@@ -208,7 +208,12 @@ def samplers(variant: str) -> None:
         reach = [float(np.exp(np.interp(np.log(t), rmse[::-1], secs[::-1]))) for t in targets]
         totals[sampler] = sum(reach)
         print(f"     {sampler:<12} {reach[0]:6.2f} s  {reach[1]:6.2f} s")
-    print(f"   fastest to those noise levels: {min(totals, key=totals.get)}")
+    fastest = min(totals.values())
+    # within 3% of the fastest is a tie on this noisy machine: then the lower noise at 256 spp wins
+    tied = [sampler for sampler, total in totals.items() if total <= 1.03 * fastest]
+    best = min(tied, key=lambda sampler: results[sampler][2][1])
+    print(f"   fastest to those noise levels: {', '.join(tied)} (within 3%); lowest noise at")
+    print(f"   256 spp among them, so the default: {best}")
 
 
 def main() -> None:
