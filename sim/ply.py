@@ -3,8 +3,8 @@
 Binary little-endian PLY 1.0 holding every bubble of the frame: ``element vertex`` with float
 ``x y z nx ny nz`` (scene units, outward unit normals) and ``element face`` with
 ``list uchar int vertex_indices`` (counter-clockwise seen from outside) and ``int bubble_id``,
-the simulation's stable bubble id: standard PLY with one extra face property, as Blender's
-importer reads; the tests read it back with trimesh and MeshLab.
+the simulation's stable bubble id: standard PLY with one extra face property, which trimesh,
+MeshLab (both in the tests) and Blender's PLY importer read.
 """
 
 from __future__ import annotations
