@@ -95,14 +95,18 @@ def render_seed(scene: Scene, frame: int) -> int:
     return (scene.seed * 1_000_003 + frame) % (1 << 32)
 
 
-def _simulated(scene: Scene, frames: list[int]) -> Iterator[tuple[int, Bubbles]]:
-    """The requested frames' bubbles, simulated, each written to its ``sim`` file."""
+def _simulated(
+    scene: Scene, frames: list[int], record: bool = True
+) -> Iterator[tuple[int, Bubbles]]:
+    """The requested frames' bubbles, simulated, each written to its ``sim`` file if `record`."""
     wanted, last = set(frames), frames[-1]
     parameters = scene.simulation
     for frame, bubbles in simulate.frames(scene, np.random.default_rng(scene.seed)):
         if frame > last:
             return
-        if frame in wanted:
+        if frame in wanted and not record:
+            yield frame, bubbles
+        elif frame in wanted:
             path = frame_paths(scene, frame)["sim"]
             path.parent.mkdir(parents=True, exist_ok=True)
             step = (frame - 1) * parameters.steps_per_frame
@@ -318,7 +322,8 @@ def _keyframes(scene: Scene, frames: list[int]) -> Iterator[FrameDone]:
     from bubble_render.render.keyframes import draw_keyframes
 
     start = time.perf_counter()
-    contours = [bspline.dense(b.control_points, 4) for _, b in _simulated(scene, frames)]
+    simulated = _simulated(scene, frames, record=False)
+    contours = [bspline.dense(b.control_points, 4) for _, b in simulated]
     path = Path(scene.output.directory) / "keyframes.png"
     path.parent.mkdir(parents=True, exist_ok=True)
     draw_keyframes(contours, path)

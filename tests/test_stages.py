@@ -77,6 +77,7 @@ def test_keyframes_draws_one_png_of_contours(write_scene, tmp_path):
     image = oiio.ImageBuf(str(tmp_path / "out" / "keyframes.png"))
     pixels = image.get_pixels(oiio.FLOAT)
     assert (image.spec().width, image.spec().height) == (5 * 320, 2 * 320)  # 10 panels
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["keyframes.png"]
     ink = pixels.mean(axis=2) < 0.5
     for row in range(2):
         for column in range(5):
