@@ -9,9 +9,10 @@ from bubble_render.scene import Camera
 __all__ = ["pixels_across", "up_vector"]
 
 
-def up_vector(camera: Camera) -> list[float]:
-    """+y, unless the camera looks straight up or down (then +z)."""
-    view = np.subtract(camera.target, camera.position)
+def up_vector(position, target) -> list[float]:
+    """The up direction for a look-at frame: +y, unless it looks (nearly) straight up or down,
+    where +z serves instead."""
+    view = np.subtract(target, position)
     return [0.0, 1.0, 0.0] if abs(view[1]) < 0.999 * np.linalg.norm(view) else [0.0, 0.0, 1.0]
 
 

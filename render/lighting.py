@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from bubble_render.render.camera import up_vector
 from bubble_render.render.images import read_image, srgb_to_linear
 from bubble_render.render.plate import underwater_sky
 from bubble_render.scene import BUILTIN_BACKGROUND, Scene
@@ -46,7 +47,9 @@ def mitsuba_lights(scene: Scene, sky: np.ndarray) -> dict:
     }
     for index, light in enumerate(settings.lights):
         to_world = mi.ScalarTransform4f().look_at(
-            origin=list(light.position), target=list(light.target), up=_up(light)
+            origin=list(light.position),
+            target=list(light.target),
+            up=up_vector(light.position, light.target),
         ) @ mi.ScalarTransform4f().scale([light.size, light.size, 1.0])
         entries[f"light_{index}"] = {
             "type": "disk" if light.type == "disc" else "rectangle",
@@ -60,8 +63,3 @@ def mitsuba_lights(scene: Scene, sky: np.ndarray) -> dict:
             },
         }
     return entries
-
-
-def _up(light) -> list[float]:
-    direction = np.subtract(light.target, light.position)
-    return [0.0, 0.0, 1.0] if abs(direction[0]) + abs(direction[2]) < 1e-9 else [0.0, 1.0, 0.0]

@@ -139,7 +139,9 @@ class SequenceRenderer:
         view = target - position
         self.forward = view / np.linalg.norm(view)
         camera_to_world = mi.ScalarTransform4f().look_at(
-            origin=position.tolist(), target=target.tolist(), up=up_vector(camera)
+            origin=position.tolist(),
+            target=target.tolist(),
+            up=up_vector(camera.position, camera.target),
         )
         self._park_point = position - 1e-3 * self.forward
         distance = float(np.linalg.norm(view)) + settings.background_distance
