@@ -40,6 +40,16 @@ def _positive(text: str) -> int:
     return int(text)
 
 
+def _noise(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value <= 1:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a number above 0, at most 1")
+    return value
+
+
 def _seed(text: str) -> int:
     if not text.isdigit() or len(text) > 19:
         raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number from 0 to 2^63")
@@ -82,6 +92,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--out", type=_directory, help="output directory (output.directory)")
     parser.add_argument("--spp", type=_positive, help="samples per pixel (render.spp)")
+    parser.add_argument(
+        "--noise",
+        type=_noise,
+        help="adaptive sampling: each pixel's target relative noise, e.g. 0.02; render.spp is "
+        "then the most a pixel takes (render.noise)",
+    )
     parser.add_argument(
         "--resolution", type=_resolution, metavar="WxH", help="image size (render.resolution)"
     )
@@ -166,6 +182,7 @@ def _overrides(args: argparse.Namespace) -> dict[str, object]:
     pairs = {
         "output.directory": str(args.out) if args.out else None,
         "render.spp": args.spp,
+        "render.noise": args.noise,
         "render.resolution": args.resolution,
         "render.variant": args.variant,
         "seed": args.seed,

@@ -414,9 +414,15 @@ class Render(_Model):
         360,
     )
     spp: Integer = Field(64, ge=1, le=1 << 20)
+    noise: Real | None = Field(
+        None,
+        gt=0,
+        le=1,
+        description="adaptive sampling: a pixel's target relative noise; spp is then the most",
+    )
     max_depth: Integer = Field(17, ge=2, le=256, description="path length, emitter hit included")
     variant: Literal[VARIANTS] = "auto"  # type: ignore[valid-type]
-    sampler: Literal["independent", "ldsampler", "multijitter", "orthogonal"] = "multijitter"
+    sampler: Literal["independent", "multijitter"] = "multijitter"
     background: InputPath = BUILTIN_BACKGROUND
     background_distance: Length | None = Field(
         None, description="how far behind the camera target the plate stands; none: the mode's"

@@ -1,17 +1,21 @@
-"""Figures of "Rendering": overhead per frame, kernel compiles, memory, and the sampler choice.
+"""Figures of "Rendering": overhead per frame, kernel compiles, memory, the sampler choice, and
+what tracing only the bubbles' footprint saves.
 
 Run by hand from the repository root: ``.venv/bin/python benchmarks/rendering.py [SECTION ...]``
-(sections ``kernels overhead samplers``, all by default: about five minutes on 2 cores;
-``--quick`` shortens the memory run and the reference).
+(sections ``kernels overhead samplers footprint counts``, all by default: about ten minutes on 2
+cores; ``--quick`` shortens the memory run and the reference).
 
 1. Kernel compiles: kernels the JIT had to build (not found in its in-memory cache) per frame of
    a sequence, and resident memory after frame 10 and after frame 500 of a small sequence.
 2. Overhead: a frame's wall time through the pipeline (meshes, geometry update, render, layers,
-   files) minus the bare ``mi.render`` of the prepared scene inside it, as a share of the frame,
-   for the default scene at 16, 64 and 256 spp.
-3. Samplers: the default scene's frame 26 with each candidate sampler at 16, 64 and 256 spp,
-   noise (RMSE over the bubbles) against a high-spp reference versus render seconds, and the
-   sampler that reaches a given noise fastest.
+   files) minus the bare render of the frame inside it, as a share of the frame, for the default
+   scene at 16, 64 and 256 spp.
+3. Samplers: the default scene's frame 26 with each sampler at 16, 64 and 256 spp, noise (RMSE
+   over the bubbles) against a high-spp reference versus render seconds.
+4. Footprint: frames 1, 26 and 48 of the default scene at 64, 128 and 256 spp and adaptively: the
+   share of the pixels traced, seconds, noise against a 2048-spp reference (samples of its own),
+   and the same renderer made to trace every pixel.
+5. Counts: frame time against the pixels covered, for 1, 10 and 100 random bubbles.
 """
 
 from __future__ import annotations
@@ -35,7 +39,9 @@ from bubble_render.sim.mesh import build_meshes
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = "--quick" in sys.argv
-SAMPLERS = ("independent", "ldsampler", "multijitter", "orthogonal")
+SAMPLERS = ("independent", "multijitter")
+REFERENCE_SPP = 256 if QUICK else 2048
+REFERENCE_SEED = 1000
 
 
 def _scene(folder: str, **overrides):
@@ -61,14 +67,12 @@ def _renderer(scene, variant):
 
 
 def overhead(variant: str) -> None:
-    """Frame wall time against a bare ``mi.render`` of the same prepared scene: the one inside
-    the frame (timed where the pipeline makes it), and one run on its own afterwards, with no
-    meshes being built or files written beside it."""
-    import mitsuba as mi
-
+    """Frame wall time against the bare render of the same frame: the one inside the frame
+    (timed where the pipeline makes it), and one run on its own afterwards, with no meshes being
+    built or files written beside it."""
     print("2. overhead per frame (default scene, frames 2-13, medians; seconds)")
     print(
-        f"   {'spp':>5} {'frame':>7} {'mi.render in it':>16} {'on its own':>11}"
+        f"   {'spp':>5} {'frame':>7} {'render in it':>16} {'on its own':>11}"
         f"  {'overhead: vs in it':>19} {'vs on its own':>14}"
     )
     frames = list(range(1, 14))
@@ -83,12 +87,8 @@ def overhead(variant: str) -> None:
         renderer = _renderer(scene, variant)
         alone = []
         for frame in frames:
-            renderer.set_bubbles(meshes[frame])
-            seed = render_seed(scene, frame)
             start = time.perf_counter()
-            np.asarray(
-                mi.render(renderer.scene, integrator=renderer.integrator, spp=spp, seed=seed)
-            )
+            renderer.render(meshes[frame], seed=render_seed(scene, frame))
             alone.append(time.perf_counter() - start)
         alone_s = statistics.median(alone[1:])
         print(
@@ -148,71 +148,124 @@ def _resident_mb() -> float:
 
 
 def samplers(variant: str) -> None:
-    import mitsuba as mi
-
     print("3. samplers (default scene, frame 26; RMSE over the bubbles against the reference)")
-    reference_spp = 256 if QUICK else 1024
-    with tempfile.TemporaryDirectory() as folder:
-        scene = _scene(folder)
-        bubbles = _frames(scene, {26})[26]
-        meshes = build_meshes(bubbles, 45, 36)
-        seed = render_seed(scene, 26)
-
-        def render(sampler: str, spp: int, first_seed: int = seed):
-            configured = with_overrides(scene, {"render.sampler": sampler, "render.spp": spp})
-            renderer = _renderer(configured, variant, meshes)
-            renderer.render(meshes, seed=seed)  # compile
-            times, image = [], None
-            for repeat in range(2):
-                start = time.perf_counter()
-                image = np.array(
-                    mi.render(
-                        renderer.scene,
-                        integrator=renderer.integrator,
-                        spp=spp,
-                        seed=first_seed + repeat,
-                    )
-                )
-                times.append(time.perf_counter() - start)
-            return image, min(times)
-
-        reference, _ = render("ldsampler", reference_spp, seed + 1000)  # samples of its own
-        covered = (
-            reference[..., 3] > 0.5
-            if reference.shape[2] > 3
-            else np.ones(reference.shape[:2], bool)
-        )
-        results = {}
-        print(
-            f"   {'sampler':<12} "
-            + "  ".join(f"{spp:>4} spp: RMSE / s      " for spp in (16, 64, 256))
-        )
-        for sampler in SAMPLERS:
-            row = []
-            for spp in (16, 64, 256):
-                image, seconds = render(sampler, spp)
-                rmse = float(np.sqrt(np.mean((image[..., :3] - reference[..., :3])[covered] ** 2)))
-                row.append((spp, rmse, seconds))
-            results[sampler] = row
-            print(f"   {sampler:<12} " + "  ".join(f"{r:.4f} / {s:6.2f} s" for _, r, s in row))
-    targets = [results["independent"][k][1] for k in (1, 2)]  # its noise at 64 and 256 spp
+    scene, meshes, seed = _default_frame(26)
+    reference = _reference(scene, meshes, variant, 26)
+    covered = reference.coverage > 0.01
+    results = {}
     print(
-        "   seconds to reach independent's 64- and 256-spp noise "
-        f"({targets[0]:.4f}, {targets[1]:.4f}), interpolated in log-log:"
+        f"   {'sampler':<12} " + "  ".join(f"{spp:>4} spp: RMSE / s      " for spp in (16, 64, 256))
     )
-    totals = {}
+    for sampler in SAMPLERS:
+        row = []
+        for spp in (16, 64, 256):
+            configured = with_overrides(scene, {"render.sampler": sampler, "render.spp": spp})
+            frame, seconds = _timed(_renderer(configured, variant), meshes, seed)
+            row.append((spp, _rmse(frame, reference, covered), seconds))
+        results[sampler] = row
+        print(f"   {sampler:<12} " + "  ".join(f"{r:.4f} / {s:6.2f} s" for _, r, s in row))
+    target = results["independent"][2][1]
+    print(f"   seconds to reach independent's 256-spp noise ({target:.4f}), log-log interpolated:")
     for sampler, row in results.items():
         rmse = np.log([r for _, r, _ in row])
         secs = np.log([s for _, _, s in row])
-        reach = [float(np.exp(np.interp(np.log(t), rmse[::-1], secs[::-1]))) for t in targets]
-        totals[sampler] = sum(reach)
-        print(f"     {sampler:<12} {reach[0]:6.2f} s  {reach[1]:6.2f} s")
-    fastest = min(totals.values())
-    # within 3% of the fastest is a tie on this noisy machine: then the lower noise at 256 spp wins
-    tied = [sampler for sampler, total in totals.items() if total <= 1.03 * fastest]
-    best = min(tied, key=lambda sampler: results[sampler][2][1])
-    print(f"   fastest to those noise levels: {', '.join(tied)} (within 3%); lowest noise at")
-    print(f"   256 spp among them, so the default: {best}")
+        reach = float(np.exp(np.interp(np.log(target), rmse[::-1], secs[::-1])))
+        print(f"     {sampler:<12} {reach:6.2f} s")
+
+
+def _default_frame(frame: int, **overrides):
+    """The default scene (with `overrides`), the meshes of `frame`, and its seed."""
+    scene = _scene(tempfile.gettempdir(), **overrides)
+    bubbles = _frames(scene, {frame})[frame]
+    return scene, build_meshes(bubbles, 45, 36), render_seed(scene, frame)
+
+
+def _timed(renderer, meshes, seed, repeats: int = 3):
+    """A frame of `renderer` and its fastest wall time over `repeats` (after one to warm up)."""
+    renderer.render(meshes, seed=seed + 1)
+    best, frame = float("inf"), None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        frame = renderer.render(meshes, seed=seed)
+        best = min(best, time.perf_counter() - start)
+    return frame, best
+
+
+def _reference(scene, meshes, variant, frame: int):
+    """The frame at `REFERENCE_SPP`, samples of its own (another seed), cached on disk."""
+    cache = Path(tempfile.gettempdir()) / f"bubble-render-reference-{frame}-{REFERENCE_SPP}.npz"
+    if cache.exists():
+        stored = np.load(cache)
+        return FrameRenderView(stored["image"])
+    configured = with_overrides(scene, {"render.spp": REFERENCE_SPP})
+    image = _renderer(configured, variant).render(meshes, seed=REFERENCE_SEED).image
+    np.savez(cache, image=image)
+    return FrameRenderView(image)
+
+
+class FrameRenderView:
+    """The parts of a rendered frame the comparisons read."""
+
+    def __init__(self, image):
+        self.image = image
+        self.coverage = image[..., 3]
+
+
+def _rmse(frame, reference, mask) -> float:
+    return float(np.sqrt(np.mean((frame.image[..., :3] - reference.image[..., :3])[mask] ** 2)))
+
+
+def _everywhere(renderer):
+    """`renderer` made to trace every pixel (its footprint the whole frame for each bubble)."""
+    width, height = renderer.settings.resolution
+    whole = np.array([0, 0, width, height])
+    renderer.footprint = lambda offsets=None: np.tile(whole, (max(1, len(renderer._bounds[0])), 1))
+    return renderer
+
+
+def footprint(variant: str) -> None:
+    """Frames 1, 26, 48 of the default scene: the footprint's share, time and noise against
+    the same renderer tracing every pixel, at several spp and adaptively."""
+    print(f"4. footprint (default scene; RMSE over the bubble pixels against {REFERENCE_SPP} spp)")
+    print(
+        f"   {'frame':>5} {'setting':<18} {'traced':>7} {'seconds':>8} {'RMSE':>7}"
+        f" {'full frame s':>13} {'speed-up':>9}"
+    )
+    settings = [("64 spp", {"render.spp": 64}), ("128 spp", {"render.spp": 128})]
+    settings += [("256 spp", {"render.spp": 256})]
+    settings += [("1024, noise 0.02", {"render.spp": 1024, "render.noise": 0.02})]
+    for frame in (1, 26, 48):
+        scene, meshes, seed = _default_frame(frame)
+        reference = _reference(scene, meshes, variant, frame)
+        covered = reference.coverage > 0.01
+        for name, overrides in settings:
+            configured = with_overrides(scene, overrides)
+            rendered, seconds = _timed(_renderer(configured, variant), meshes, seed)
+            full = ""
+            if "render.noise" not in overrides:
+                _, full_seconds = _timed(_everywhere(_renderer(configured, variant)), meshes, seed)
+                full = f"{full_seconds:>13.3f} {full_seconds / seconds:>8.2f}x"
+            print(
+                f"   {frame:>5} {name:<18} {rendered.traced:>7.1%} {seconds:>8.3f}"
+                f" {_rmse(rendered, reference, covered):>7.4f} {full}"
+            )
+
+
+def bubble_counts(variant: str) -> None:
+    """Frame time against the pixels the bubbles cover, for 1, 10 and 100 random bubbles."""
+    print("5. time against covered pixels (random bubbles of radius 0.2-0.4, 64 spp, frame 1)")
+    print(f"   {'bubbles':>7} {'covered':>8} {'traced':>7} {'seconds':>8} {'s per 1% covered':>17}")
+    for count in (1, 10, 100):
+        random = {"count": count, "radius": [0.2, 0.4], "region": [[-5, -3], [5, 3]]}
+        scene = _scene(tempfile.gettempdir(), **{"bubbles.placed": None, "bubbles.random": random})
+        bubbles = _frames(scene, {1})[1]
+        meshes = build_meshes(bubbles, 45, 36)
+        rendered, seconds = _timed(_renderer(scene, variant), meshes, 1)
+        covered = float((rendered.coverage > 0).mean())
+        print(
+            f"   {count:>7} {covered:>8.2%} {rendered.traced:>7.1%} {seconds:>8.3f}"
+            f" {seconds / max(covered * 100, 1e-9):>17.3f}"
+        )
 
 
 def main() -> None:
@@ -222,12 +275,16 @@ def main() -> None:
         "kernels",
         "overhead",
         "samplers",
+        "footprint",
+        "counts",
     ]
     # kernels first: a later section would leave its kernels in the cache
     for name, section in (
         ("kernels", kernels_and_memory),
         ("overhead", overhead),
         ("samplers", samplers),
+        ("footprint", footprint),
+        ("counts", bubble_counts),
     ):
         if name in sections:
             section(variant)

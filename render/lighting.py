@@ -73,6 +73,8 @@ def mitsuba_lights(
         entries[f"light_{index}"] = {
             "type": "disk" if light.type == "disc" else "rectangle",
             "to_world": to_world,
+            # a light only emits (its back is black), so a path that meets it ends there
+            "bsdf": {"type": "conductor", "specular_reflectance": {"type": "rgb", "value": 0.0}},
             "emitter": {
                 "type": "area",
                 "radiance": {

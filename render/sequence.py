@@ -17,8 +17,9 @@ scene in metres too little. Depths come back in scene units.
 The plate is a black, emitting rectangle that exactly fills the view behind the bubbles (nearest
 texel lookup and a box pixel filter), so directly seen pixels are the plate itself and refraction
 shows it. Bubble coverage (the EXR's alpha) cannot come from the film once the plate fills the
-view. In the JIT variants (llvm, cuda) one pass gives radiance and the bubble layers together
-(`integrator`); in scalar_rgb, where a Python integrator would run once per sample, a one-bounce
+view. Each state traces only the pixels its bubbles can reach (`footprint`); the others are the
+plate. In the JIT variants (llvm, cuda) the pixel tracer (`integrator`) gives radiance and the
+bubble layers together for a list of pixels; in scalar_rgb, per rectangle of the footprint, where a Python integrator would run once per sample, a one-bounce
 pass with the plate swapped for white gives the coverage (same samples), and a one-sample AOV
 pass the depth, normals and ids.
 """
@@ -34,7 +35,13 @@ import numpy as np
 
 from bubble_render.render import variant as variants
 from bubble_render.render.camera import up_vector
-from bubble_render.render.integrator import make_layered_integrator
+from bubble_render.render.footprint import (
+    Pinhole,
+    bubble_rectangles,
+    footprint_mask,
+    merged_rectangles,
+)
+from bubble_render.render.integrator import PixelTracer, TracerView
 from bubble_render.render.lighting import mitsuba_lights
 from bubble_render.render.shutter import (
     mitsuba_scale,
@@ -52,6 +59,12 @@ __all__ = ["FrameRender", "SequenceRenderer"]
 
 #: the radiance an all-black plate emits
 BLACK_PLATE = 1e-9
+#: a frame's channels: radiance; coverage; premultiplied by it, depth, normal and slot + 1
+FRAME_CHANNELS = ("R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "slot")
+#: Rec.709 luminance weights of linear R, G, B
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
+#: crop sensors the scalar variant keeps at most
+CROP_SENSORS = 64
 
 
 class FrameRender:
@@ -72,6 +85,9 @@ class FrameRender:
         Wall seconds spent in Mitsuba.
     spp : int
         Samples per pixel over all the frame's sub-frame states.
+    samples : (h, w) float32, optional
+        Samples each pixel took over all states (0: not traced, the plate); `spp` everywhere
+        if not given.
     """
 
     def __init__(
@@ -81,12 +97,19 @@ class FrameRender:
         bubble_ids: np.ndarray,
         seconds: float,
         spp: int,
+        samples: np.ndarray | None = None,
     ):
         self.image = image
         self.plate_distance = plate_distance
         self.bubble_ids = bubble_ids
         self.seconds = seconds
         self.spp = spp
+        self.samples = np.full(image.shape[:2], spp, np.float32) if samples is None else samples
+
+    @property
+    def traced(self) -> float:
+        """Share of the pixels some state path traced (the others are the plate)."""
+        return float((self.samples > 0).mean())
 
     @property
     def beauty(self) -> np.ndarray:
@@ -134,6 +157,8 @@ class _View:
     tangent: float  # tan(fov / 2), horizontal
     focus_distance: float
     aperture: float  # lens radius; 0: a pinhole
+    up: np.ndarray  # (3,) the look-at frame's up vector
+    fov: float  # horizontal, degrees
 
 
 class SequenceRenderer:
@@ -178,6 +203,8 @@ class SequenceRenderer:
         width, height = settings.resolution
         check_water(scene, camera)
         sigma = water_sigma(scene)
+        #: what a pixel no bubble can reach shows: the plate as the view sees it
+        self.seen_plate = np.ascontiguousarray(plate, dtype=np.float32)
         if sigma is not None:
             plate = plate * self._water_transmittance(sigma, view, width, height)
         if not plate.any():
@@ -188,43 +215,31 @@ class SequenceRenderer:
         plate = np.pad(plate, ((margin, margin), (margin, margin), (0, 0)), mode="edge")
         # Bitmap rows run top-down, texture v bottom-up.
         self._plate = np.ascontiguousarray(plate[::-1], dtype=np.float32)
-        self._white = np.ones_like(self._plate)
         description = {
             "type": "scene",
-            "sensor": self._sensor(camera),
-            "plate": self._plate_shape(camera),
+            "sensor": self._sensor(),
+            "plate": self._plate_shape(),
         }
         water = None
-        if sigma is not None:
+        if sigma is not None and not self.jit:
+            # the JIT tracer weighs its segments by the water's transmittance itself
             water = self._water(description, sigma)
+        self._water_medium = water
         description.update(mitsuba_lights(scene, sky, self.origin, self.scale))
         description["bubbles"] = self._bubble_mesh(water)
         self.scene = mi.load_dict(description)
         self.params = mi.traverse(self.scene)
-        # what the sampler makes of the count (ldsampler: a power of two, ...), for the header
+        # what the sampler makes of the count (multijitter: a product of two near-equal
+        # numbers), for the header
         sampler = self.scene.sensors()[0].sampler().clone()
         sampler.set_sample_count(self.state_spp)
         self.state_spp = int(sampler.sample_count())
         self._plate_key = "plate.emitter.radiance.data"
         self._shape_kinds = self._shape_lookup()
-        inner = mi.load_dict(
-            {"type": "volpath" if water else "path", "max_depth": settings.max_depth}
-        )
-        #: what the beauty pass renders with: everything at once in the JIT variants
-        self.integrator = inner
         if self.jit:
-            self.integrator = make_layered_integrator(
-                inner,
-                self.scene,
-                view,
-                mi.Float(self._shape_kinds.astype(np.float32)),
-                None if sigma is None else sigma / self.scale,
-            )
+            self._tracer = self._jit_tracer(sigma)
         else:
-            self._coverage_integrator = mi.load_dict({"type": "path", "max_depth": 1})
-            self._aov_integrator = mi.load_dict(
-                {"type": "aov", "aovs": "dd:depth,nn:sh_normal,id:shape_index,pi:prim_index"}
-            )
+            self._scalar_passes(water)
         self._pixel_cosine = _pixel_cosines(view.tangent, width, height)
         #: where spare vertices wait, scene units: just behind the camera
         self._park_point = self.origin + (view.position - 1e-3 * view.forward) / self.scale
@@ -232,9 +247,42 @@ class SequenceRenderer:
         self._capacity = (0, 0)
         self._vertices = self._normals = self._vertex_owner = None
         self._face_slots = self._bubble_ids = None
+        #: each bubble's bounding box, scene units: (N, 3) lows and highs
+        self._bounds = (np.zeros((0, 3)), np.zeros((0, 3)))
         import drjit as dr
 
         dr.eval()  # the set-up's pending work runs now, not fused into the first frame's kernel
+
+    def _jit_tracer(self, sigma: np.ndarray | None) -> PixelTracer:
+        """The pixel tracer of the JIT variants, water and all."""
+        view = self._view
+        water = {}
+        if sigma is not None:
+            center, half = self._water_extent()
+            water = {"water_sigma": sigma / self.scale, "water_center": center, "water_half": half}
+        return PixelTracer(
+            self.scene,
+            TracerView(forward=view.forward, **water),
+            self._shape_kinds,
+            self.settings.max_depth,
+            self.state_spp,
+            self.settings.sampler,
+            self.seen_plate @ LUMINANCE,
+            sample_emitters=self.settings.roughness > 0,
+        )
+
+    def _scalar_passes(self, water) -> None:
+        """The three integrators of the scalar variant (see `_render_scalar`)."""
+        mi = self._mi
+        kind = "volpath" if water else "path"
+        self._beauty_integrator = mi.load_dict({"type": kind, "max_depth": self.settings.max_depth})
+        self._coverage_integrator = mi.load_dict({"type": "path", "max_depth": 1})
+        self._aov_integrator = mi.load_dict(
+            {"type": "aov", "aovs": "dd:depth,nn:sh_normal,id:shape_index,pi:prim_index"}
+        )
+        self._white = np.ones_like(self._plate)
+        #: crop sensors by rectangle: in scalar a new sensor compiles nothing
+        self._crop_sensors: dict[tuple, object] = {}
 
     def _to_mitsuba(self, points) -> np.ndarray:
         return to_mitsuba(points, self.origin, self.scale)
@@ -251,30 +299,39 @@ class SequenceRenderer:
             tangent=float(np.tan(np.radians(camera.fov) / 2)),
             focus_distance=target_distance if focus is None else focus * self.scale,
             aperture=camera.aperture * self.scale,
+            up=np.array(up_vector(camera.position, camera.target)),
+            fov=camera.fov,
         )
 
-    def _camera_to_world(self, camera: Camera):
+    def _camera_to_world(self):
         return self._mi.ScalarTransform4f().look_at(
-            origin=self._view.position.tolist(),
-            target=[0.0, 0.0, 0.0],
-            up=up_vector(camera.position, camera.target),
+            origin=self._view.position.tolist(), target=[0.0, 0.0, 0.0], up=self._view.up.tolist()
         )
 
-    def _sensor(self, camera: Camera) -> dict:
-        """A pinhole, or a thin lens when the camera has an aperture."""
+    def _sensor(self, crop: tuple[int, int, int, int] | None = None) -> dict:
+        """A pinhole, or a thin lens when the camera has an aperture; its film cropped to the
+        ``column_start, row_start, column_stop, row_stop`` rectangle `crop` if given."""
         width, height = self.settings.resolution
+        film = {
+            "type": "hdrfilm",
+            "width": width,
+            "height": height,
+            "pixel_format": "rgb",
+            "rfilter": {"type": "box"},
+        }
+        if crop is not None:
+            film.update(
+                crop_offset_x=crop[0],
+                crop_offset_y=crop[1],
+                crop_width=crop[2] - crop[0],
+                crop_height=crop[3] - crop[1],
+            )
         sensor = {
             "type": "perspective",
-            "fov": camera.fov,
+            "fov": self._view.fov,
             "fov_axis": "x",
-            "to_world": self._camera_to_world(camera),
-            "film": {
-                "type": "hdrfilm",
-                "width": width,
-                "height": height,
-                "pixel_format": "rgb",
-                "rfilter": {"type": "box"},
-            },
+            "to_world": self._camera_to_world(),
+            "film": film,
             "sampler": {"type": self.settings.sampler, "sample_count": self.state_spp},
         }
         # camera rays must reach the plate, however many Mitsuba units away it is
@@ -299,7 +356,7 @@ class SequenceRenderer:
         texel = 2.0 * view.plate_distance * view.tangent / width
         return min(math.ceil(overshoot / texel) + 1, max(self.settings.resolution) // 4)
 
-    def _plate_shape(self, camera: Camera) -> dict:
+    def _plate_shape(self) -> dict:
         """The emitting plate rectangle that fills the view at the plate's depth (and the thin
         lens' margin beyond it, the plate's edge texels repeated there)."""
         mi = self._mi
@@ -311,15 +368,16 @@ class SequenceRenderer:
         # Rectangle frame = camera frame turned 180 degrees about its up axis: faces the camera,
         # and its u axis runs to the camera's right like the image's columns.
         plate_to_world = (
-            self._camera_to_world(camera)
+            self._camera_to_world()
             @ mi.ScalarTransform4f().translate([0.0, 0.0, distance])
             @ mi.ScalarTransform4f().scale([-half_width, half_height, -1.0])
         )
         return {
             "type": "rectangle",
             "to_world": plate_to_world,
-            # black: the plate only emits, so directly seen pixels are the plate itself
-            "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
+            # The plate only emits, so directly seen pixels are the plate itself. A black mirror,
+            # not a black diffuse surface: a path that meets it ends without sampling a light.
+            "bsdf": {"type": "conductor", "specular_reflectance": {"type": "rgb", "value": 0.0}},
             "emitter": {
                 "type": "area",
                 "radiance": {
@@ -345,11 +403,7 @@ class SequenceRenderer:
         )
         description["sensor"]["medium"] = water
         description["plate"]["exterior"] = water
-        view = self._view
-        width, height = self.settings.resolution
-        half_width = view.plate_distance * view.tangent
-        center = view.position + view.forward * view.plate_distance / 2
-        half = 1.5 * max(view.plate_distance, half_width, half_width * height / width)
+        center, half = self._water_extent()
         description["water"] = {
             "type": "cube",
             "to_world": mi.ScalarTransform4f().translate(center.tolist()).scale(half),
@@ -357,6 +411,14 @@ class SequenceRenderer:
             "interior": water,
         }
         return water
+
+    def _water_extent(self) -> tuple[np.ndarray, float]:
+        """The water's cube around the camera, the plate and the bubbles: centre, half side."""
+        view = self._view
+        width, height = self.settings.resolution
+        half_width = view.plate_distance * view.tangent
+        center = view.position + view.forward * view.plate_distance / 2
+        return center, 1.5 * max(view.plate_distance, half_width, half_width * height / width)
 
     def _bubble_mesh(self, water):
         """The one mesh shape of every bubble, air inside, water outside."""
@@ -445,8 +507,12 @@ class SequenceRenderer:
         self._face_slots = np.concatenate([slots, np.zeros(spare_faces)]).astype(np.float32)
         self._assign("bubbles.faces", faces.astype(np.uint32))
         if self.jit:
-            self.integrator.face_slots = self._mi.Float(self._face_slots)
+            self._tracer.face_slots = self._mi.Float(self._face_slots)
         self._bubble_ids = np.array([mesh.bubble_id for mesh in meshes], dtype=np.float64)
+        self._bounds = (
+            np.array([mesh.vertices.min(axis=0) for mesh in meshes]).reshape(-1, 3),
+            np.array([mesh.vertices.max(axis=0) for mesh in meshes]).reshape(-1, 3),
+        )
         self._move_bubbles(offsets)
 
     def _move_bubbles(self, offsets: np.ndarray | None) -> None:
@@ -464,12 +530,19 @@ class SequenceRenderer:
     ) -> FrameRender:
         """Beauty and bubble layers of one frame: the average of its sub-frame states.
 
-        `motion` (needed when the shutter is open) moves each bubble across the shutter.
+        `motion` (needed when the shutter is open) moves each bubble across the shutter. Each
+        state traces only the pixels its bubbles can reach (`footprint`); every other pixel is
+        the plate, exactly.
         """
         if motion is None and len(self.times) > 1 and meshes:
             raise ValueError("an open shutter needs the bubbles' motion")
         start = time.perf_counter()
-        image = None
+        width, height = self.settings.resolution
+        plate_frame = np.zeros((height * width, len(FRAME_CHANNELS)), dtype=np.float32)
+        plate_frame[:, :3] = self.seen_plate.reshape(-1, 3)
+        total = np.zeros(plate_frame.shape, dtype=np.float64)
+        reached = np.zeros(height * width, dtype=bool)
+        samples = np.zeros(height * width, dtype=np.float32)
         for index, moment in enumerate(self.times):
             offsets = None
             if moment != 0 and meshes:
@@ -478,10 +551,25 @@ class SequenceRenderer:
                 self.set_bubbles(meshes, offsets)
             else:
                 self._move_bubbles(offsets)
+            rectangles = self.footprint(offsets)
             state_seed_ = state_seed(seed, index)
-            state = self._render_jit(state_seed_) if self.jit else self._render_scalar(state_seed_)
-            image = state if image is None else image + state
-        image /= len(self.times)
+            state = plate_frame.copy()
+            if self.jit:
+                pixels = np.flatnonzero(footprint_mask(rectangles, width, height))
+                state[pixels], taken = self._traced(pixels, state_seed_)
+                samples[pixels] += taken
+                reached[pixels] = True
+            else:
+                for rectangle in merged_rectangles(rectangles):
+                    pixels = _rectangle_pixels(rectangle, width)
+                    state[pixels] = self._render_scalar(state_seed_, tuple(rectangle.tolist()))
+                    samples[pixels] += self.state_spp
+                    reached[pixels] = True
+            total += state
+        image = plate_frame.copy()
+        # averaged where some state traced; elsewhere the plate exactly, as every state saw it
+        image[reached] = total[reached] / len(self.times)
+        image = image.reshape(height, width, -1)
         image[..., 4] /= self.scale  # depth back in scene units
         return FrameRender(
             image,
@@ -489,51 +577,94 @@ class SequenceRenderer:
             self._bubble_ids,
             time.perf_counter() - start,
             self.state_spp * len(self.times),
+            samples.reshape(height, width),
         )
 
-    def _render_jit(self, seed: int) -> np.ndarray:
-        mi = self._mi
-        return np.array(
-            mi.render(self.scene, integrator=self.integrator, spp=self.state_spp, seed=seed),
-            dtype=np.float32,
+    def footprint(self, offsets: np.ndarray | None = None) -> np.ndarray:
+        """(N, 4) the screen rectangle each bubble of the current frame can reach, moved by
+        its row of `offsets` (scene units), as `footprint.bubble_rectangles` gives them."""
+        view = self._view
+        lows, highs = self._bounds
+        if offsets is not None:
+            lows, highs = lows + offsets, highs + offsets
+        width, height = self.settings.resolution
+        camera = Pinhole(
+            position=view.position,
+            forward=view.forward,
+            up=view.up,
+            tangent=view.tangent,
+            width=width,
+            height=height,
+            aperture=view.aperture,
+            focus_distance=view.focus_distance,
         )
+        return bubble_rectangles(self._to_mitsuba(lows), self._to_mitsuba(highs), camera)
 
-    def _render_scalar(self, seed: int) -> np.ndarray:
-        """The JIT pass's channels from three scalar passes: beauty; coverage with the plate
-        white, one bounce, the same samples; depth, normal and shape from one sample a pixel."""
+    def _traced(self, pixels: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 9) the frame channels of the flat `pixels`, from the JIT tracer, and (n,) the
+        samples each took."""
+        channels = self._tracer.trace(pixels, seed, self.settings.noise or 0.0)
+        plate = self.seen_plate.reshape(-1, 3)[pixels]
+        # samples that met no bubble saw the pixel's own plate texel
+        beauty = channels[:, :3] + channels[:, 3:4] * plate
+        return np.concatenate([beauty, channels[:, 4:10]], axis=1), channels[:, 10]
+
+    def _render_scalar(self, seed: int, crop: tuple[int, int, int, int]) -> np.ndarray:
+        """(n, 9) the frame channels of the pixels in `crop`, row by row, from three scalar
+        passes: beauty; coverage with the plate white, one bounce, the same samples; depth,
+        normal and shape from one sample a pixel."""
         mi = self._mi
         spp = self.state_spp
-        beauty = np.array(
-            mi.render(self.scene, integrator=self.integrator, spp=spp, seed=seed), dtype=np.float32
-        )[..., :3]
+        sensor = self._crop_sensor(crop)
+
+        def rendered(integrator, samples=spp):
+            image = mi.render(
+                self.scene, integrator=integrator, sensor=sensor, spp=samples, seed=seed
+            )
+            return np.array(image, dtype=np.float32)
+
+        beauty = rendered(self._beauty_integrator)[..., :3]
         self._set_plate(self._white)
         try:
-            lit = np.array(
-                mi.render(self.scene, integrator=self._coverage_integrator, spp=spp, seed=seed),
-                dtype=np.float32,
-            )
+            lit = rendered(self._coverage_integrator)
         finally:
             self._set_plate(self._plate)
         coverage = np.clip(1.0 - lit[..., :3].mean(axis=2), 0.0, 1.0)
-        layers = np.array(
-            mi.render(self.scene, integrator=self._aov_integrator, spp=1, seed=seed),
-            dtype=np.float32,
-        )[..., -6:]
+        layers = rendered(self._aov_integrator, 1)[..., -6:]
         kinds = self._shape_kinds
         kind = kinds[np.clip(np.rint(layers[..., 4]).astype(int), 0, len(kinds) - 1)]
         face = np.clip(np.rint(layers[..., 5]).astype(int), 0, len(self._face_slots) - 1)
         slot = np.where(kind > 0, self._face_slots[face], 0.0)
         # where the one sample missed the bubbles it saw the plate: its depth, and no normal
         hit = (slot > 0).astype(np.float32)
-        depth = layers[..., 0] * self._pixel_cosine
+        cosine = self._pixel_cosine[crop[1] : crop[3], crop[0] : crop[2]]
+        depth = layers[..., 0] * cosine
         premultiplied = [depth, *(layers[..., 1:4] * hit[..., None]).transpose(2, 0, 1), slot]
-        return np.dstack([beauty, coverage, *(layer * coverage for layer in premultiplied)]).astype(
-            np.float32
-        )
+        image = np.dstack([beauty, coverage, *(layer * coverage for layer in premultiplied)])
+        return image.reshape(-1, len(FRAME_CHANNELS)).astype(np.float32)
+
+    def _crop_sensor(self, crop: tuple[int, int, int, int]):
+        """The scene's sensor with its film cropped to `crop`, made once per rectangle."""
+        if crop not in self._crop_sensors:
+            if len(self._crop_sensors) >= CROP_SENSORS:
+                self._crop_sensors.clear()
+            description = self._sensor(crop)
+            if self._water_medium is not None:
+                description["medium"] = self._water_medium
+            self._crop_sensors[crop] = self._mi.load_dict(description)
+        return self._crop_sensors[crop]
 
     def _set_plate(self, texels: np.ndarray) -> None:
         self.params[self._plate_key] = type(self.params[self._plate_key])(texels)
         self.params.update()
+
+
+def _rectangle_pixels(rectangle: np.ndarray, width: int) -> np.ndarray:
+    """Flat indices of the pixels of a ``column_start, row_start, column_stop, row_stop``
+    rectangle, row by row."""
+    column_start, row_start, column_stop, row_stop = (int(v) for v in rectangle)
+    rows = np.arange(row_start, row_stop)[:, None]
+    return (rows * width + np.arange(column_start, column_stop)[None, :]).ravel()
 
 
 def _pixel_cosines(tangent: float, width: int, height: int) -> np.ndarray:

@@ -97,8 +97,9 @@ def configure_libllvm() -> str:
     return os.environ[ENV]
 
 
-def configure_kernel_cache() -> str:
-    """Choose where drjit keeps its compiled kernels, unless ``DRJIT_CACHE_DIR`` is set.
+def configure_kernel_cache() -> str | None:
+    """Choose where drjit keeps its compiled kernels, unless ``DRJIT_CACHE_DIR`` is set or
+    drjit is loaded already (it read its folder then); the folder, if known.
 
     ``$XDG_CACHE_HOME/bubble-render/kernels``, else ``~/.cache/bubble-render/kernels`` when
     the home folder is there to write to, else a folder of this user's in the temporary folder:
@@ -112,7 +113,7 @@ def configure_kernel_cache() -> str:
             folder = _temporary_cache()
             folder.mkdir(parents=True, exist_ok=True)
         os.environ[CACHE_ENV] = str(folder)
-    return os.environ[CACHE_ENV]
+    return os.environ.get(CACHE_ENV)
 
 
 def kernel_cache_dir(environ) -> Path:

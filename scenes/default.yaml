@@ -25,7 +25,7 @@ mesh:
   segments: 36
 render:
   resolution: [640, 360]
-  spp: 64
+  spp: 128
   max_depth: 17
   variant: auto
   sampler: multijitter

@@ -33,6 +33,15 @@ def variant(request) -> str:
 
 
 @pytest.fixture
+def jit_variant() -> str:
+    """The JIT variant this machine runs (llvm_ad_rgb), or a skip with the reason."""
+    reason = _skip_reason("llvm_ad_rgb")
+    if reason:
+        pytest.skip(reason)
+    return "llvm_ad_rgb"
+
+
+@pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20201234)
 

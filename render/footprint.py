@@ -1,0 +1,157 @@
+"""Where the bubbles can change a frame: the pixels whose camera rays may meet a bubble.
+
+A camera ray that meets no bubble sees the plate's own texel (the plate fills the view exactly),
+so only the pixels whose rays can reach a bubble's bounds need tracing; all the others are the
+plate. Reflections of one bubble in another and refraction through them need nothing more: any
+path that sees a bubble starts with a camera ray that meets one.
+
+Each bubble's bounds are the box of its vertices; its footprint the screen rectangle of the
+box's eight projected corners (the projection of a convex set is the hull of its corners'
+projections), widened by the thin lens' circle of confusion at the box's nearest and farthest
+depths (rays from the lens' rim reach a point at depth z from film positions up to
+``aperture |1/z - 1/focus|`` away, in tangent units, at its largest at either end of a depth
+range), and padded by `PADDING` pixels against rounding: the box pixel filter keeps every sample
+in its own pixel.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["PADDING", "Pinhole", "bubble_rectangles", "footprint_mask", "merged_rectangles"]
+
+#: pixels added around each rectangle
+PADDING = 1
+
+
+@dataclass(frozen=True)
+class Pinhole:
+    """The camera as projection, in any one frame of units.
+
+    position, forward, up : (3,) float
+        Centre of projection, unit viewing direction, an up vector (not parallel to forward).
+    tangent : float
+        ``tan(fov / 2)``, horizontal.
+    width, height : int
+        Image size, pixels.
+    aperture : float
+        Thin lens radius (0: a pinhole).
+    focus_distance : float
+        Depth of the plane in focus (unused for a pinhole).
+    """
+
+    position: np.ndarray
+    forward: np.ndarray
+    up: np.ndarray
+    tangent: float
+    width: int
+    height: int
+    aperture: float = 0.0
+    focus_distance: float = 1.0
+
+
+def bubble_rectangles(lows: np.ndarray, highs: np.ndarray, camera: Pinhole) -> np.ndarray:
+    """The screen rectangle each box of bubble bounds can reach.
+
+    Parameters
+    ----------
+    lows, highs : (N, 3) float
+        Each bubble's bounding box, in the camera's units.
+    camera : Pinhole
+
+    Returns
+    -------
+    rectangles : (N, 4) int
+        ``column_start, row_start, column_stop, row_stop`` (stops exclusive), clipped to the
+        image; the whole image for a box that reaches behind the camera's plane. Empty
+        (start >= stop) for a box wholly outside the view.
+    """
+    lows, highs = np.atleast_2d(lows), np.atleast_2d(highs)
+    forward = np.asarray(camera.forward, dtype=np.float64)
+    forward = forward / np.linalg.norm(forward)
+    right = np.cross(forward, camera.up)
+    right /= np.linalg.norm(right)
+    upward = np.cross(right, forward)
+    # the eight corners of each box: (N, 8, 3)
+    pick = np.array([[(i >> axis) & 1 for axis in range(3)] for i in range(8)], dtype=bool)
+    corners = np.where(pick[None], highs[:, None, :], lows[:, None, :])
+    relative = corners - np.asarray(camera.position, dtype=np.float64)
+    depth = relative @ forward
+    behind = (depth <= 1e-9 * np.maximum(1.0, np.abs(relative).max(axis=2))).any(axis=1)
+    safe_depth = np.where(depth > 0, depth, 1.0)
+    x = relative @ right / safe_depth  # tangent units
+    y = relative @ upward / safe_depth
+    blur = np.zeros(len(lows))
+    if camera.aperture > 0:
+        nearest, farthest = safe_depth.min(axis=1), safe_depth.max(axis=1)
+        inverse_focus = 1.0 / camera.focus_distance
+        blur = camera.aperture * np.maximum(
+            np.abs(1.0 / nearest - inverse_focus), np.abs(1.0 / farthest - inverse_focus)
+        )
+    pixels_per_tangent = camera.width / (2.0 * camera.tangent)
+    columns_low = (x.min(axis=1) - blur) * pixels_per_tangent + camera.width / 2
+    columns_high = (x.max(axis=1) + blur) * pixels_per_tangent + camera.width / 2
+    rows_low = camera.height / 2 - (y.max(axis=1) + blur) * pixels_per_tangent
+    rows_high = camera.height / 2 - (y.min(axis=1) - blur) * pixels_per_tangent
+    limits = np.array([camera.width, camera.height, camera.width, camera.height])
+    rectangles = np.stack(
+        [
+            np.floor(columns_low) - PADDING,
+            np.floor(rows_low) - PADDING,
+            np.ceil(columns_high) + PADDING,
+            np.ceil(rows_high) + PADDING,
+        ],
+        axis=1,
+    )
+    rectangles = np.clip(np.nan_to_num(rectangles), 0, limits).astype(np.int64)
+    rectangles[behind] = [0, 0, camera.width, camera.height]
+    return rectangles
+
+
+def footprint_mask(rectangles: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(height, width) bool: the pixels inside any of the (N, 4) `rectangles`."""
+    mask = np.zeros((height, width), dtype=bool)
+    for column_start, row_start, column_stop, row_stop in np.asarray(rectangles):
+        mask[row_start:row_stop, column_start:column_stop] = True
+    return mask
+
+
+def merged_rectangles(rectangles: np.ndarray) -> np.ndarray:
+    """Rectangles covering `rectangles`, overlapping ones joined into their common box.
+
+    Joining repeats until no two overlap, so each pixel is in at most one result (a render per
+    rectangle then traces no pixel twice). Empty rectangles are dropped.
+
+    Examples
+    --------
+    >>> merged_rectangles(np.array([[0, 0, 4, 4], [2, 2, 6, 6], [10, 10, 12, 12]])).tolist()
+    [[0, 0, 6, 6], [10, 10, 12, 12]]
+    """
+    pending = [tuple(box) for box in np.asarray(rectangles).tolist() if _area(box) > 0]
+    done: list[tuple] = []
+    while pending:
+        box = pending.pop()
+        touching = [other for other in pending + done if _overlap(box, other)]
+        if not touching:
+            done.append(box)
+            continue
+        for other in touching:
+            (pending if other in pending else done).remove(other)
+        corners = np.array([box, *touching])
+        pending.append((*corners[:, :2].min(axis=0), *corners[:, 2:].max(axis=0)))
+    return np.array(sorted(done), dtype=np.int64).reshape(-1, 4)
+
+
+def _area(box) -> int:
+    return max(0, box[2] - box[0]) * max(0, box[3] - box[1])
+
+
+def _overlap(first, second) -> bool:
+    return (
+        first[0] < second[2]
+        and second[0] < first[2]
+        and first[1] < second[3]
+        and second[1] < first[3]
+    )
