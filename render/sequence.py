@@ -19,9 +19,10 @@ texel lookup and a box pixel filter), so directly seen pixels are the plate itse
 shows it. Bubble coverage (the EXR's alpha) cannot come from the film once the plate fills the
 view. Each state traces only the pixels its bubbles can reach (`footprint`); the others are the
 plate. In the JIT variants (llvm, cuda) the pixel tracer (`integrator`) gives radiance and the
-bubble layers together for a list of pixels; in scalar_rgb, per rectangle of the footprint, where a Python integrator would run once per sample, a one-bounce
-pass with the plate swapped for white gives the coverage (same samples), and a one-sample AOV
-pass the depth, normals and ids.
+bubble layers together for a list of pixels; in scalar_rgb, where a Python integrator would run
+once per sample, each rectangle of the footprint is a film crop: Mitsuba's path tracer gives the
+beauty, a one-bounce pass with the plate swapped for white the coverage (same samples), and a
+one-sample AOV pass the depth, normals and ids.
 """
 
 from __future__ import annotations
