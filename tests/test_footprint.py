@@ -176,7 +176,7 @@ def test_any_footprint_runs_the_same_kernel(jit_variant):
     try:
         dr.kernel_history()  # clear
         renderer.render(meshes, seed=1)
-        first = {k["hash"] for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT}
+        first = _tracer_kernels(dr)
         launched = set()
         for shift in ([2.0, 0.0, 0.0], [0.0, 1.5, 0.0], [-3.0, -1.0, 2.0]):
             moved = [
@@ -186,11 +186,21 @@ def test_any_footprint_runs_the_same_kernel(jit_variant):
                 for mesh in meshes
             ]
             frame = renderer.render(moved, seed=2)
-            launched |= {k["hash"] for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT}
+            launched |= _tracer_kernels(dr)
             assert 0 < frame.traced < 0.5
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, False)
-    assert launched <= first
+    assert launched == first and len(first) == 1
+
+
+def _tracer_kernels(dr) -> set[str]:
+    """Hashes of the large JIT kernels launched since the last call: the path tracer's (the
+    small ones, Mitsuba's own geometry updates, come and go with what a frame changes)."""
+    return {
+        kernel["hash"]
+        for kernel in dr.kernel_history()
+        if kernel["type"] == dr.KernelType.JIT and kernel["operation_count"] > 500
+    }
 
 
 @pytest.mark.parametrize("kind", ["independent", "multijitter"])
