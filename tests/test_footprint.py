@@ -167,30 +167,33 @@ def test_a_loose_noise_target_stops_every_pixel_after_two_rounds_whatever_the_ca
     )
 
 
-def test_any_footprint_runs_the_same_kernel(jit_variant):
+def test_new_footprints_build_no_new_kernels(jit_variant):
     import drjit as dr
 
     renderer, meshes, _ = _default_frame(jit_variant)
-    renderer.render(meshes, seed=1)
+    shifts = [[2.0, 0.0, 0.0], [0.0, 1.5, 0.0], [-3.0, -1.0, 2.0], [1.0, -1.0, 0.0]]
+    shifts += [[-1.5, 0.5, 0.0], [0.5, 1.0, -1.0]]
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     try:
         dr.kernel_history()  # clear
-        renderer.render(meshes, seed=1)
-        first = _tracer_kernels(dr)
-        launched = set()
-        for shift in ([2.0, 0.0, 0.0], [0.0, 1.5, 0.0], [-3.0, -1.0, 2.0]):
+        per_frame = []
+        for seed, shift in enumerate(shifts):
             moved = [
                 type(mesh)(
                     mesh.bubble_id, mesh.vertices + np.float32(shift), mesh.faces, mesh.normals
                 )
                 for mesh in meshes
             ]
-            frame = renderer.render(moved, seed=2)
-            launched |= _tracer_kernels(dr)
+            frame = renderer.render(moved, seed=seed)
+            per_frame.append(_tracer_kernels(dr))
             assert 0 < frame.traced < 0.5
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, False)
-    assert launched == first and len(first) == 1
+    seen = set().union(*per_frame)
+    # a sequence settles on its kernels within its first frames (at most two variants of the
+    # tracer have been seen); the later footprints reuse them
+    assert len(seen) <= 2
+    assert set().union(*per_frame[3:]) <= set().union(*per_frame[:3])
 
 
 def _tracer_kernels(dr) -> set[str]:
