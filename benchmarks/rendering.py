@@ -217,9 +217,8 @@ def _rmse(frame, reference, mask) -> float:
 
 def _everywhere(renderer):
     """`renderer` made to trace every pixel (its footprint the whole frame for each bubble)."""
-    width, height = renderer.settings.resolution
-    whole = np.array([0, 0, width, height])
-    renderer.footprint = lambda offsets=None: np.tile(whole, (max(1, len(renderer._bounds[0])), 1))
+    whole = np.array([[0, 0, *renderer.settings.resolution]])
+    renderer.footprint = lambda offsets=None: whole
     return renderer
 
 

@@ -202,6 +202,17 @@ class SequenceRenderer:
         self.state_spp = math.ceil(settings.spp / len(self.times))
         self._view = view = self._camera_view(scene, camera)
         width, height = settings.resolution
+        #: the camera as the footprint projects with it, Mitsuba units
+        self._pinhole = Pinhole(
+            position=view.position,
+            forward=view.forward,
+            up=view.up,
+            tangent=view.tangent,
+            width=width,
+            height=height,
+            aperture=view.aperture,
+            focus_distance=view.focus_distance,
+        )
         check_water(scene, camera)
         sigma = water_sigma(scene)
         #: what a pixel no bubble can reach shows: the plate as the view sees it
@@ -584,22 +595,10 @@ class SequenceRenderer:
     def footprint(self, offsets: np.ndarray | None = None) -> np.ndarray:
         """(N, 4) the screen rectangle each bubble of the current frame can reach, moved by
         its row of `offsets` (scene units), as `footprint.bubble_rectangles` gives them."""
-        view = self._view
         lows, highs = self._bounds
         if offsets is not None:
             lows, highs = lows + offsets, highs + offsets
-        width, height = self.settings.resolution
-        camera = Pinhole(
-            position=view.position,
-            forward=view.forward,
-            up=view.up,
-            tangent=view.tangent,
-            width=width,
-            height=height,
-            aperture=view.aperture,
-            focus_distance=view.focus_distance,
-        )
-        return bubble_rectangles(self._to_mitsuba(lows), self._to_mitsuba(highs), camera)
+        return bubble_rectangles(self._to_mitsuba(lows), self._to_mitsuba(highs), self._pinhole)
 
     def _traced(self, pixels: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
         """(n, 9) the frame channels of the flat `pixels`, from the JIT tracer, and (n,) the
