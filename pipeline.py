@@ -166,12 +166,13 @@ def _inputs(scene: Scene, frames: list[int], stage: str) -> dict[str, str]:
 
 
 def _frame_bytes(scene: Scene, stage: str) -> int:
-    """An upper bound on one frame's files: uncompressed images (half RGBA and float32
-    layers in the EXR, 8-bit RGBA PNG), no meshes (their size follows the bubbles)."""
+    """An upper bound on one frame's files: uncompressed images (half RGBA and colour passes
+    and float32 layers in the EXR, 8-bit RGBA PNG), no meshes (their size follows the
+    bubbles)."""
     if stage in ("sim", "keyframes"):
         return 1 << 20
     width, height = scene.render.resolution
-    return width * height * (4 * 2 + 5 * 4 + 4)
+    return width * height * (10 * 2 + 20 * 4 + 4)
 
 
 def _check_writable(directory: Path, needed: int) -> None:
@@ -402,12 +403,15 @@ def _render(scene: Scene, source, camera: Camera, variant: str) -> Iterator[Fram
     (pymeshlab releases it too) and another writes frame N-1's files, so a frame costs little
     more than its render. A frame is reported done once its files are on disk.
     """
+    from bubble_render.render.colour import convert
     from bubble_render.render.lighting import environment_pixels
     from bubble_render.render.sequence import SequenceRenderer
     from bubble_render.sim.mesh import build_meshes
 
+    working = scene.output.colorspace
     plate = _plate(scene)
-    sky = environment_pixels(scene, plate, camera)
+    sky = convert(environment_pixels(scene, plate, camera), "rec709", working)
+    plate = convert(plate, "rec709", working)
     digest = scene_hash(scene)
     frames = iter(source)
     renderer = None
@@ -468,7 +472,7 @@ def _render(scene: Scene, source, camera: Camera, variant: str) -> Iterator[Fram
 
 def _write_frame(scene, frame, count, meshes, result, plate, seed, variant, digest, timings):
     """Denoise if asked, compose and write one frame's files; its `FrameDone`."""
-    from bubble_render.render.images import bubble_element, denoise, over, write_exr, write_png
+    from bubble_render.render.images import bubble_element, denoise, over, write_png
     from bubble_render.sim.ply import write_ply
 
     start = time.perf_counter()
@@ -484,31 +488,69 @@ def _write_frame(scene, frame, count, meshes, result, plate, seed, variant, dige
         write_ply(images["mesh"], meshes)
     element = bubble_element(beauty, result.coverage, plate)
     if "exr" in images:
-        layers = {
-            "Z": result.depth,
-            "N.X": result.normals[..., 0],
-            "N.Y": result.normals[..., 1],
-            "N.Z": result.normals[..., 2],
-            "particleid": result.ids,
-        }
-        attributes = {
-            "frame": frame,
-            "framesPerSecond": float(scene.frames.fps),
-            "spp": result.spp,
-            "seed": seed,
-            "sceneHash": digest,
-            "renderSeconds": float(result.seconds),
-            "variant": variant,
-            "version": __version__,
-        }
-        write_exr(images["exr"], element, layers, attributes, output.compression)
+        _write_element(images["exr"], scene, frame, result, element, seed, variant, digest)
     if "png" in images:
-        if output.png_alpha:
-            write_png(images["png"], element[..., :3], element[..., 3], output.display, output.view)
-        else:
-            write_png(images["png"], over(element, plate), None, output.display, output.view)
+        colour, alpha = element[..., :3], element[..., 3]
+        if not output.png_alpha:
+            colour, alpha = over(element, plate), None
+        write_png(images["png"], colour, alpha, output.display, output.view, output.colorspace)
     timings = {**timings, "write": time.perf_counter() - start}
     return FrameDone(frame, 0.0, count, tuple(images.values()), timings)
+
+
+def _write_element(path, scene, frame, result, element, seed, variant, digest) -> None:
+    """The frame's EXR: the element and every pass, its data window the bubbles' box."""
+    from bubble_render.render import cryptomatte
+    from bubble_render.render.colour import CHROMATICITIES, colour_space
+    from bubble_render.render.images import data_window, write_exr
+
+    depth = result.bubble_depth
+    layers = {
+        "Z": result.depth,
+        "N.X": result.normals[..., 0],
+        "N.Y": result.normals[..., 1],
+        "N.Z": result.normals[..., 2],
+        "particleid": result.ids,
+        # Nuke's depth convention, 1/z, so that no bubble (and outside the data window) is 0,
+        # infinitely far
+        "depth.Z": np.where(depth > 0, 1.0 / np.where(depth > 0, depth, 1.0), 0.0),
+    }
+    for index, name in enumerate(("forward.u", "forward.v", "backward.u", "backward.v")):
+        layers[name] = result.vectors[..., index]
+    for index, axis in enumerate("uv"):
+        layers[f"stmap.{axis}"] = result.stmap[..., index]
+    colours = {}
+    for name in ("reflect", "transmit"):
+        for index, channel in enumerate("RGB"):
+            colours[f"{name}.{channel}"] = getattr(result, name)[..., index]
+    layers.update(colours)
+    layers.update(cryptomatte.layers(result.slots, result.slot_coverage, result.bubble_ids))
+    attributes = {
+        "frame": frame,
+        "framesPerSecond": float(scene.frames.fps),
+        "spp": result.spp,
+        "seed": seed,
+        "sceneHash": digest,
+        "renderSeconds": float(result.seconds),
+        "variant": variant,
+        "version": __version__,
+    }
+    working = scene.output.colorspace
+    header = {
+        "chromaticities": CHROMATICITIES[working],
+        "oiio:ColorSpace": colour_space(working),
+        **cryptomatte.header(result.bubble_ids),
+    }
+    write_exr(
+        path,
+        element,
+        {name: layer.astype(np.float32) for name, layer in layers.items()},
+        attributes,
+        scene.output.compression,
+        half_layers=tuple(colours),
+        header=header,
+        window=data_window(result.coverage),
+    )
 
 
 def _levels_of_detail(

@@ -456,6 +456,10 @@ class Output(_Model):
     display: str | None = Field(None, description="OpenColorIO display for the PNG")
     view: str | None = Field(None, description="OpenColorIO view for the PNG")
     png_alpha: bool = Field(False, description="write the coverage as unpremultiplied alpha")
+    colorspace: Literal["rec709", "acescg"] = Field(
+        "rec709", description="the working colour space: linear Rec.709, or ACEScg"
+    )
+    usd: bool = Field(False, description="write the meshes as one USD stage per sequence")
 
     @model_validator(mode="after")
     def _display_and_view(self) -> Output:
@@ -813,6 +817,7 @@ def _check(scene: Scene, document: Any, name: str) -> None:
     _check_output(scene, document, name)
     _check_budget(scene, document, name)
     _check_display(scene, document, name)
+    _check_colorspace(scene, document, name)
     _check_images(scene, document, name)
 
 
@@ -907,6 +912,19 @@ def _check_display(scene: Scene, document: Any, name: str) -> None:
             listed = ", ".join(repr(choice) for choice in allowed)
             message = f"{_quoted(value)} is not {what}, must be one of {listed}"
             raise SceneError(message, name, line, col, f"output.{key}")
+
+
+def _check_colorspace(scene: Scene, document: Any, name: str) -> None:
+    """Refuse a working colour space that the OpenColorIO config in use does not name."""
+    from bubble_render.errors import RenderError
+    from bubble_render.render.colour import colour_space
+
+    try:
+        colour_space(scene.output.colorspace)
+    except RenderError as error:
+        line, col = _position(document, ("output", "colorspace"))
+        message = str(error).partition(": ")[2]
+        raise SceneError(message, name, line, col, "output.colorspace") from None
 
 
 def _check_images(scene: Scene, document: Any, name: str) -> None:

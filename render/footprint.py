@@ -51,6 +51,38 @@ class Pinhole:
     aperture: float = 0.0
     focus_distance: float = 1.0
 
+    def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The camera's unit right, up and forward directions."""
+        forward = np.asarray(self.forward, dtype=np.float64)
+        forward = forward / np.linalg.norm(forward)
+        right = np.cross(forward, self.up)
+        right /= np.linalg.norm(right)
+        return right, np.cross(right, forward), forward
+
+    @property
+    def pixels_per_tangent(self) -> float:
+        return self.width / (2.0 * self.tangent)
+
+    def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Film position and depth of (..., 3) `points`: continuous column and row (pixel
+        centres at half-integers, rows down) and z-depth along `forward`, each (...)."""
+        right, upward, forward = self.axes()
+        relative = np.asarray(points, dtype=np.float64) - np.asarray(self.position, np.float64)
+        depth = relative @ forward
+        safe_depth = np.where(depth > 0, depth, 1.0)
+        columns = relative @ right / safe_depth * self.pixels_per_tangent + self.width / 2
+        rows = self.height / 2 - relative @ upward / safe_depth * self.pixels_per_tangent
+        return columns, rows, depth
+
+    def unproject(self, columns: np.ndarray, rows: np.ndarray, depth: np.ndarray) -> np.ndarray:
+        """(..., 3) the points at z-`depth` seen at film positions (`columns`, `rows`), the
+        inverse of `project`."""
+        right, upward, forward = self.axes()
+        x = (np.asarray(columns, dtype=np.float64) - self.width / 2) / self.pixels_per_tangent
+        y = (self.height / 2 - np.asarray(rows, dtype=np.float64)) / self.pixels_per_tangent
+        direction = forward + x[..., None] * right + y[..., None] * upward
+        return np.asarray(self.position, np.float64) + np.asarray(depth)[..., None] * direction
+
 
 def bubble_rectangles(lows: np.ndarray, highs: np.ndarray, camera: Pinhole) -> np.ndarray:
     """The screen rectangle each box of bubble bounds can reach.
@@ -69,32 +101,23 @@ def bubble_rectangles(lows: np.ndarray, highs: np.ndarray, camera: Pinhole) -> n
         (start >= stop) for a box wholly outside the view.
     """
     lows, highs = np.atleast_2d(lows), np.atleast_2d(highs)
-    forward = np.asarray(camera.forward, dtype=np.float64)
-    forward = forward / np.linalg.norm(forward)
-    right = np.cross(forward, camera.up)
-    right /= np.linalg.norm(right)
-    upward = np.cross(right, forward)
     # the eight corners of each box: (N, 8, 3)
     pick = np.array([[(i >> axis) & 1 for axis in range(3)] for i in range(8)], dtype=bool)
     corners = np.where(pick[None], highs[:, None, :], lows[:, None, :])
+    columns, rows, depth = camera.project(corners)
     relative = corners - np.asarray(camera.position, dtype=np.float64)
-    depth = relative @ forward
     behind = (depth <= 1e-9 * np.maximum(1.0, np.abs(relative).max(axis=2))).any(axis=1)
-    safe_depth = np.where(depth > 0, depth, 1.0)
-    x = relative @ right / safe_depth  # tangent units
-    y = relative @ upward / safe_depth
     blur = np.zeros(len(lows))
     if camera.aperture > 0:
+        safe_depth = np.where(depth > 0, depth, 1.0)
         nearest, farthest = safe_depth.min(axis=1), safe_depth.max(axis=1)
         inverse_focus = 1.0 / camera.focus_distance
         blur = camera.aperture * np.maximum(
             np.abs(1.0 / nearest - inverse_focus), np.abs(1.0 / farthest - inverse_focus)
         )
-    pixels_per_tangent = camera.width / (2.0 * camera.tangent)
-    columns_low = (x.min(axis=1) - blur) * pixels_per_tangent + camera.width / 2
-    columns_high = (x.max(axis=1) + blur) * pixels_per_tangent + camera.width / 2
-    rows_low = camera.height / 2 - (y.max(axis=1) + blur) * pixels_per_tangent
-    rows_high = camera.height / 2 - (y.min(axis=1) - blur) * pixels_per_tangent
+    blur = blur * camera.pixels_per_tangent
+    columns_low, columns_high = columns.min(axis=1) - blur, columns.max(axis=1) + blur
+    rows_low, rows_high = rows.min(axis=1) - blur, rows.max(axis=1) + blur
     limits = np.array([camera.width, camera.height, camera.width, camera.height])
     rectangles = np.stack(
         [

@@ -11,12 +11,15 @@ import OpenImageIO as oiio
 from bubble_render import __version__
 from bubble_render.errors import OutputError, RenderError
 from bubble_render.files import atomic_path
+from bubble_render.render.colour import colour_space, convert
 
 __all__ = [
     "bubble_element",
+    "data_window",
     "denoise",
     "linear_to_srgb",
     "over",
+    "read_exr",
     "read_image",
     "srgb_to_linear",
     "write_exr",
@@ -82,6 +85,19 @@ def read_image(path: str | Path) -> tuple[np.ndarray, bool]:
     return np.ascontiguousarray(rgb, dtype=np.float32), linear
 
 
+def read_exr(path: str | Path) -> tuple[oiio.ImageSpec, dict[str, np.ndarray]]:
+    """An EXR's header and its channels over the whole display window, by name: (h, w)
+    float32 each, 0 outside the data window (as compositors read it)."""
+    buffer = oiio.ImageBuf(str(path))
+    if buffer.has_error:
+        raise RenderError(f"cannot read {str(path)!r}: {buffer.geterror()}")
+    spec = buffer.spec()
+    pixels = buffer.get_pixels(oiio.FLOAT, buffer.roi_full)
+    if pixels is None:
+        raise RenderError(f"cannot read {str(path)!r}: {buffer.geterror()}")
+    return spec, {name: pixels[..., index] for index, name in enumerate(spec.channelnames)}
+
+
 def _write(path: Path, spec: oiio.ImageSpec, pixels: np.ndarray) -> None:
     """Write atomically (`files.atomic_path`), so no reader sees half a file."""
     with atomic_path(path) as temporary:
@@ -98,12 +114,26 @@ def _write(path: Path, spec: oiio.ImageSpec, pixels: np.ndarray) -> None:
 HALF_MAX = 65504.0
 
 
+def data_window(coverage: np.ndarray) -> tuple[int, int, int, int]:
+    """``x, y, width, height`` of the smallest box holding every pixel of (h, w) `coverage`
+    above 0; a single pixel at the origin when there is none (EXR needs one)."""
+    rows, columns = np.nonzero(coverage > 0)
+    if len(rows) == 0:
+        return 0, 0, 1, 1
+    x, y = int(columns.min()), int(rows.min())
+    return x, y, int(columns.max()) + 1 - x, int(rows.max()) + 1 - y
+
+
 def write_exr(
     path: str | Path,
     element: np.ndarray,
     layers: dict[str, np.ndarray],
     attributes: dict[str, object],
     compression: str = "zip",
+    *,
+    half_layers: tuple[str, ...] = (),
+    header: dict[str, object] | None = None,
+    window: tuple[int, int, int, int] | None = None,
 ) -> None:
     """The bubble element and its data layers as one linear EXR.
 
@@ -113,34 +143,48 @@ def write_exr(
         R, G, B premultiplied by A, the bubbles' coverage: written as half float, clamped to
         its largest value, `HALF_MAX` (a brighter one would read back as inf).
     layers : dict of name to (h, w) float
-        Data channels (``Z``, ``N.X``, ``particleid``, ...): written as float32, never half.
+        Data channels (``Z``, ``N.X``, ``particleid``, ...): written as float32, except those
+        named in `half_layers` (colours, clamped as the element is).
     attributes : dict
         Header attributes, stored as ``bubble_render:<name>``.
     compression : {'zip', 'piz'}
         Lossless.
+    header : dict, optional
+        Header attributes stored under their own names (``chromaticities``, Cryptomatte's);
+        a tuple of floats as a float array.
+    window : (x, y, width, height), optional
+        The data window (the display window is the whole image); the whole image if not given.
     """
     if compression not in ("zip", "piz"):
         raise ValueError(f"{compression!r} is not a valid option, must be one of 'zip', 'piz'")
-    height, width, _ = element.shape
+    full_height, full_width, _ = element.shape
+    x, y, width, height = window or (0, 0, full_width, full_height)
     names = ("R", "G", "B", "A", *layers)
     spec = oiio.ImageSpec(width, height, len(names), oiio.HALF)
+    spec.x, spec.y = x, y
+    spec.full_x, spec.full_y, spec.full_width, spec.full_height = 0, 0, full_width, full_height
     spec.channelnames = names
-    spec.channelformats = (oiio.HALF,) * 4 + (oiio.FLOAT,) * len(layers)
+    spec.channelformats = (oiio.HALF,) * 4 + tuple(
+        oiio.HALF if name in half_layers else oiio.FLOAT for name in layers
+    )
     spec.alpha_channel = 3
     spec.attribute("compression", compression)
-    spec.attribute("oiio:ColorSpace", "lin_rec709")
     spec.attribute("Software", f"bubble-render {__version__}")
     for name, value in attributes.items():
         spec.attribute(f"bubble_render:{name}", value)
+    for name, value in (header or {}).items():
+        if isinstance(value, tuple):
+            spec.attribute(name, oiio.TypeDesc(f"float[{len(value)}]"), value)
+        else:
+            spec.attribute(name, value)
+    window_rows, window_columns = slice(y, y + height), slice(x, x + width)
     pixels = np.empty((height, width, len(names)), dtype=np.float32)
-    np.clip(element, -HALF_MAX, HALF_MAX, out=pixels[..., :4])
-    for index, layer in enumerate(layers.values(), start=4):
-        pixels[..., index] = layer
+    np.clip(element[window_rows, window_columns], -HALF_MAX, HALF_MAX, out=pixels[..., :4])
+    for index, (name, layer) in enumerate(layers.items(), start=4):
+        pixels[..., index] = layer[window_rows, window_columns]
+        if name in half_layers:
+            np.clip(pixels[..., index], -HALF_MAX, HALF_MAX, out=pixels[..., index])
     _write(Path(path), spec, pixels)
-
-
-#: the colour space bubble-render renders in, as OpenColorIO configs name it
-SCENE_LINEAR = ("Linear Rec.709 (sRGB)", "lin_rec709", "scene_linear")
 
 
 def write_png(
@@ -149,31 +193,30 @@ def write_png(
     alpha: np.ndarray | None = None,
     display: str | None = None,
     view: str | None = None,
+    working: str = "rec709",
 ) -> None:
-    """A linear (h, w, 3) image as an 8-bit PNG.
+    """A linear (h, w, 3) image in the working space `working` (`colour.SPACES`) as an 8-bit
+    PNG.
 
     Through OpenColorIO's `display` and `view` when given (the config of ``$OCIO``, else
-    OpenImageIO's built-in one), plain sRGB encoding otherwise. With `alpha` (h, w), `colour` is
-    taken as premultiplied by it and written unassociated, as PNG wants: divided by the alpha
-    before the display encoding, the alpha a fourth channel.
+    OpenImageIO's built-in one), plain sRGB encoding of its Rec.709 otherwise. With `alpha`
+    (h, w), `colour` is taken as premultiplied by it and written unassociated, as PNG wants:
+    divided by the alpha before the display encoding, the alpha a fourth channel.
     """
     height, width, _ = colour.shape
     if alpha is not None:
         weight = alpha[..., None]
         colour = np.where(weight > 0, colour / np.where(weight > 0, weight, 1.0), 0.0)
     if display is not None:
-        config = oiio.ColorConfig()
-        spaces = config.getColorSpaceNames()
-        source = next((name for name in SCENE_LINEAR if name in spaces), "scene_linear")
         linear = oiio.ImageBuf(np.ascontiguousarray(colour, dtype=np.float32))
-        buffer = oiio.ImageBufAlgo.ociodisplay(linear, display, view, source)
+        buffer = oiio.ImageBufAlgo.ociodisplay(linear, display, view, colour_space(working))
         if buffer.has_error:
             raise RenderError(
                 f"OpenColorIO display {display!r}, view {view!r}: {buffer.geterror()}"
             )
         encoded = buffer.get_pixels(oiio.FLOAT)[..., :3]
     else:
-        encoded = linear_to_srgb(colour)
+        encoded = linear_to_srgb(convert(colour, working, "rec709"))
     if alpha is not None:
         encoded = np.dstack([encoded, alpha])
     spec = oiio.ImageSpec(width, height, encoded.shape[2], oiio.UINT8)

@@ -18,6 +18,14 @@ thin lens the plate stays as sharp as the footage it is). A path that meets the 
 (through a bubble) takes its emission and ends there: the plate only emits, so it samples no
 light and traces no shadow ray.
 
+The layers a compositor re-plates with come from the same paths: the light of a path that
+ends on the plate is that plate texel's emission times the path's weight, so the tracer keeps
+the light of every other emitter (``reflect``), the weight of the plate (``transmit``: with the
+water, the share the direct view's absorption leaves, so that it multiplies the plate as seen)
+and, weighted by the weight's luminance, the plate coordinate the path reached (``stmap``).
+The bubbles a pixel's camera rays first meet are counted per slot, up to `SLOTS` distinct
+bubbles a pixel (Cryptomatte's ranks).
+
 Water absorbs along every path segment outside the bubbles: the tracer weights each segment
 by its transmittance ``exp(-sigma t)`` (no free-flight sampling, so no extra noise), up to the
 water's extent for light from the environment.
@@ -39,12 +47,33 @@ import numpy as np
 
 from bubble_render.render.samples import PixelSamples
 
-__all__ = ["CHANNELS", "FEWEST_ROUNDS", "NOISE_FLOOR", "ROUND", "PixelTracer", "TracerView"]
+__all__ = [
+    "CHANNELS",
+    "FEWEST_ROUNDS",
+    "NOISE_FLOOR",
+    "ROUND",
+    "SLOTS",
+    "PixelTracer",
+    "TracerView",
+]
 
-#: the tracer's channels per pixel, in order: the path-traced radiance (R, G, B), the share of
-#: samples that saw the backdrop, the bubble coverage (A) and, premultiplied by it, the depth, the
-#: normal and the slot + 1; then the number of samples the pixel took
-CHANNELS = ("R", "G", "B", "backdrop", "A", "Z", "N.X", "N.Y", "N.Z", "slot", "samples")
+#: distinct bubbles whose coverage a pixel keeps (the first met; more are rare and dropped)
+SLOTS = 4
+#: the tracer's channels per pixel, means over its samples: the path-traced light from the plate
+#: and from everything else (``reflect``), the share of samples that saw the backdrop, the bubble
+#: coverage (A) and, premultiplied by it, the depth and the normal; the plate's weight
+#: (``transmit``) and, times its luminance, the plate coordinate reached; the slot + 1 of each of
+#: the pixel's bubbles (0: none) and its share of the samples; then the number of samples taken
+CHANNELS = (
+    *("plate.R", "plate.G", "plate.B", "reflect.R", "reflect.G", "reflect.B"),
+    *("backdrop", "A", "Z", "N.X", "N.Y", "N.Z"),
+    *("transmit.R", "transmit.G", "transmit.B", "stmap.u", "stmap.v"),
+    *(f"slot{k}" for k in range(SLOTS)),
+    *(f"coverage{k}" for k in range(SLOTS)),
+    "samples",
+)
+#: the channels a pixel sums its samples' values of (the slots are ids, counted apart)
+_SUMMED = CHANNELS[: CHANNELS.index("slot0")]
 #: luminance under which the noise target is absolute rather than relative
 NOISE_FLOOR = 0.05
 #: adaptive sampling: samples of a round (one stratified set), and the fewest rounds a pixel takes
@@ -55,17 +84,21 @@ RUSSIAN_ROULETTE_DEPTH = 5
 
 @dataclass(frozen=True)
 class TracerView:
-    """What the tracer needs of the camera and the water, in Mitsuba units.
+    """What the tracer needs of the camera, the plate and the water, in Mitsuba units.
 
-    forward : (3,) float
-        Unit viewing direction (the depth layer is measured along it).
+    position, forward : (3,) float
+        The camera's centre and unit viewing direction (the depth layer is measured along it).
+    plate_margin : int
+        Texels the plate's texture has beyond the view on each side (the lens' margin).
     water_sigma : (3,) float or None
         Absorption per unit length, when the camera is in absorbing water.
     water_center, water_half : (3,) float, float
         The water's extent, a cube (light from the environment crosses the water to its side).
     """
 
+    position: np.ndarray
     forward: np.ndarray
+    plate_margin: int = 0
     water_sigma: np.ndarray | None = None
     water_center: np.ndarray | None = None
     water_half: float = 0.0
@@ -115,7 +148,15 @@ class PixelTracer:
         self.plate_luminance = mi.Float(np.ascontiguousarray(plate_luminance, np.float32).ravel())
         #: the bubble slot + 1 of each face of the bubbles' mesh (0: a spare face); set per frame
         self.face_slots = mi.Float(0.0)
+        self._position = mi.ScalarPoint3f(*np.asarray(view.position, dtype=float))
         self._forward = mi.ScalarVector3f(*np.asarray(view.forward, dtype=float))
+        # texture (u, v) of the plate, margin and all, to STMap's 0-1 over the view
+        margin = view.plate_margin
+        self._plate_scale = mi.ScalarVector2f(
+            (self.width + 2 * margin) / self.width, (self.height + 2 * margin) / self.height
+        )
+        self._plate_shift = mi.ScalarVector2f(margin / self.width, margin / self.height)
+        self._plate_emitter = _backdrop_emitter(scene, shape_kinds)
         self._water = view.water_sigma is not None
         if self._water:
             self._sigma = mi.ScalarColor3f(*np.asarray(view.water_sigma, dtype=float))
@@ -145,7 +186,7 @@ class PixelTracer:
         dr, mi = self._dr, self._mi
         if len(pixels) == 0:
             return np.zeros((0, len(CHANNELS)), dtype=np.float32)
-        indices = mi.UInt32(np.asarray(pixels, dtype=np.uint32))
+        indices = mi.UInt32(_aligned(np.asarray(pixels, dtype=np.uint32)))
         adaptive = noise > 0 and self.spp >= FEWEST_ROUNDS * ROUND
         round_size = ROUND if adaptive else self.spp
         # opaque: seeds and counts are data, so a new value compiles nothing
@@ -160,12 +201,12 @@ class PixelTracer:
             dr.opaque(mi.UInt32, rounds),
             dr.opaque(mi.Float, noise if adaptive else 0.0),
         )
-        dr.eval(*outputs)
-        return np.stack([np.asarray(channel) for channel in outputs], axis=1).astype(np.float32)
+        dr.eval(*outputs.values())
+        return np.stack([np.asarray(outputs[name]) for name in CHANNELS], axis=1).astype(np.float32)
 
     def _pixels(self, sampler, indices, fewest, most, noise):
         """Each lane: one pixel's loop over its samples, in rounds of stratified sets (the
-        sampler's count); the channels' means and the number of samples."""
+        sampler's count); its `CHANNELS` by name."""
         dr, mi = self._dr, self._mi
         film_size = mi.ScalarVector2f(self.width, self.height)
         corner = mi.Point2f(mi.Float(indices % self.width), mi.Float(indices // self.width))
@@ -173,15 +214,18 @@ class PixelTracer:
         lens = self.sensor.needs_aperture_sample()
         round_size = sampler.count
 
-        def body(sampler, sums, luminance, rounds, active):
+        def body(sampler, sums, slots, luminance, rounds, active):
             this_round, means, squares = luminance
             position = (corner + sampler.next_2d()) / film_size
             aperture = sampler.next_2d() if lens else mi.Point2f(0.5)
             ray, _ = self.sensor.sample_ray_differential(0.0, 0.0, position, aperture)
-            values = self._sample(sampler, mi.Ray3f(ray))
-            sums = tuple(total + value for total, value in zip(sums, values, strict=True))
-            seen = mi.luminance(mi.Color3f(values[0], values[1], values[2]))
-            this_round += seen + values[3] * plate_luminance
+            values, slot = self._sample(sampler, mi.Ray3f(ray))
+            sums = {name: sums[name] + values[name] for name in sums}
+            slots = _counted(slots, slot)
+            seen = mi.luminance(
+                mi.Color3f(*(values[f"plate.{c}"] + values[f"reflect.{c}"] for c in "RGB"))
+            )
+            this_round += seen + values["backdrop"] * plate_luminance
             sampler.advance()
             ended = sampler.index % round_size == 0
             mean = this_round / round_size
@@ -197,16 +241,22 @@ class PixelTracer:
                 ended & (rounds >= fewest) & (error <= noise * dr.maximum(average, NOISE_FLOOR))
             )
             active = (rounds < most) & ~converged
-            return sampler, sums, (this_round, means, squares), rounds, active
+            return sampler, sums, slots, (this_round, means, squares), rounds, active
 
-        sums = tuple(mi.Float(0.0) for _ in range(len(CHANNELS) - 1))
+        sums = {name: mi.Float(0.0) for name in _SUMMED}
+        slots = tuple((mi.Float(0.0), mi.Float(0.0)) for _ in range(SLOTS))
         luminance = (mi.Float(0.0), mi.Float(0.0), mi.Float(0.0))
-        state = (sampler, sums, luminance, mi.UInt32(0), mi.Bool(True))
-        _, sums, _, rounds, _ = dr.while_loop(
+        state = (sampler, sums, slots, luminance, mi.UInt32(0), mi.Bool(True))
+        _, sums, slots, _, rounds, _ = dr.while_loop(
             state, lambda *state: state[-1], body, label="bubble-render pixels"
         )
         samples = mi.Float(rounds * round_size)
-        return [total / samples for total in sums] + [samples]
+        outputs = {name: total / samples for name, total in sums.items()}
+        for k, (slot, count) in enumerate(slots):
+            outputs[f"slot{k}"] = slot
+            outputs[f"coverage{k}"] = count / samples
+        outputs["samples"] = samples
+        return outputs
 
     def _kind(self, hit, active=True):
         """1 where `hit` is the bubbles' mesh, -1 the backdrop, 0 any other shape."""
@@ -229,7 +279,8 @@ class PixelTracer:
         return dr.select(in_water, weight * mi.Spectrum(dr.exp(-self._sigma * distance)), weight)
 
     def _sample(self, sampler, ray):
-        """One camera sample: [R, G, B, backdrop, A, Z A, N A (3), slot A]."""
+        """One camera sample: its values by `CHANNELS` name (the averaged ones), and the slot + 1
+        of the bubble its camera ray first meets (0: none)."""
         dr, mi = self._dr, self._mi
         first = self.scene.ray_intersect_preliminary(ray, coherent=True)
         hit = first.compute_surface_interaction(ray, mi.RayFlags.All)
@@ -237,30 +288,47 @@ class PixelTracer:
         slot = dr.gather(mi.Float, self.face_slots, hit.prim_index, kind > 0)
         bubble = hit.is_valid() & (slot > 0)
         backdrop = ~hit.is_valid() | (kind < 0)
-        radiance = self._path(sampler, ray, first, ~backdrop)
+        light = self._path(sampler, ray, first, ~backdrop)
         coverage = dr.select(bubble, 1.0, 0.0)
         depth = dr.select(bubble, hit.t * dr.dot(ray.d, self._forward), 0.0)
         normal = hit.sh_frame.n
-        return (
-            radiance.x,
-            radiance.y,
-            radiance.z,
-            dr.select(backdrop, 1.0, 0.0),
-            coverage,
-            coverage * depth,
-            coverage * normal.x,
-            coverage * normal.y,
-            coverage * normal.z,
-            coverage * slot,
-        )
+        values = {
+            "backdrop": dr.select(backdrop, 1.0, 0.0),
+            "A": coverage,
+            "Z": coverage * depth,
+            "N.X": coverage * normal.x,
+            "N.Y": coverage * normal.y,
+            "N.Z": coverage * normal.z,
+        }
+        for name in ("plate", "reflect", "transmit"):
+            for index, channel in enumerate("RGB"):
+                values[f"{name}.{channel}"] = light[name][index]
+        values["stmap.u"], values["stmap.v"] = light["stmap"].x, light["stmap"].y
+        return values, dr.select(bubble, slot, 0.0)
+
+    def _reached_plate(self, lights, weight, uv, on_plate, distance):
+        """`lights` with a path's arrival on the plate at texture `uv`, with `weight`, where
+        `on_plate`; `distance` from the camera to the point (the water's direct view there)."""
+        dr, mi = self._dr, self._mi
+        if self._water:
+            # the plate emits what the direct view's absorption takes back: its weight as seen
+            weight = weight * mi.Spectrum(dr.exp(self._sigma * distance))
+        weight = dr.select(on_plate, weight, 0.0)
+        coordinate = mi.Point2f(uv) * self._plate_scale - self._plate_shift
+        lights["transmit"] += weight
+        lights["stmap"] += mi.luminance(weight) * coordinate
+        return lights
 
     def _path(self, sampler, ray, first, active):
-        """Radiance along the path of camera `ray`, whose preliminary first hit is `first`."""
+        """The light along the path of camera `ray`, whose preliminary first hit is `first`:
+        ``plate`` (its emission reached), ``reflect`` (every other emitter's), ``transmit``
+        (the plate's weight) and ``stmap`` (the plate coordinate times that weight's
+        luminance)."""
         dr, mi = self._dr, self._mi
         scene = self.scene
         context = mi.BSDFContext()
 
-        def body(sampler, ray, hit, radiance, throughput, eta, depth, previous, state):
+        def body(sampler, ray, hit, lights, throughput, eta, depth, previous, state):
             previous_pdf, previous_delta, in_water, active = state
             si = hit.compute_surface_interaction(ray, mi.RayFlags.All, active)
             if self._water:
@@ -268,22 +336,29 @@ class PixelTracer:
                 throughput = self._absorbed(throughput, segment, in_water)
             # light reached by the path itself, weighed against emitter sampling's chance of it
             emitter = si.emitter(scene)
+            kind = self._kind(si, active)
+            on_plate = active & (kind < 0)
+            weight = throughput
             if self.sample_emitters:
                 emitted = mi.DirectionSample3f(scene, si, previous)
                 emitter_pdf = scene.pdf_emitter_direction(
                     previous, emitted, active & ~previous_delta
                 )
-                weight = dr.select(previous_delta, 1.0, _power_heuristic(previous_pdf, emitter_pdf))
-                radiance += throughput * weight * emitter.eval(si, active)
-            else:
-                radiance += throughput * emitter.eval(si, active)
+                weight = throughput * dr.select(
+                    previous_delta, 1.0, _power_heuristic(previous_pdf, emitter_pdf)
+                )
+            light = weight * emitter.eval(si, active)
+            lights["plate"] += dr.select(on_plate, light, 0.0)
+            lights["reflect"] += dr.select(on_plate, 0.0, light)
+            lights = self._reached_plate(
+                lights, weight, si.uv, on_plate, dr.norm(si.p - self._position)
+            )
             # the backdrop only emits: a path ends on it
-            kind = self._kind(si, active)
             active_next = active & si.is_valid() & (kind >= 0) & (depth + 1 < self.max_depth)
             bsdf = si.bsdf(ray)
             if self.sample_emitters:
-                radiance, scattered, scattered_weight = self._emitter_sample(
-                    sampler, si, bsdf, throughput, radiance, active_next
+                lights, scattered, scattered_weight = self._emitter_sample(
+                    sampler, si, bsdf, throughput, lights, active_next
                 )
             else:
                 scattered, scattered_weight = bsdf.sample(
@@ -309,16 +384,22 @@ class PixelTracer:
             active = active_next & (~roulette | survives) & (largest != 0)
             hit = scene.ray_intersect_preliminary(ray, coherent=False, active=active)
             state = (previous_pdf, previous_delta, in_water, active)
-            return sampler, ray, hit, radiance, throughput, eta, depth, previous, state
+            return sampler, ray, hit, lights, throughput, eta, depth, previous, state
 
         camera = dr.zeros(mi.Interaction3f)  # as the previous vertex: a delta "BSDF"
         camera.p = ray.o
         state = (mi.Float(1.0), mi.Bool(True), mi.Bool(self._water), mi.Bool(active))
+        lights = {
+            "plate": mi.Spectrum(0.0),
+            "reflect": mi.Spectrum(0.0),
+            "transmit": mi.Spectrum(0.0),
+            "stmap": mi.Point2f(0.0),
+        }
         initial = (
             sampler,
             mi.Ray3f(ray),
             first,
-            mi.Spectrum(0.0),
+            lights,
             mi.Spectrum(1.0),
             mi.Float(1.0),
             mi.UInt32(0),
@@ -334,17 +415,17 @@ class PixelTracer:
         )
         return result[3]
 
-    def _emitter_sample(self, sampler, si, bsdf, throughput, radiance, active):
-        """Light reached by sampling an emitter from `si`, added to `radiance` with its
+    def _emitter_sample(self, sampler, si, bsdf, throughput, lights, active):
+        """Light reached by sampling an emitter from `si`, added to `lights` with its
         multiple importance weight; and the BSDF's own sample, the path's next direction."""
         dr, mi = self._dr, self._mi
         scene = self.scene
         sample = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-        direction, light = scene.sample_emitter_direction(si, sampler.next_2d(), True, sample)
-        sample &= direction.pdf != 0
+        direction, light = scene.sample_emitter_direction(si, sampler.next_2d(), False, sample)
+        sample &= (direction.pdf != 0) & ~scene.ray_test(si.spawn_ray_to(direction.p), sample)
+        reach = direction.dist
         if self._water:
-            reach = dr.minimum(direction.dist, self._water_distance(si.p, direction.d))
-            light = self._absorbed(light, reach, mi.Bool(True))
+            reach = dr.minimum(reach, self._water_distance(si.p, direction.d))
         value, bsdf_pdf, scattered, scattered_weight = bsdf.eval_pdf_sample(
             mi.BSDFContext(),
             si,
@@ -353,9 +434,63 @@ class PixelTracer:
             sampler.next_2d(),
             active,
         )
-        weight = dr.select(direction.delta, 1.0, _power_heuristic(direction.pdf, bsdf_pdf))
-        radiance[sample] += throughput * value * light * weight
-        return radiance, scattered, scattered_weight
+        mis = dr.select(direction.delta, 1.0, _power_heuristic(direction.pdf, bsdf_pdf))
+        weight = self._absorbed(throughput * value * mis, reach, mi.Bool(True))
+        weight = dr.select(sample, weight, 0.0)
+        emitter = dr.reinterpret_array(mi.UInt32, direction.emitter)
+        on_plate = sample & (emitter == self._plate_emitter)
+        light = weight * light
+        lights["plate"] += dr.select(on_plate, light, 0.0)
+        lights["reflect"] += dr.select(on_plate, 0.0, light)
+        lights = self._reached_plate(
+            lights,
+            weight * dr.rcp(dr.maximum(direction.pdf, 1e-30)),
+            direction.uv,
+            on_plate,
+            dr.norm(direction.p - self._position),
+        )
+        return lights, scattered, scattered_weight
+
+
+#: bytes the pixel list is aligned to: drjit reads a numpy array in place, and bakes whether
+#: its address is aligned into the kernel's vector loads (a second kernel otherwise)
+ALIGNMENT = 64
+
+
+def _aligned(values: np.ndarray) -> np.ndarray:
+    """A copy of the 1-D `values` whose first element's address is `ALIGNMENT`-aligned."""
+    spare = ALIGNMENT // values.itemsize
+    buffer = np.empty(len(values) + spare, dtype=values.dtype)
+    start = (-buffer.ctypes.data % ALIGNMENT) // values.itemsize
+    aligned = buffer[start : start + len(values)]
+    aligned[:] = values
+    return aligned
+
+
+def _counted(slots, slot):
+    """`slots` ((slot + 1, count) pairs, filled in order) with one more sample of `slot`
+    (0: no bubble): added to its pair, or to the first free one; dropped when none is free."""
+    import drjit as dr
+
+    placed = slot <= 0
+    counted = []
+    for held, count in slots:
+        here = ~placed & ((held == slot) | (held == 0))
+        counted.append((dr.select(here, slot, held), dr.select(here, count + 1.0, count)))
+        placed |= here
+    return tuple(counted)
+
+
+def _backdrop_emitter(scene, shape_kinds) -> int:
+    """The registry id of the backdrop's (the plate's) emitter; 0 when it has none."""
+    import drjit as dr
+    import mitsuba as mi
+
+    for shape in scene.shapes():
+        key = int(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(shape))[0])
+        if shape_kinds[key] < 0 and shape.emitter() is not None:
+            return int(dr.reinterpret_array(mi.UInt32, mi.EmitterPtr(shape.emitter()))[0])
+    return 0
 
 
 def _power_heuristic(first_pdf, second_pdf):

@@ -36,13 +36,14 @@ import numpy as np
 
 from bubble_render.render import variant as variants
 from bubble_render.render.camera import up_vector
+from bubble_render.render.cryptomatte import ranked
 from bubble_render.render.footprint import (
     Pinhole,
     bubble_rectangles,
     footprint_mask,
     merged_rectangles,
 )
-from bubble_render.render.integrator import PixelTracer, TracerView
+from bubble_render.render.integrator import CHANNELS, SLOTS, PixelTracer, TracerView
 from bubble_render.render.lighting import mitsuba_lights
 from bubble_render.render.shutter import (
     mitsuba_scale,
@@ -51,6 +52,7 @@ from bubble_render.render.shutter import (
     state_seed,
     to_mitsuba,
 )
+from bubble_render.render.vectors import motion_vectors
 from bubble_render.render.water import check_water, water_sigma
 from bubble_render.scene import Camera, Scene
 from bubble_render.sim.mesh import BubbleMesh
@@ -60,12 +62,20 @@ __all__ = ["FrameRender", "SequenceRenderer"]
 
 #: the radiance an all-black plate emits
 BLACK_PLATE = 1e-9
-#: a frame's channels: radiance; coverage; premultiplied by it, depth, normal and slot + 1
-FRAME_CHANNELS = ("R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "slot")
+#: a frame's channels: radiance; coverage; premultiplied by it, depth and normal; the light
+#: that does not come from the plate, the plate's weight and, times that weight's luminance, the
+#: plate coordinate reached (`integrator` tells how)
+FRAME_CHANNELS = (
+    *("R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z"),
+    *("reflect.R", "reflect.G", "reflect.B", "transmit.R", "transmit.G", "transmit.B"),
+    *("stmap.u", "stmap.v"),
+)
 #: Rec.709 luminance weights of linear R, G, B
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
 #: crop sensors the scalar variant keeps at most
 CROP_SENSORS = 64
+#: one-sample AOV renders the scalar variant takes a pixel's depth, normal and bubbles from
+AOV_SAMPLES = 8
 
 
 class FrameRender:
@@ -74,10 +84,10 @@ class FrameRender:
 
     Parameters
     ----------
-    image : (h, w, 9) float32
-        R, G, B; then, averaged over each pixel's samples, A (1 where the first hit is a bubble)
-        and, premultiplied by it, the bubble's camera depth (scene units), normal (x, y, z) and
-        bubble slot + 1 (its place in the frame's meshes).
+    image : (h, w, len(FRAME_CHANNELS)) float32
+        The `FRAME_CHANNELS`, averaged over each pixel's samples: R, G, B; A (1 where the first
+        hit is a bubble) and, premultiplied by it, the bubble's camera depth (scene units) and
+        normal (x, y, z); ``reflect``, ``transmit`` and the weighted ``stmap``.
     plate_distance : float
         Camera depth of the plate, scene units.
     bubble_ids : (N,) float
@@ -89,6 +99,12 @@ class FrameRender:
     samples : (h, w) float32, optional
         Samples each pixel took over all states (0: not traced, the plate); `spp` everywhere
         if not given.
+    slots, slot_coverage : (h, w, SLOTS) int, float32, optional
+        The bubbles each pixel's camera rays first met, as slot + 1 (0: none), highest coverage
+        first, and the share of the samples that met each; none if not given.
+    vectors : (h, w, 4) float32, optional
+        Motion vectors in pixels: forward u, v to the next frame, backward u, v to the
+        previous one (`vectors.motion_vectors`); 0 if not given.
     """
 
     def __init__(
@@ -99,13 +115,26 @@ class FrameRender:
         seconds: float,
         spp: int,
         samples: np.ndarray | None = None,
+        slots: np.ndarray | None = None,
+        slot_coverage: np.ndarray | None = None,
+        vectors: np.ndarray | None = None,
     ):
         self.image = image
         self.plate_distance = plate_distance
         self.bubble_ids = bubble_ids
         self.seconds = seconds
         self.spp = spp
-        self.samples = np.full(image.shape[:2], spp, np.float32) if samples is None else samples
+        size = image.shape[:2]
+        self.samples = np.full(size, spp, np.float32) if samples is None else samples
+        self.slots = np.zeros((*size, SLOTS), np.int64) if slots is None else slots
+        self.slot_coverage = (
+            np.zeros((*size, SLOTS), np.float32) if slot_coverage is None else slot_coverage
+        )
+        self.vectors = np.zeros((*size, 4), np.float32) if vectors is None else vectors
+
+    def channel(self, name: str) -> np.ndarray:
+        """(h, w) the `FRAME_CHANNELS` channel `name`."""
+        return self.image[..., FRAME_CHANNELS.index(name)]
 
     @property
     def traced(self) -> float:
@@ -120,32 +149,60 @@ class FrameRender:
     @cached_property
     def coverage(self) -> np.ndarray:
         """(h, w) fraction of each pixel's camera rays whose first hit is a bubble."""
-        return np.clip(self.image[..., 3], 0.0, 1.0)
+        return np.clip(self.channel("A"), 0.0, 1.0)
 
     @cached_property
     def _weight(self) -> np.ndarray:
-        return np.where(self.image[..., 3] > 0, self.image[..., 3], 1.0)
+        return np.where(self.channel("A") > 0, self.channel("A"), 1.0)
+
+    @cached_property
+    def bubble_depth(self) -> np.ndarray:
+        """(h, w) camera z-depth of the bubbles at the pixel (their mean); 0 where none."""
+        depth = np.where(self.coverage > 0, self.channel("Z") / self._weight, 0.0)
+        return depth.astype(np.float32)
 
     @cached_property
     def depth(self) -> np.ndarray:
         """(h, w) camera z-depth of the bubble at the pixel; of the plate where none covers it."""
-        depth = np.where(self.coverage > 0, self.image[..., 4] / self._weight, self.plate_distance)
+        depth = np.where(self.coverage > 0, self.bubble_depth, self.plate_distance)
         return depth.astype(np.float32)
 
     @cached_property
     def normals(self) -> np.ndarray:
         """(h, w, 3) world-space unit normal of the bubble at the pixel; 0 where none."""
-        normals = self.image[..., 5:8] / self._weight[..., None]
+        start = FRAME_CHANNELS.index("N.X")
+        normals = self.image[..., start : start + 3] / self._weight[..., None]
         length = np.linalg.norm(normals, axis=-1, keepdims=True)
         return (normals / np.where(length > 0, length, 1.0)).astype(np.float32)
 
     @cached_property
     def ids(self) -> np.ndarray:
-        """(h, w) the id of the bubble at the pixel; -1 where none. Where two bubbles share a
-        pixel, the slot their average rounds to."""
-        slot = np.rint(np.where(self.coverage > 0, self.image[..., 8] / self._weight, 0.0))
-        slot = np.clip(slot.astype(int), 0, len(self.bubble_ids))
-        return np.r_[-1.0, self.bubble_ids][slot].astype(np.float32)
+        """(h, w) the id of the bubble that covers most of the pixel; -1 where none."""
+        return np.r_[-1.0, self.bubble_ids][self.slots[..., 0]].astype(np.float32)
+
+    @property
+    def reflect(self) -> np.ndarray:
+        """(h, w, 3) the bubbles' light that does not come from the plate (reflections of the
+        environment, lights)."""
+        start = FRAME_CHANNELS.index("reflect.R")
+        return self.image[..., start : start + 3]
+
+    @property
+    def transmit(self) -> np.ndarray:
+        """(h, w, 3) the weight of the plate texel at `stmap` in the bubbles' light: the light
+        of paths that reach the plate is ``transmit`` times it."""
+        start = FRAME_CHANNELS.index("transmit.R")
+        return self.image[..., start : start + 3]
+
+    @cached_property
+    def stmap(self) -> np.ndarray:
+        """(h, w, 2) the plate coordinate (0-1, v up) the pixel's paths reached, their mean
+        weighted by ``transmit``'s luminance; 0 where none reached it."""
+        weight = self.transmit @ LUMINANCE
+        start = FRAME_CHANNELS.index("stmap.u")
+        weighted = self.image[..., start : start + 2]
+        safe = np.where(weight > 0, weight, 1.0)[..., None]
+        return np.where(weight[..., None] > 0, weighted / safe, 0.0).astype(np.float32)
 
 
 @dataclass(frozen=True)
@@ -217,16 +274,12 @@ class SequenceRenderer:
         sigma = water_sigma(scene)
         #: what a pixel no bubble can reach shows: the plate as the view sees it
         self.seen_plate = np.ascontiguousarray(plate, dtype=np.float32)
+        #: what the plate emits per unit seen: the direct view's water absorption taken back
+        self._emission = np.ones_like(self.seen_plate)
         if sigma is not None:
-            plate = plate * self._water_transmittance(sigma, view, width, height)
-        if not plate.any():
-            # Mitsuba samples an emitter's texels by their share of its power: give a black
-            # plate a floor far below any display, not a 0/0 (NaN pixels)
-            plate = np.full_like(plate, BLACK_PLATE)
-        self._margin = margin = self._lens_margin()
-        plate = np.pad(plate, ((margin, margin), (margin, margin), (0, 0)), mode="edge")
-        # Bitmap rows run top-down, texture v bottom-up.
-        self._plate = np.ascontiguousarray(plate[::-1], dtype=np.float32)
+            self._emission = self._water_transmittance(sigma, view, width, height)
+        self._margin = self._lens_margin()
+        self._plate = self._texture(self.seen_plate)
         description = {
             "type": "scene",
             "sensor": self._sensor(),
@@ -265,6 +318,19 @@ class SequenceRenderer:
 
         dr.eval()  # the set-up's pending work runs now, not fused into the first frame's kernel
 
+    def _texture(self, seen: np.ndarray) -> np.ndarray:
+        """The plate's texels that show the (h, w, 3) image `seen` as the view sees it: times
+        the water's emission, padded by the lens' margin, rows bottom-up."""
+        texels = seen * self._emission
+        if not texels.any():
+            # Mitsuba samples an emitter's texels by their share of its power: give a black
+            # plate a floor far below any display, not a 0/0 (NaN pixels)
+            texels = np.full_like(texels, BLACK_PLATE)
+        margin = self._margin
+        texels = np.pad(texels, ((margin, margin), (margin, margin), (0, 0)), mode="edge")
+        # Bitmap rows run top-down, texture v bottom-up.
+        return np.ascontiguousarray(texels[::-1], dtype=np.float32)
+
     def _jit_tracer(self, sigma: np.ndarray | None) -> PixelTracer:
         """The pixel tracer of the JIT variants, water and all."""
         view = self._view
@@ -274,7 +340,12 @@ class SequenceRenderer:
             water = {"water_sigma": sigma / self.scale, "water_center": center, "water_half": half}
         return PixelTracer(
             self.scene,
-            TracerView(forward=view.forward, **water),
+            TracerView(
+                position=view.position,
+                forward=view.forward,
+                plate_margin=self._margin,
+                **water,
+            ),
             self._shape_kinds,
             self.settings.max_depth,
             self.state_spp,
@@ -284,7 +355,7 @@ class SequenceRenderer:
         )
 
     def _scalar_passes(self, water) -> None:
-        """The three integrators of the scalar variant (see `_render_scalar`)."""
+        """The integrators and plates of the scalar variant (see `_render_scalar`)."""
         mi = self._mi
         kind = "volpath" if water else "path"
         self._beauty_integrator = mi.load_dict({"type": kind, "max_depth": self.settings.max_depth})
@@ -293,6 +364,18 @@ class SequenceRenderer:
             {"type": "aov", "aovs": "dd:depth,nn:sh_normal,id:shape_index,pi:prim_index"}
         )
         self._white = np.ones_like(self._plate)
+        width, height = self.settings.resolution
+        #: the seen plate coordinate of each pixel: STMap's u, v (v up)
+        self._coordinates = np.dstack(
+            np.meshgrid((np.arange(width) + 0.5) / width, 1.0 - (np.arange(height) + 0.5) / height)
+        ).astype(np.float32)
+        seen = np.ones((height, width, 3), dtype=np.float32)
+        #: plates the light is linear in: black (no plate light), white, and u, v, 1 in R, G, B
+        self._probe_plates = {
+            "black": self._texture(0.0 * seen),
+            "white": self._texture(seen),
+            "ramp": self._texture(np.dstack([self._coordinates, seen[..., :1]])),
+        }
         #: crop sensors by rectangle: in scalar a new sensor compiles nothing
         self._crop_sensors: dict[tuple, object] = {}
 
@@ -555,6 +638,7 @@ class SequenceRenderer:
         total = np.zeros(plate_frame.shape, dtype=np.float64)
         reached = np.zeros(height * width, dtype=bool)
         samples = np.zeros(height * width, dtype=np.float32)
+        slots, slot_coverage = [], []
         for index, moment in enumerate(self.times):
             offsets = None
             if moment != 0 and meshes:
@@ -566,23 +650,32 @@ class SequenceRenderer:
             rectangles = self.footprint(offsets)
             state_seed_ = state_seed(seed, index)
             state = plate_frame.copy()
+            state_slots = np.zeros((height * width, SLOTS), dtype=np.int64)
+            state_coverage = np.zeros((height * width, SLOTS), dtype=np.float32)
             if self.jit:
                 pixels = np.flatnonzero(footprint_mask(rectangles, width, height))
-                state[pixels], taken = self._traced(pixels, state_seed_)
+                traced = self._traced(pixels, state_seed_)
+                state[pixels], state_slots[pixels], state_coverage[pixels], taken = traced
                 samples[pixels] += taken
                 reached[pixels] = True
             else:
                 for rectangle in merged_rectangles(rectangles):
                     pixels = _rectangle_pixels(rectangle, width)
-                    state[pixels] = self._render_scalar(state_seed_, tuple(rectangle.tolist()))
+                    traced = self._render_scalar(state_seed_, tuple(rectangle.tolist()))
+                    state[pixels], state_slots[pixels], state_coverage[pixels] = traced
                     samples[pixels] += self.state_spp
                     reached[pixels] = True
             total += state
+            slots.append(state_slots)
+            slot_coverage.append(state_coverage / len(self.times))
         image = plate_frame.copy()
         # averaged where some state traced; elsewhere the plate exactly, as every state saw it
         image[reached] = total[reached] / len(self.times)
         image = image.reshape(height, width, -1)
-        image[..., 4] /= self.scale  # depth back in scene units
+        slots, slot_coverage = ranked(np.hstack(slots), np.hstack(slot_coverage), SLOTS)
+        slots = slots.reshape(height, width, SLOTS)
+        vectors = self._vectors(image, slots[..., 0], motion)
+        image[..., FRAME_CHANNELS.index("Z")] /= self.scale  # depth back in scene units
         return FrameRender(
             image,
             self._view.plate_distance / self.scale,
@@ -590,7 +683,23 @@ class SequenceRenderer:
             time.perf_counter() - start,
             self.state_spp * len(self.times),
             samples.reshape(height, width),
+            slots,
+            slot_coverage.reshape(height, width, SLOTS),
+            vectors,
         )
+
+    def _vectors(self, image: np.ndarray, slots: np.ndarray, motion: FrameMotion | None):
+        """(h, w, 4) forward and backward motion vectors of the frame's bubble surface (depths
+        in Mitsuba units in `image`); 0 without `motion`."""
+        vectors = np.zeros((*slots.shape, 4), dtype=np.float32)
+        if motion is None or not len(motion.forward):
+            return vectors
+        coverage = image[..., FRAME_CHANNELS.index("A")]
+        depth = image[..., FRAME_CHANNELS.index("Z")] / np.where(coverage > 0, coverage, 1.0)
+        for start, rows in ((0, motion.forward), (2, -motion.backward)):
+            moved = motion_vectors(depth, slots, rows * self.scale, self._pinhole)
+            vectors[..., start : start + 2] = moved
+        return vectors
 
     def footprint(self, offsets: np.ndarray | None = None) -> np.ndarray:
         """(N, 4) the screen rectangle each bubble of the current frame can reach, moved by
@@ -600,48 +709,110 @@ class SequenceRenderer:
             lows, highs = lows + offsets, highs + offsets
         return bubble_rectangles(self._to_mitsuba(lows), self._to_mitsuba(highs), self._pinhole)
 
-    def _traced(self, pixels: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
-        """(n, 9) the frame channels of the flat `pixels`, from the JIT tracer, and (n,) the
-        samples each took."""
-        channels = self._tracer.trace(pixels, seed, self.settings.noise or 0.0)
+    def _traced(self, pixels: np.ndarray, seed: int):
+        """The flat `pixels` from the JIT tracer: (n, len(FRAME_CHANNELS)) their frame
+        channels, (n, SLOTS) their slots and the slots' coverage, and (n,) the samples each
+        took."""
+        traced = self._tracer.trace(pixels, seed, self.settings.noise or 0.0)
+
+        def channels(*names):
+            return traced[:, [CHANNELS.index(name) for name in names]]
+
         plate = self.seen_plate.reshape(-1, 3)[pixels]
         # samples that met no bubble saw the pixel's own plate texel
-        beauty = channels[:, :3] + channels[:, 3:4] * plate
-        return np.concatenate([beauty, channels[:, 4:10]], axis=1), channels[:, 10]
+        beauty = (
+            channels("plate.R", "plate.G", "plate.B")
+            + channels("reflect.R", "reflect.G", "reflect.B")
+            + channels("backdrop") * plate
+        )
+        frame = np.concatenate([beauty, channels(*FRAME_CHANNELS[3:])], axis=1)
+        slots = channels(*(f"slot{k}" for k in range(SLOTS)))
+        coverage = channels(*(f"coverage{k}" for k in range(SLOTS)))
+        return frame, np.rint(slots).astype(np.int64), coverage, channels("samples")[:, 0]
 
-    def _render_scalar(self, seed: int, crop: tuple[int, int, int, int]) -> np.ndarray:
-        """(n, 9) the frame channels of the pixels in `crop`, row by row, from three scalar
-        passes: beauty; coverage with the plate white, one bounce, the same samples; depth,
-        normal and shape from one sample a pixel."""
+    def _render_scalar(self, seed: int, crop: tuple[int, int, int, int]):
+        """The pixels in `crop`, row by row, from scalar passes: (n, len(FRAME_CHANNELS)) their
+        frame channels and (n, SLOTS) their slots and the slots' coverage.
+
+        Beauty; the same samples over a black, a white and a (u, v, 1) plate, which the light is
+        linear in (``reflect``; ``transmit``; the STMap, u weighted by the red channel's
+        weight, v by the green's); coverage with the plate white, one bounce; depth, normal and
+        slots from `AOV_SAMPLES` samples of one sample each."""
         mi = self._mi
         spp = self.state_spp
         sensor = self._crop_sensor(crop)
 
-        def rendered(integrator, samples=spp):
+        def rendered(integrator, samples=spp, sample_seed=seed):
             image = mi.render(
-                self.scene, integrator=integrator, sensor=sensor, spp=samples, seed=seed
+                self.scene, integrator=integrator, sensor=sensor, spp=samples, seed=sample_seed
             )
             return np.array(image, dtype=np.float32)
 
+        def over(texels, integrator):
+            self._set_plate(texels)
+            try:
+                return rendered(integrator)[..., :3]
+            finally:
+                self._set_plate(self._plate)
+
         beauty = rendered(self._beauty_integrator)[..., :3]
-        self._set_plate(self._white)
-        try:
-            lit = rendered(self._coverage_integrator)
-        finally:
-            self._set_plate(self._plate)
-        coverage = np.clip(1.0 - lit[..., :3].mean(axis=2), 0.0, 1.0)
-        layers = rendered(self._aov_integrator, 1)[..., -6:]
+        probes = {
+            name: over(texels, self._beauty_integrator)
+            for name, texels in self._probe_plates.items()
+        }
+        backdrop = over(self._white, self._coverage_integrator).mean(axis=2, keepdims=True)
+        coverage = np.clip(1.0 - backdrop[..., 0], 0.0, 1.0)
+        reflect = probes["black"]
+        transmit = np.maximum(probes["white"] - reflect - backdrop, 0.0)
+        own = self._coordinates[crop[1] : crop[3], crop[0] : crop[2]]
+        stmap = probes["ramp"][..., :2] - reflect[..., :2] - backdrop * own
+        stmap = stmap / np.where(transmit[..., :2] > 0, transmit[..., :2], 1.0)
+        stmap *= (transmit @ LUMINANCE)[..., None]
+        depth, normals, slots, slot_coverage = self._scalar_layers(rendered, seed, crop, coverage)
+        premultiplied = [depth, *normals.transpose(2, 0, 1)]
+        image = np.dstack(
+            [
+                beauty,
+                coverage,
+                *(layer * coverage for layer in premultiplied),
+                reflect,
+                transmit,
+                stmap,
+            ]
+        )
+        return (
+            image.reshape(-1, len(FRAME_CHANNELS)).astype(np.float32),
+            slots.reshape(-1, SLOTS),
+            slot_coverage.reshape(-1, SLOTS),
+        )
+
+    def _scalar_layers(self, rendered, seed, crop, coverage):
+        """Depth, unit normals and ranked slots with their coverage (`coverage` shared among
+        the slots met) in `crop`, from `AOV_SAMPLES` one-sample AOV renders."""
         kinds = self._shape_kinds
-        kind = kinds[np.clip(np.rint(layers[..., 4]).astype(int), 0, len(kinds) - 1)]
-        face = np.clip(np.rint(layers[..., 5]).astype(int), 0, len(self._face_slots) - 1)
-        slot = np.where(kind > 0, self._face_slots[face], 0.0)
-        # where the one sample missed the bubbles it saw the plate: its depth, and no normal
-        hit = (slot > 0).astype(np.float32)
+        met, depth, normals = [], 0.0, 0.0
+        for index in range(AOV_SAMPLES):
+            sample_seed = (seed + index) % (1 << 32)
+            layers = rendered(self._aov_integrator, 1, sample_seed)[..., -6:]
+            kind = kinds[np.clip(np.rint(layers[..., 4]).astype(int), 0, len(kinds) - 1)]
+            face = np.clip(np.rint(layers[..., 5]).astype(int), 0, len(self._face_slots) - 1)
+            slot = np.where(kind > 0, self._face_slots[face], 0.0).astype(np.int64)
+            hit = (slot > 0)[..., None]
+            depth = depth + np.where(hit[..., 0], layers[..., 0], 0.0)
+            normals = normals + np.where(hit, layers[..., 1:4], 0.0)
+            met.append(slot)
+        met = np.stack(met, axis=-1)
+        hits = (met > 0).sum(axis=-1)
         cosine = self._pixel_cosine[crop[1] : crop[3], crop[0] : crop[2]]
-        depth = layers[..., 0] * cosine
-        premultiplied = [depth, *(layers[..., 1:4] * hit[..., None]).transpose(2, 0, 1), slot]
-        image = np.dstack([beauty, coverage, *(layer * coverage for layer in premultiplied)])
-        return image.reshape(-1, len(FRAME_CHANNELS)).astype(np.float32)
+        depth = depth / np.maximum(hits, 1) * cosine
+        length = np.linalg.norm(normals, axis=-1, keepdims=True)
+        normals = normals / np.where(length > 0, length, 1.0)
+        share = (coverage / np.maximum(hits, 1))[..., None] * np.ones(met.shape)
+        slots, slot_coverage = ranked(
+            met.reshape(-1, AOV_SAMPLES), share.reshape(-1, AOV_SAMPLES), SLOTS
+        )
+        shape = (*coverage.shape, SLOTS)
+        return depth, normals, slots.reshape(shape), slot_coverage.reshape(shape)
 
     def _crop_sensor(self, crop: tuple[int, int, int, int]):
         """The scene's sensor with its film cropped to `crop`, made once per rectangle."""

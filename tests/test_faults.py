@@ -19,6 +19,7 @@ from bubble_render.cli import run
 from bubble_render.errors import OutputError, RenderError
 from bubble_render.files import atomic_stream, write_bytes
 from bubble_render.render import variant as variants
+from bubble_render.render.images import read_exr
 from bubble_render.scene import load_scene
 
 LONG_SCENE = """\
@@ -155,7 +156,7 @@ def test_a_signal_stops_the_run_with_whole_frames_and_no_temporaries(
     frames = sorted(out.glob("bubbles.*.exr"))
     assert 3 <= len(frames) < 400
     for frame in frames:  # every frame on disk is whole
-        assert oiio.ImageBuf(str(frame)).get_pixels(oiio.FLOAT).shape[:2] == (16, 24)
+        assert read_exr(frame)[1]["A"].shape == (16, 24)
 
 
 def test_a_reader_that_goes_away_does_not_stop_the_render(write_scene, tmp_path):
@@ -294,8 +295,8 @@ def test_settings_at_the_limits_render_finite_frames(write_scene, tmp_path, bubb
         """
     )
     assert run([str(scene), "--variant", "scalar_rgb"]) == 0
-    pixels = oiio.ImageBuf(str(tmp_path / "out" / "bubbles.0001.exr")).get_pixels(oiio.FLOAT)
-    assert np.isfinite(pixels).all()
+    channels = read_exr(tmp_path / "out" / "bubbles.0001.exr")[1]
+    assert all(np.isfinite(channel).all() for channel in channels.values())
 
 
 def test_a_plate_brighter_than_half_floats_hold_writes_no_inf(write_scene, tmp_path):
@@ -303,9 +304,11 @@ def test_a_plate_brighter_than_half_floats_hold_writes_no_inf(write_scene, tmp_p
     assert oiio.ImageBuf(np.full((12, 16, 3), 1e5, np.float32)).write(str(plate))
     text = write_scene().read_text().replace("render:\n", f"render:\n  background: {plate}\n")
     assert run([str(write_scene(text)), "--frames", "1", "--variant", "scalar_rgb"]) == 0
-    pixels = oiio.ImageBuf(str(tmp_path / "out" / "bubbles.0001.exr")).get_pixels(oiio.FLOAT)
-    assert np.isfinite(pixels).all()
-    assert pixels[..., :3].max() == 65504.0  # the brightest half, where a bubble shows the plate
+    channels = read_exr(tmp_path / "out" / "bubbles.0001.exr")[1]
+    assert all(np.isfinite(channel).all() for channel in channels.values())
+    assert (
+        max(channels[c].max() for c in "RGB") == 65504.0
+    )  # the brightest half, where a bubble shows the plate
 
 
 @pytest.mark.parametrize("delay", [0.25, 0.5, 1.0])

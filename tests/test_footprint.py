@@ -189,11 +189,8 @@ def test_new_footprints_build_no_new_kernels(jit_variant):
             assert 0 < frame.traced < 0.5
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, False)
-    seen = set().union(*per_frame)
-    # a sequence settles on its kernels within its first frames (at most two variants of the
-    # tracer have been seen); the later footprints reuse them
-    assert len(seen) <= 2
-    assert set().union(*per_frame[3:]) <= set().union(*per_frame[:3])
+    # one tracer kernel for every footprint (an unaligned pixel list would make a second)
+    assert len(set().union(*per_frame)) == 1
 
 
 def _tracer_kernels(dr) -> set[str]:

@@ -10,6 +10,7 @@ import OpenImageIO as oiio
 import pytest
 
 from bubble_render.pipeline import frame_paths, run
+from bubble_render.render.images import read_exr
 from bubble_render.render.plate import fit_to_view, load_plate
 from bubble_render.scene import Scene
 
@@ -41,9 +42,7 @@ def _scene(tmp_path, mode="paper", **sections) -> dict:
 def _render(data: dict, variant: str, frame: int = 1) -> dict[str, np.ndarray]:
     scene = Scene.model_validate(data)
     list(run(scene, [frame], "all", variant))
-    buffer = oiio.ImageBuf(str(frame_paths(scene, frame)["exr"]))
-    pixels = buffer.get_pixels(oiio.FLOAT)
-    return {name: pixels[..., i] for i, name in enumerate(buffer.spec().channelnames)}
+    return read_exr(frame_paths(scene, frame)["exr"])[1]
 
 
 def _scaled(data: dict, factor: float) -> dict:
@@ -210,9 +209,9 @@ def test_realistic_mode_blurs_by_default_and_the_header_counts_every_sample(tmp_
     scene = Scene.model_validate(data)
     assert scene.shutter == 0.5 and scene.render.motion_blur.steps == 8
     list(run(scene, [2], "all", variant))
-    buffer = oiio.ImageBuf(str(frame_paths(scene, 2)["exr"]))
-    assert buffer.spec().get_int_attribute("bubble_render:spp") == 16  # 8 states of 2 samples
-    blurred = buffer.get_pixels(oiio.FLOAT)[..., 3]
+    spec, channels = read_exr(frame_paths(scene, 2)["exr"])
+    assert spec.get_int_attribute("bubble_render:spp") == 16  # 8 states of 2 samples
+    blurred = channels["A"]
     data["render"]["motion_blur"] = {"shutter": 0.0}
     sharp = _render({**data, "output": _elsewhere(data, tmp_path / "sharp")}, variant, 2)["A"]
     # from rest it reaches about 0.2 m/s within the frame: several diameters a frame

@@ -7,7 +7,13 @@ from conftest import TINY_SCENE
 
 from bubble_render.errors import SceneError
 from bubble_render.pipeline import frame_paths, run
-from bubble_render.render.images import linear_to_srgb, over, read_image, srgb_to_linear
+from bubble_render.render.images import (
+    linear_to_srgb,
+    over,
+    read_exr,
+    read_image,
+    srgb_to_linear,
+)
 from bubble_render.scene import load_scene, parse_scene
 
 WIDTH, HEIGHT = 64, 40
@@ -38,13 +44,6 @@ def _render(write_scene, tmp_path, variant, extra="", plate=None, frames=(1,), b
     return scene, done
 
 
-def _exr(path):
-    buffer = oiio.ImageBuf(str(path))
-    spec = buffer.spec()
-    pixels = buffer.get_pixels(oiio.FLOAT)
-    return spec, {name: pixels[..., i] for i, name in enumerate(spec.channelnames)}
-
-
 @pytest.fixture
 def rendered(write_scene, tmp_path, variant):
     plate = _asymmetric()
@@ -57,11 +56,17 @@ def test_exr_has_premultiplied_rgba_half_and_float_data_layers(rendered):
     assert [d.frame for d in done] == [1, 3]
     paths = frame_paths(scene, 3)
     assert all(path.is_file() for path in paths.values()), paths
-    spec, channels = _exr(paths["exr"])
-    assert set(spec.channelnames) == {"R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "particleid"}
-    formats = dict(zip(spec.channelnames, spec.channelformats or [spec.format] * 9, strict=True))
+    spec, channels = read_exr(paths["exr"])
+    base = {"R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "particleid", "depth.Z"}
+    passes = {f"{layer}.{c}" for layer in ("reflect", "transmit") for c in "RGB"}
+    passes |= {f"{way}.{axis}" for way in ("forward", "backward", "stmap") for axis in "uv"}
+    passes |= {f"CryptoObject0{k}.{c}" for k in (0, 1) for c in "RGBA"}
+    assert set(spec.channelnames) == base | passes
+    formats = dict(zip(spec.channelnames, spec.channelformats, strict=True))
     assert all(formats[c] == oiio.HALF for c in "RGBA")
-    assert all(formats[c] == oiio.FLOAT for c in ("Z", "N.X", "particleid"))
+    assert all(formats[f"{layer}.R"] == oiio.HALF for layer in ("reflect", "transmit"))
+    data = ("Z", "N.X", "particleid", "depth.Z", "forward.u", "stmap.v", "CryptoObject01.A")
+    assert all(formats[c] == oiio.FLOAT for c in data)
     assert spec.get_string_attribute("compression") == "zip"
     assert spec.get_int_attribute("bubble_render:frame") == 3
     assert spec.get_int_attribute("bubble_render:spp") == 4
@@ -72,7 +77,10 @@ def test_exr_has_premultiplied_rgba_half_and_float_data_layers(rendered):
         assert np.isfinite(values).all()
     covered = channels["A"] > 0.99
     ids = channels["particleid"]
-    assert (ids[channels["A"] == 0] == -1).all()
+    window = np.zeros(ids.shape, dtype=bool)
+    window[spec.y : spec.y + spec.height, spec.x : spec.x + spec.width] = True
+    # -1 where no bubble covers a pixel of the data window (outside it every channel reads 0)
+    assert (ids[window & (channels["A"] == 0)] == -1).all()
     # scalar_rgb takes the layers from one sample a pixel: it may miss at a bubble's very edge
     assert np.isin(ids[covered], [0.0, 1.0]).mean() > 0.97
     assert set(np.unique(ids[covered])) <= {-1.0, 0.0, 1.0}
@@ -83,13 +91,14 @@ def test_exr_has_premultiplied_rgba_half_and_float_data_layers(rendered):
     depth = channels["Z"]
     seen = covered & (ids >= 0)
     assert depth[seen].min() > 6.5 and depth[seen].max() < 8.0  # bubbles near z = 0
-    assert depth[channels["A"] == 0].min() > 13.0  # the plate, 6 behind the target
+    # the plate, 6 behind the target, where no bubble covers a pixel of the data window
+    assert depth[window & (channels["A"] == 0)].min() > 13.0
 
 
 def test_plate_shows_unchanged_away_from_bubbles_and_changed_through_them(rendered):
     scene, plate, _ = rendered
     paths = frame_paths(scene, 1)
-    _, channels = _exr(paths["exr"])
+    _, channels = read_exr(paths["exr"])
     composite, _ = read_image(paths["png"])
     alpha = channels["A"]
     for row, col in [(1, 1), (1, 62), (38, 1), (38, 62), (2, 32)]:
@@ -106,7 +115,7 @@ def test_plate_shows_unchanged_away_from_bubbles_and_changed_through_them(render
 def test_exr_over_plate_gives_the_png(rendered):
     scene, plate, _ = rendered
     paths = frame_paths(scene, 3)
-    _, channels = _exr(paths["exr"])
+    _, channels = read_exr(paths["exr"])
     element = np.stack([channels[c] for c in "RGBA"], axis=-1)
     composite, _ = read_image(paths["png"])
     np.testing.assert_allclose(
@@ -122,7 +131,7 @@ def test_with_no_bubbles_the_composite_is_the_plate(write_scene, tmp_path, varia
     scene, _ = _render(write_scene, tmp_path, variant, plate=plate, bubbles="    []\n")
     composite, _ = read_image(frame_paths(scene, 1)["png"])
     np.testing.assert_allclose(srgb_to_linear(composite), plate, atol=1e-3 + 0.5 / 255 * 2)
-    _, channels = _exr(frame_paths(scene, 1)["exr"])
+    _, channels = read_exr(frame_paths(scene, 1)["exr"])
     assert (channels["A"] == 0).all() and (channels["R"] == 0).all()
 
 
@@ -162,7 +171,7 @@ def test_total_internal_reflection_darkens_the_rim(write_scene, tmp_path, varian
     """Against a bright plate and dark surroundings, the ring from 0.75 R to R reflects the
     dark: it is darker than the centre, which shows the plate."""
     scene = _one_big_bubble(write_scene, tmp_path, variant, np.full((96, 96, 3), 0.8))
-    _, channels = _exr(frame_paths(scene, 1)["exr"])
+    _, channels = read_exr(frame_paths(scene, 1)["exr"])
     luminance = (channels["R"] + channels["G"] + channels["B"]) / 3
     rows, cols = np.indices(luminance.shape)
     covered = channels["A"] > 0.99
@@ -200,7 +209,7 @@ def test_area_light_environment_file_exposure_and_roughness_render(write_scene, 
     text = TINY_SCENE.replace("output:", extra + "output:")
     scene = load_scene(write_scene(text))
     list(run(scene, [1], "all", variant))
-    _, channels = _exr(frame_paths(scene, 1)["exr"])
+    _, channels = read_exr(frame_paths(scene, 1)["exr"])
     assert np.isfinite(channels["R"]).all() and channels["R"][channels["A"] > 0.99].mean() > 0.01
 
 
@@ -215,7 +224,7 @@ def test_water_absorption_keeps_the_plate_and_tints_the_bubbles(write_scene, tmp
     scene = load_scene(write_scene(text, name="water.yaml"))
     list(run(scene, [1], "all", variant))
     watered, _ = read_image(frame_paths(scene, 1)["png"])
-    _, channels = _exr(frame_paths(scene, 1)["exr"])
+    _, channels = read_exr(frame_paths(scene, 1)["exr"])
     free = channels["A"] == 0
     np.testing.assert_allclose(watered[free], base[free], atol=2 / 255)  # the plate stays itself
     covered = channels["A"] > 0.99
@@ -240,7 +249,7 @@ def test_default_camera_frames_the_simulated_region(write_scene, tmp_path, varia
         max(np.ptp(every[:, 0]) / (2 * half_width), np.ptp(every[:, 1]) / (2 * half_height)) > 0.75
     )
     list(run(scene, [1], "all", variant))
-    _, channels = _exr(frame_paths(scene, 1)["exr"])
+    _, channels = read_exr(frame_paths(scene, 1)["exr"])
     assert (channels["A"] > 0).mean() > 0.05
 
 
@@ -254,7 +263,7 @@ def test_png_through_opencolorio_and_with_unassociated_alpha(write_scene, tmp_pa
     buffer = oiio.ImageBuf(str(frame_paths(scene, 1)["png"]))
     assert buffer.spec().nchannels == 4
     png = buffer.get_pixels(oiio.FLOAT)
-    spec, channels = _exr(frame_paths(scene, 1)["exr"])
+    spec, channels = read_exr(frame_paths(scene, 1)["exr"])
     assert spec.get_string_attribute("compression") == "piz"
     alpha = channels["A"]
     np.testing.assert_allclose(png[..., 3], alpha, atol=1 / 255)
@@ -288,7 +297,7 @@ def test_denoiser_brings_a_one_sample_beauty_closer_to_the_converged_one(
         )
         scene = load_scene(write_scene(text, f"{name}.yaml"))
         list(run(scene, [1], "all", variant))
-        renders[name] = _exr(frame_paths(scene, 1)["exr"])[1]
+        renders[name] = read_exr(frame_paths(scene, 1)["exr"])[1]
     covered = renders["reference"]["A"] > 0.99  # inside the bubble: noise, not edges
 
     def error(name):

@@ -8,6 +8,7 @@ import pytest
 
 from bubble_render.cli import run
 from bubble_render.errors import SceneError
+from bubble_render.render.images import read_exr
 from bubble_render.scene import load_scene
 from bubble_render.sim import records, simulate, trajectory
 
@@ -56,7 +57,7 @@ def test_render_stage_runs_from_the_files_and_matches_a_full_run(
     scene = write_scene()
     flags = ["--resolution", "24x16", "--spp", "2", "--frames", "2-3"]
     assert run([str(scene), *flags]) == 0
-    full = oiio.ImageBuf(str(tmp_path / "out" / "bubbles.0003.exr")).get_pixels(oiio.FLOAT)
+    full = read_exr(tmp_path / "out" / "bubbles.0003.exr")[1]
     (tmp_path / "out" / "bubbles.0003.exr").unlink()
 
     def no_simulation(*_):
@@ -65,8 +66,8 @@ def test_render_stage_runs_from_the_files_and_matches_a_full_run(
     monkeypatch.setattr(simulate, "frames", no_simulation)
     # a change of look (the motion's settings are the files')
     assert run([str(scene), *flags, "--stage", "render", "--set", "render.exposure=1"]) == 0
-    again = oiio.ImageBuf(str(tmp_path / "out" / "bubbles.0003.exr")).get_pixels(oiio.FLOAT)
-    assert np.array_equal(full[..., 3], again[..., 3])
+    again = read_exr(tmp_path / "out" / "bubbles.0003.exr")[1]
+    assert np.array_equal(full["A"], again["A"])
 
 
 def test_render_stage_without_simulation_files_says_what_to_run(write_scene, capsys):
@@ -132,8 +133,10 @@ def test_render_stage_renders_a_frame_without_bubbles_as_the_plate(write_scene, 
     )
     assert run([str(scene), "--stage", "sim"]) == 0
     assert run([str(scene), "--stage", "render"]) == 0
-    pixels = oiio.ImageBuf(str(tmp_path / "out" / "bubbles.0002.exr")).get_pixels(oiio.FLOAT)
-    assert not pixels[..., :4].any()  # the element is empty: over the plate, the plate
+    channels = read_exr(tmp_path / "out" / "bubbles.0002.exr")[1]
+    assert not any(
+        channels[c].any() for c in "RGBA"
+    )  # the element is empty: over the plate, the plate
 
 
 def test_a_failure_only_in_the_frame_after_the_last_asked_for_fails_nothing(
