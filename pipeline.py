@@ -13,6 +13,7 @@ import errno
 import hashlib
 import json
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -48,6 +49,7 @@ __all__ = [
     "run",
     "scene_hash",
     "simulation_hash",
+    "usd_path",
 ]
 
 STAGES = ("all", "sim", "render", "keyframes")
@@ -99,7 +101,7 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
         An output folder that is not a folder, cannot be created or written, or has no room
         for one frame.
     RenderError
-        ``render.denoise`` without its package.
+        ``render.denoise`` or ``output.usd`` without its package.
     """
     outputs = _outputs(scene, frames, stage)
     inputs = _inputs(scene, frames, stage)
@@ -131,6 +133,13 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
         from bubble_render.render.images import check_denoiser
 
         check_denoiser()
+    if stage in ("all", "render") and scene.output.usd:
+        from bubble_render.sim.usd import check_usd
+
+        try:
+            check_usd()
+        except ImportError as error:
+            raise RenderError(str(error)) from None
     _check_writable(directory, _frame_bytes(scene, stage))  # last: its probe touches the folder
 
 
@@ -139,7 +148,8 @@ def _outputs(scene: Scene, frames: list[int], stage: str) -> list[Path]:
         return [Path(scene.output.directory) / "keyframes.png"]
     kinds = {"sim": ("sim",), "render": tuple(set(scene.output.formats) | {"mesh"})}
     wanted = kinds.get(stage)
-    return [
+    stage_file = [usd_path(scene)] if scene.output.usd and stage in ("all", "render") else []
+    return stage_file + [
         path
         for frame in frames
         for kind, path in frame_paths(scene, frame).items()
@@ -216,6 +226,13 @@ def frame_paths(scene: Scene, frame: int) -> dict[str, Path]:
         paths["mesh"] = directory / "meshes" / f"frame.{frame:04d}.ply"
     paths["sim"] = directory / "sim" / f"frame.{frame:04d}.json"
     return paths
+
+
+def usd_path(scene: Scene) -> Path:
+    """Where `output.usd` writes the sequence's stage: `output.name` without its frame
+    number, ``.usd``."""
+    name = re.sub(r"[._-]?(#+|%0?\d*d)", "", scene.output.name) or "bubbles"
+    return Path(scene.output.directory) / f"{name}.usd"
 
 
 def render_seed(scene: Scene, frame: int) -> int:
@@ -415,6 +432,11 @@ def _render(scene: Scene, source, camera: Camera, variant: str) -> Iterator[Fram
     digest = scene_hash(scene)
     frames = iter(source)
     renderer = None
+    stage = None
+    if scene.output.usd:
+        from bubble_render.sim.usd import UsdSequence
+
+        stage = UsdSequence(float(scene.frames.fps), scene.metres_per_unit)
     cache: dict = {}  # the mesher's own: unchanged bubbles keep their meshes
 
     def meshed(item):
@@ -432,42 +454,52 @@ def _render(scene: Scene, source, camera: Camera, variant: str) -> Iterator[Fram
         )
         return frame, bubbles, motion, meshes, time.perf_counter() - start
 
-    with ThreadPoolExecutor(max_workers=1) as mesher, ThreadPoolExecutor(max_workers=1) as writer:
-        upcoming = mesher.submit(meshed, next(frames, None))
-        pending = None
-        start = time.perf_counter()
-        while (current := upcoming.result()) is not None:
-            frame, bubbles, motion, meshes, mesh_seconds = current
+    try:
+        with (
+            ThreadPoolExecutor(max_workers=1) as mesher,
+            ThreadPoolExecutor(max_workers=1) as writer,
+        ):
             upcoming = mesher.submit(meshed, next(frames, None))
-            render_start = time.perf_counter()
-            if renderer is None:
-                renderer = SequenceRenderer(scene, camera, plate, sky, variant)
-            seed = render_seed(scene, frame)
-            result = renderer.render(meshes, seed=seed, motion=motion)
-            timings = {
-                "mesh": mesh_seconds,
-                "render": time.perf_counter() - render_start,
-                "mitsuba": result.seconds,
-            }
+            pending = None
+            start = time.perf_counter()
+            while (current := upcoming.result()) is not None:
+                frame, bubbles, motion, meshes, mesh_seconds = current
+                upcoming = mesher.submit(meshed, next(frames, None))
+                render_start = time.perf_counter()
+                if renderer is None:
+                    renderer = SequenceRenderer(scene, camera, plate, sky, variant)
+                seed = render_seed(scene, frame)
+                result = renderer.render(meshes, seed=seed, motion=motion)
+                if stage is not None:
+                    stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
+                timings = {
+                    "mesh": mesh_seconds,
+                    "render": time.perf_counter() - render_start,
+                    "mitsuba": result.seconds,
+                }
+                if pending is not None:
+                    done = pending.result()
+                    yield replace(done, seconds=time.perf_counter() - start)
+                    start = time.perf_counter()
+                job = (
+                    scene,
+                    frame,
+                    len(bubbles),
+                    meshes,
+                    result,
+                    plate,
+                    seed,
+                    variant,
+                    digest,
+                    timings,
+                )
+                pending = writer.submit(_write_frame, *job)
             if pending is not None:
-                done = pending.result()
-                yield replace(done, seconds=time.perf_counter() - start)
-                start = time.perf_counter()
-            job = (
-                scene,
-                frame,
-                len(bubbles),
-                meshes,
-                result,
-                plate,
-                seed,
-                variant,
-                digest,
-                timings,
-            )
-            pending = writer.submit(_write_frame, *job)
-        if pending is not None:
-            yield replace(pending.result(), seconds=time.perf_counter() - start)
+                yield replace(pending.result(), seconds=time.perf_counter() - start)
+    finally:
+        # the frames rendered so far, even when the run stops early
+        if stage is not None and stage.frames:
+            stage.save(usd_path(scene))
 
 
 def _write_frame(scene, frame, count, meshes, result, plate, seed, variant, digest, timings):

@@ -1,0 +1,141 @@
+"""A sequence's meshes as one USD stage, for the 3D departments (Blender's Mesh Sequence Cache,
+Maya, Houdini, usdview).
+
+One ``UsdGeom.Mesh`` per bubble id under ``/Bubbles`` (``/Bubbles/bubble_<id>``, the name the
+Cryptomatte layer picks it by), time-sampled at the frame numbers (time codes per second: the
+frame rate): ``points`` and ``normals`` (vertex-interpolated, outward) as the PLY frames hold
+them, ``faceVertexCounts`` and ``faceVertexIndices`` (counter-clockwise seen from outside, USD's
+right-handed default), ``velocities`` (scene units per second, the simulation's motion to the
+next frame, every vertex of a bubble alike) and ``visibility`` (invisible outside the bubble's
+life). Each bubble also carries ``bubble:id``, ``bubble:parents`` (the ids it merged from, empty
+for a released bubble), ``bubble:birthFrame`` and ``bubble:burstFrame`` (its first and last
+frame on the stage). The stage is Y-up in scene units, ``metersPerUnit`` set.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from bubble_render.files import atomic_path
+from bubble_render.sim.mesh import BubbleMesh
+
+__all__ = ["UsdSequence", "check_usd"]
+
+
+def check_usd() -> None:
+    """Raise `ImportError` with the command that installs it unless ``pxr`` (usd-core) is
+    importable."""
+    import importlib.util
+
+    if importlib.util.find_spec("pxr") is None:
+        raise ImportError("output.usd needs usd-core: .venv/bin/pip install 'bubble-render[usd]'")
+
+
+class UsdSequence:
+    """A USD stage that frames are added to, written out by `save`.
+
+    Parameters
+    ----------
+    fps : float
+        Frames per second: the stage's time codes per second.
+    metres_per_unit : float
+        Metres per scene unit.
+    """
+
+    def __init__(self, fps: float, metres_per_unit: float):
+        from pxr import Usd, UsdGeom
+
+        self.stage = Usd.Stage.CreateInMemory()
+        self.stage.SetTimeCodesPerSecond(fps)
+        self.stage.SetFramesPerSecond(fps)
+        UsdGeom.SetStageUpAxis(self.stage, UsdGeom.Tokens.y)
+        UsdGeom.SetStageMetersPerUnit(self.stage, metres_per_unit)
+        UsdGeom.Xform.Define(self.stage, "/Bubbles")
+        self.fps = fps
+        #: each bubble id's frames on the stage
+        self._frames: dict[int, list[int]] = {}
+        #: the frames added
+        self.frames: list[int] = []
+
+    def add_frame(
+        self,
+        frame: int,
+        meshes: list[BubbleMesh],
+        parents: list[tuple[int, ...]],
+        motion: np.ndarray,
+    ) -> None:
+        """Time samples at `frame` for each of its `meshes`, with each bubble's `parents` and
+        its (N, 3) `motion` to the next frame (scene units per frame)."""
+        from pxr import UsdGeom, Vt
+
+        shown = set()
+        for mesh, ancestors, step in zip(meshes, parents, motion, strict=True):
+            bubble_id = int(mesh.bubble_id)
+            if bubble_id not in self._frames and self.frames:
+                # born after the stage's first frame: hidden until then
+                self._mesh(bubble_id, ancestors).GetVisibilityAttr().Set(
+                    UsdGeom.Tokens.invisible, frame - 1
+                )
+            geometry = self._mesh(bubble_id, ancestors)
+            velocity = np.tile(
+                np.asarray(step, dtype=np.float32) * self.fps, (len(mesh.vertices), 1)
+            )
+            faces = np.asarray(mesh.faces, dtype=np.int32)
+            geometry.GetPointsAttr().Set(
+                Vt.Vec3fArray.FromNumpy(mesh.vertices.astype(np.float32)), frame
+            )
+            geometry.GetNormalsAttr().Set(
+                Vt.Vec3fArray.FromNumpy(mesh.normals.astype(np.float32)), frame
+            )
+            geometry.GetVelocitiesAttr().Set(Vt.Vec3fArray.FromNumpy(velocity), frame)
+            geometry.GetFaceVertexCountsAttr().Set(
+                Vt.IntArray.FromNumpy(np.full(len(faces), 3, np.int32)), frame
+            )
+            geometry.GetFaceVertexIndicesAttr().Set(Vt.IntArray.FromNumpy(faces.ravel()), frame)
+            geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.inherited, frame)
+            self._frames.setdefault(bubble_id, []).append(frame)
+            shown.add(bubble_id)
+        self.frames.append(frame)
+        for bubble_id in self._frames.keys() - shown:
+            geometry = UsdGeom.Mesh.Get(self.stage, _prim_path(bubble_id))
+            geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.invisible, frame)
+
+    def _mesh(self, bubble_id: int, parents: tuple[int, ...]):
+        """The bubble's mesh prim, made with its lineage the first time it is met."""
+        from pxr import Sdf, UsdGeom, Vt
+
+        path = _prim_path(bubble_id)
+        existing = UsdGeom.Mesh.Get(self.stage, path)
+        if existing:
+            return existing
+        geometry = UsdGeom.Mesh.Define(self.stage, path)
+        geometry.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+        geometry.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+        prim = geometry.GetPrim()
+        prim.CreateAttribute("bubble:id", Sdf.ValueTypeNames.Int).Set(bubble_id)
+        prim.CreateAttribute("bubble:parents", Sdf.ValueTypeNames.IntArray).Set(
+            Vt.IntArray([int(p) for p in parents])
+        )
+        return geometry
+
+    def save(self, path: str | Path) -> None:
+        """Write the stage to `path` (``.usd``: binary crate), atomically, with each bubble's
+        birth and burst frames and the stage's time range."""
+        from pxr import Sdf
+
+        if self.frames:
+            self.stage.SetStartTimeCode(min(self.frames))
+            self.stage.SetEndTimeCode(max(self.frames))
+        for bubble_id, frames in self._frames.items():
+            prim = self.stage.GetPrimAtPath(_prim_path(bubble_id))
+            prim.CreateAttribute("bubble:birthFrame", Sdf.ValueTypeNames.Int).Set(min(frames))
+            prim.CreateAttribute("bubble:burstFrame", Sdf.ValueTypeNames.Int).Set(max(frames))
+        with atomic_path(path) as temporary:
+            if not self.stage.GetRootLayer().Export(str(temporary)):
+                raise OSError(f"USD could not write {str(path)!r}")
+
+
+def _prim_path(bubble_id: int) -> str:
+    return f"/Bubbles/bubble_{bubble_id}"

@@ -1,0 +1,401 @@
+"""The compositing passes, read back from the EXR with OpenImageIO and checked against what the
+simulation and the meshes say: refraction STMap with reflect/transmit, Cryptomatte, motion
+vectors, element depth, the data window, the colour space; and the USD cache, read with pxr."""
+
+from __future__ import annotations
+
+import json
+import struct
+
+import mmh3
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+import shapely
+from scipy.ndimage import map_coordinates
+
+from bubble_render.pipeline import frame_paths, run, usd_path
+from bubble_render.render.images import linear_to_srgb, over, read_exr, read_image
+from bubble_render.scene import load_scene
+from bubble_render.sim import simulate
+from bubble_render.sim.mesh import build_meshes
+
+SCENE = """\
+version: 1
+seed: 5
+frames: {count: 4, fps: 24}
+bubbles:
+  placed:
+    - {center: [-0.8, 0.0], radius: 0.6}
+    - {center: [0.9, 0.1], radius: 0.5}
+render:
+  resolution: [96, 60]
+  spp: 64
+  max_depth: 12
+  camera: CAMERA
+  background: PLATE
+output:
+  directory: OUT
+"""
+FRONT = {"fov": 40, "position": [0, 0, 8], "target": [0, 0, 0]}
+#: from the side, the two bubbles overlap on screen, the second one nearer
+SIDE = {"fov": 30, "position": [8, 0.5, 2.5], "target": [0, 0, 0]}
+
+
+def _write_plate(path, pixels):
+    assert oiio.ImageBuf(np.ascontiguousarray(pixels, dtype=np.float32)).write(str(path))
+    return path
+
+
+def _smooth_plate(width, height, tilt):
+    rows, columns = np.mgrid[0:height, 0:width] / np.array([height, width])[:, None, None]
+    return np.dstack([0.2 + 0.6 * columns, 0.3 + tilt * rows, 0.6 - 0.4 * columns * rows]).astype(
+        np.float32
+    )
+
+
+def _textured_plate(width, height):
+    rows, columns = np.mgrid[0:height, 0:width]
+    stripes = 0.5 + 0.4 * np.sin(columns / 3.0) * np.cos(rows / 5.0)
+    return np.dstack([stripes, 0.7 * stripes + 0.1, 0.3 + 0.2 * stripes]).astype(np.float32)
+
+
+def _render(write_scene, tmp_path, variant, name, plate, camera=FRONT, extra="", keys=""):
+    """Frame 2 of `SCENE` over `plate`, with `extra` top-level text and `keys` of render."""
+    plate_path = _write_plate(tmp_path / f"{name}.exr", plate)
+    text = SCENE.replace("CAMERA", json.dumps(camera)).replace("PLATE", str(plate_path))
+    text = text.replace("render:\n", "render:\n" + keys)
+    scene_path = write_scene(text.replace("OUT", str(tmp_path / name)) + extra, f"{name}.yaml")
+    scene = load_scene(scene_path)
+    list(run(scene, [2], "all", variant))
+    return scene
+
+
+def _stmap_lookup(plate, stmap_u, stmap_v):
+    """Nuke's STMap node: `plate` looked up at (u, v), 0-1 across it, v up, bilinear."""
+    height, width, _ = plate.shape
+    x, y = stmap_u * width - 0.5, (1.0 - stmap_v) * height - 0.5
+    return np.dstack(
+        [map_coordinates(plate[..., c], [y, x], order=1, mode="nearest") for c in range(3)]
+    )
+
+
+def _psnr(estimate, truth):
+    return 10 * np.log10(1.0 / np.mean((estimate - truth) ** 2))
+
+
+def test_reflect_plus_transmit_times_the_stmap_rebuilds_the_bubbles_over_a_new_plate(
+    write_scene, tmp_path, variant
+):
+    width, height = 96, 60
+    first, second = _textured_plate(width, height), _smooth_plate(width, height, 0.5)
+    rendered = _render(write_scene, tmp_path, variant, "first", first)
+    again = _render(write_scene, tmp_path, variant, "second", second)
+    _, passes = read_exr(frame_paths(rendered, 2)["exr"])
+    _, truth = read_exr(frame_paths(again, 2)["exr"])
+    alpha = passes["A"]
+    covered = alpha > 0
+    assert covered.sum() > 300
+
+    def layer(channels, name):
+        return np.dstack([channels[f"{name}.{c}" if name else c] for c in "RGB"])
+
+    # the element over the second plate from the first render's passes alone, then composited
+    transmitted = layer(passes, "transmit") * _stmap_lookup(
+        second, passes["stmap.u"], passes["stmap.v"]
+    )
+    rebuilt = layer(passes, "reflect") + transmitted + (1 - alpha[..., None]) * second
+    expected = layer(truth, "") + (1 - truth["A"][..., None]) * second
+    assert _psnr(rebuilt[covered], expected[covered]) >= 30.0
+    # what the plate gives: without it the bubbles are not rebuilt
+    unlit = rebuilt - transmitted
+    assert _psnr(unlit[covered], expected[covered]) < 25.0
+
+
+def _axes(camera):
+    """The camera's position, right, up and forward (up: y, as the scene's look-at has it)."""
+    position = np.array(camera["position"], dtype=float)
+    forward = np.array(camera["target"], dtype=float) - position
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    return position, right, np.cross(right, forward), forward
+
+
+def _project(points, camera, width, height):
+    """Film column and row (pixel centres at half-integers, rows down) of (..., 3) points."""
+    position, right, up, forward = _axes(camera)
+    relative = np.asarray(points, dtype=float) - position
+    scale = width / (2 * np.tan(np.radians(camera["fov"]) / 2))
+    depth = relative @ forward
+    return width / 2 + relative @ right / depth * scale, height / 2 - relative @ up / depth * scale
+
+
+def _meshes(scene, frame):
+    """The frame's meshes as the run builds them."""
+    states = simulate.frames(scene, np.random.default_rng(scene.seed))
+    bubbles = next(state for number, state in states if number == frame)
+    return build_meshes(bubbles, scene.mesh.profile_points, scene.mesh.segments)
+
+
+def _decoded(channels, header):
+    """Per pixel the (id, coverage) ranks of the CryptoObject layers, ids as bubble names."""
+    key = next(a.name.split("/")[1] for a in header.extra_attribs if a.name.endswith("/name"))
+    assert header.get_string_attribute(f"cryptomatte/{key}/name") == "CryptoObject"
+    assert header.get_string_attribute(f"cryptomatte/{key}/hash") == "MurmurHash3_32"
+    assert header.get_string_attribute(f"cryptomatte/{key}/conversion") == "uint32_to_float32"
+    manifest = json.loads(header.get_string_attribute(f"cryptomatte/{key}/manifest"))
+    names = {struct.unpack(">f", bytes.fromhex(code))[0]: name for name, code in manifest.items()}
+    ranks = []
+    for layer in ("CryptoObject00", "CryptoObject01"):
+        for first, second in ("RG", "BA"):
+            ranks.append((channels[f"{layer}.{first}"], channels[f"{layer}.{second}"]))
+    return names, ranks
+
+
+def _hash_float(name):
+    """The specification's own conversion of a name's MurmurHash3 to its float id."""
+    bits = mmh3.hash(name, signed=False)
+    exponent = min(max((bits >> 23) & 0xFF, 1), 254)
+    return struct.unpack("<f", struct.pack("<I", (bits & 0x807FFFFF) | exponent << 23))[0]
+
+
+def test_cryptomatte_ranks_match_the_meshes_projected_coverage_where_bubbles_overlap(
+    write_scene, tmp_path, variant
+):
+    width, height = 96, 60
+    scene = _render(write_scene, tmp_path, variant, "side", _smooth_plate(width, height, 0.3), SIDE)
+    header, channels = read_exr(frame_paths(scene, 2)["exr"])
+    names, ranks = _decoded(channels, header)
+    assert set(names.values()) == {"bubble_0", "bubble_1"}
+    assert all(_hash_float(name) == value for value, name in names.items())
+    # the meshes' silhouettes on a 4 x 4 grid of points per pixel, the nearer bubble in front
+    meshes = _meshes(scene, 2)
+    grid = (np.arange(4) + 0.5) / 4
+    columns = (np.arange(width)[:, None] + grid).ravel()
+    rows = (np.arange(height)[:, None] + grid).ravel()
+    points = np.stack(np.meshgrid(columns, rows), axis=-1)
+    position = np.array(SIDE["position"])
+    order = np.argsort([-np.linalg.norm(m.vertices.mean(axis=0) - position) for m in meshes])
+    front = np.full(points.shape[:2], -1)
+    for k in order:  # far to near: nearer bubbles overwrite
+        column, row = _project(meshes[k].vertices[meshes[k].faces], SIDE, width, height)
+        triangles = shapely.polygons(np.stack([column, row], axis=-1))
+        silhouette = shapely.union_all(shapely.make_valid(triangles))
+        inside = shapely.contains_xy(silhouette, points[..., 0], points[..., 1])
+        front[inside] = meshes[k].bubble_id
+    expected = {
+        bubble_id: (front == bubble_id).reshape(height, 4, width, 4).mean(axis=(1, 3))
+        for bubble_id in (0, 1)
+    }
+    # pixels where both show: the nearer bubble's rim over the farther one
+    assert ((expected[0] > 0.1) & (expected[1] > 0.1)).sum() >= 10
+    hidden = np.zeros((height, width), bool)
+    decoded = {bubble_id: np.zeros((height, width)) for bubble_id in (0, 1)}
+    for ids, coverage in ranks:
+        for value, name in names.items():
+            decoded[int(name.split("_")[1])] += np.where(ids == value, coverage, 0.0)
+        hidden |= (coverage > 0) & ~np.isin(ids, list(names))
+    assert not hidden.any()  # every ranked id is a bubble of the manifest
+    for bubble_id in (0, 1):
+        error = np.abs(decoded[bubble_id] - expected[bubble_id])
+        # edges see the silhouette's facets and the samples' noise: small on average
+        assert error.mean() < 0.02, bubble_id
+        assert (
+            np.abs(decoded[bubble_id].sum() - expected[bubble_id].sum())
+            < 0.05 * expected[bubble_id].sum()
+        )
+    # particleid is the rank with the most coverage, not an average of the two
+    rank0, most = ranks[0]
+    assert set(np.unique(channels["particleid"][most > 0])) <= {0.0, 1.0}
+    for value, name in names.items():
+        assert (channels["particleid"][rank0 == value] == int(name.split("_")[1])).all()
+    assert (ranks[0][1] >= ranks[1][1]).all()
+
+
+def _by_id(bubbles):
+    return {int(i): k for k, i in enumerate(bubbles.ids)}
+
+
+def test_motion_vectors_follow_each_bubbles_simulated_motion_in_nukes_convention(
+    write_scene, tmp_path, variant
+):
+    width, height = 96, 60
+    scene = _render(write_scene, tmp_path, variant, "moving", _smooth_plate(width, height, 0.3))
+    _, channels = read_exr(frame_paths(scene, 2)["exr"])
+    states = dict(simulate.frames(scene, np.random.default_rng(scene.seed)))
+    now, following, before = states[2], states[3], states[1]
+    meshes = _meshes(scene, 2)
+    _, _, _, forward = _axes(FRONT)
+    moved = 0
+    for mesh in meshes:
+        k = _by_id(now)[mesh.bubble_id]
+        centre = np.r_[now.centers[k], now.depths[k]]
+        # the surface point the centre's camera ray meets: the mesh's nearest vertex on it
+        offsets = mesh.vertices - centre
+        along = offsets @ -forward
+        lateral = np.linalg.norm(offsets - np.outer(along, -forward), axis=1)
+        surface = centre - forward * along[lateral < 0.1].max()
+        column, row = _project(surface, FRONT, width, height)
+        pixel = int(row), int(column)
+        for way, other in (("forward", following), ("backward", before)):
+            index = _by_id(other)[mesh.bubble_id]
+            there = np.r_[other.centers[index], other.depths[index]]
+            to_column, to_row = _project(surface + there - centre, FRONT, width, height)
+            expected = (to_column - column, row - to_row)  # v up
+            got = (channels[f"{way}.u"][pixel], channels[f"{way}.v"][pixel])
+            np.testing.assert_allclose(got, expected, atol=0.1)
+            moved += np.hypot(*expected) > 0.5
+    assert moved >= 2  # the bubbles do move on screen
+    outside = channels["A"] == 0
+    assert not any(
+        channels[f"{way}.{axis}"][outside].any() for way in ("forward", "backward") for axis in "uv"
+    )
+
+
+def _smeared(alpha, forward, backward, shutter, steps=32):
+    """VectorBlur: each pixel's alpha spread along its own motion over the shutter (backward
+    vectors before the frame, forward after), splatted to the nearest pixel."""
+    height, width = alpha.shape
+    smeared = np.zeros_like(alpha)
+    rows, columns = np.nonzero(alpha > 0)
+    for time in shutter * ((np.arange(steps) + 0.5) / steps - 0.5):
+        vectors = forward if time > 0 else backward
+        u, v = vectors[0][rows, columns] * abs(time), vectors[1][rows, columns] * abs(time)
+        to_rows = np.clip(np.rint(rows - v).astype(int), 0, height - 1)
+        to_columns = np.clip(np.rint(columns + u).astype(int), 0, width - 1)
+        np.add.at(smeared, (to_rows, to_columns), alpha[rows, columns] / steps)
+    return smeared
+
+
+def test_smearing_a_frame_along_its_vectors_approximates_its_motion_blurred_render(
+    write_scene, tmp_path, jit_variant
+):
+    width, height = 96, 60
+    plate = _smooth_plate(width, height, 0.3)
+    fast = "simulation: {rise_speed: 0.5}\n"
+    sharp = _render(write_scene, tmp_path, jit_variant, "sharp", plate, extra=fast)
+    blur = "  motion_blur: {shutter: 1.0, steps: 8}\n"
+    blurred = _render(write_scene, tmp_path, jit_variant, "blurred", plate, extra=fast, keys=blur)
+    _, frame = read_exr(frame_paths(sharp, 2)["exr"])
+    _, streaked = read_exr(frame_paths(blurred, 2)["exr"])
+    forward = (frame["forward.u"], frame["forward.v"])
+    backward = (frame["backward.u"], frame["backward.v"])
+    assert np.hypot(*forward)[frame["A"] > 0.5].mean() > 3  # pixels a frame: a visible streak
+    smeared = _smeared(frame["A"], forward, backward, 1.0)
+    before = np.abs(frame["A"] - streaked["A"]).sum()
+    after = np.abs(smeared - streaked["A"]).sum()
+    assert after < 0.5 * before
+
+
+def test_depth_is_the_bubbles_inverse_depth_and_the_data_window_their_box(
+    write_scene, tmp_path, variant
+):
+    width, height = 96, 60
+    plate = _smooth_plate(width, height, 0.3)
+    scene = _render(write_scene, tmp_path, variant, "window", plate)
+    paths = frame_paths(scene, 2)
+    header, channels = read_exr(paths["exr"])
+    alpha = channels["A"]
+    rows, columns = np.nonzero(alpha > 0)
+    # the data window: the bubbles' box; the display window: the whole frame
+    assert (header.x, header.y) == (columns.min(), rows.min())
+    assert (header.width, header.height) == (np.ptp(columns) + 1, np.ptp(rows) + 1)
+    assert (header.full_width, header.full_height) == (width, height)
+    assert header.width * header.height < 0.5 * width * height
+    # depth.Z is 1/z of the bubble only: 0 (infinitely far) where none covers the pixel
+    seen = alpha > 0.99
+    np.testing.assert_allclose(channels["depth.Z"][seen], 1.0 / channels["Z"][seen], rtol=1e-5)
+    assert not channels["depth.Z"][alpha == 0].any()
+    # the element over the plate, read back through its data window, is the PNG
+    element = np.dstack([channels[c] for c in "RGBA"])
+    composite, _ = read_image(paths["png"])
+
+    encoded = np.clip(linear_to_srgb(over(element, plate)), 0.0, 1.0)
+    np.testing.assert_allclose(encoded, composite, atol=1.5 / 255)
+    assert header.getattribute("chromaticities") == pytest.approx(
+        (0.64, 0.33, 0.30, 0.60, 0.15, 0.06, 0.3127, 0.3290), abs=1e-6
+    )
+
+
+def test_acescg_output_holds_the_same_picture_in_ap1_primaries(write_scene, tmp_path, jit_variant):
+    width, height = 96, 60
+    plate = _smooth_plate(width, height, 0.3)
+    rec709 = _render(write_scene, tmp_path, jit_variant, "rec709", plate)
+    # (the scene's last block is its output)
+    acescg = _render(
+        write_scene, tmp_path, jit_variant, "acescg", plate, extra="  colorspace: acescg\n"
+    )
+    header, channels = read_exr(frame_paths(acescg, 2)["exr"])
+    _, reference = read_exr(frame_paths(rec709, 2)["exr"])
+    assert header.getattribute("chromaticities") == pytest.approx(
+        (0.713, 0.293, 0.165, 0.830, 0.128, 0.044, 0.32168, 0.33767), abs=1e-6
+    )
+    # Rec.709 to AP1, the published matrix (ACES TB-2014-004 and the CG config agree)
+    to_ap1 = np.array(
+        [[0.6131, 0.3395, 0.0474], [0.0702, 0.9164, 0.0134], [0.0206, 0.1096, 0.8698]]
+    )
+    covered = reference["A"] > 0.5
+    expected = np.stack([reference[c] for c in "RGB"], axis=-1)[covered] @ to_ap1.T
+    got = np.stack([channels[c] for c in "RGB"], axis=-1)[covered]
+    np.testing.assert_allclose(got, expected, atol=0.01)
+    # the PNG shows the same picture
+    np.testing.assert_allclose(
+        read_image(frame_paths(acescg, 2)["png"])[0],
+        read_image(frame_paths(rec709, 2)["png"])[0],
+        atol=2.5 / 255,
+    )
+
+
+def test_the_usd_stage_holds_the_ply_frames_and_the_motion_as_velocities(
+    write_scene, tmp_path, jit_variant
+):
+    from pxr import Usd, UsdGeom
+
+    text = SCENE.replace("CAMERA", json.dumps(FRONT)).replace("  background: PLATE\n", "")
+    text = text.replace("frames: {count: 4", "frames: {count: 12")
+    # touching: they merge
+    text = text.replace("[-0.8, 0.0], radius: 0.6", "[-0.5, 0.0], radius: 0.6").replace(
+        "[0.9, 0.1], radius: 0.5", "[0.55, 0.1], radius: 0.5"
+    )
+    scene = load_scene(write_scene(text + "  usd: true\n"))
+    list(run(scene, list(range(1, 13)), "all", jit_variant))
+    stage = Usd.Stage.Open(str(usd_path(scene)))
+    assert stage.GetTimeCodesPerSecond() == 24 and stage.GetFramesPerSecond() == 24
+    assert (stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (1, 12)
+    meshes = {
+        int(prim.GetAttribute("bubble:id").Get()): UsdGeom.Mesh(prim)
+        for prim in stage.Traverse()
+        if prim.IsA(UsdGeom.Mesh)
+    }
+    states = dict(simulate.frames(scene, np.random.default_rng(scene.seed)))
+    assert set(meshes) == {int(i) for state in states.values() for i in state.ids}
+    merged = [i for i, m in meshes.items() if len(m.GetPrim().GetAttribute("bubble:parents").Get())]
+    assert merged, "the two bubbles should merge within the 12 frames"
+    import trimesh
+
+    for frame in (1, 6, 12):
+        ply = trimesh.load(frame_paths(scene, frame)["mesh"], process=False)
+        shown = [
+            bubble_id
+            for bubble_id in sorted(meshes)
+            if meshes[bubble_id].GetVisibilityAttr().Get(frame) != UsdGeom.Tokens.invisible
+        ]
+        assert shown == sorted(int(i) for i in states[frame].ids)
+        points = np.concatenate(
+            [np.array(meshes[i].GetPointsAttr().Get(frame)) for i in states[frame].ids]
+        )
+        np.testing.assert_allclose(points, ply.vertices, atol=1e-6)
+    # velocities: the bubble's motion to the next frame, per second
+    for bubble_id, mesh in meshes.items():
+        prim = mesh.GetPrim()
+        birth, burst = (prim.GetAttribute(f"bubble:{n}Frame").Get() for n in ("birth", "burst"))
+        for frame in range(birth, burst):
+            k, after = _by_id(states[frame]), _by_id(states[frame + 1])
+            if bubble_id not in after:
+                continue
+            step = states[frame + 1].centers[after[bubble_id]] - states[frame].centers[k[bubble_id]]
+            velocity = np.array(mesh.GetVelocitiesAttr().Get(frame))
+            np.testing.assert_allclose(
+                velocity[:, :2], np.tile(step * 24, (len(velocity), 1)), atol=1e-4
+            )
