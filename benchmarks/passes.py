@@ -1,0 +1,112 @@
+"""Figures of the compositing passes: what they cost a frame, and how well the STMap re-plates.
+
+Run by hand from the repository root: ``.venv/bin/python benchmarks/passes.py [--package DIR]``
+(a few minutes on 2 cores). ``--package DIR`` imports bubble_render from another checkout
+(``git worktree add /tmp/before <commit>``) for the cost section, so that the same script times
+the code before the passes and after.
+
+1. Cost: frames 1, 26 and 48 of the default scene through the pipeline (640x360, its 128 spp):
+   seconds in the renderer, seconds writing the frame's files, the EXR's size, and resident
+   memory after the frames.
+2. STMap: frame 26 rendered over the built-in plate, its element rebuilt over two plates it never
+   saw (`reflect + transmit x STMap(plate)`, bilinear as Nuke's STMap node) against real renders
+   over them: PSNR over the bubble pixels (peak 1).
+"""
+
+from __future__ import annotations
+
+import sys
+
+if "--package" in sys.argv:
+    import pathlib
+    import tempfile
+
+    checkout = pathlib.Path(sys.argv[sys.argv.index("--package") + 1]).resolve()
+    links = pathlib.Path(tempfile.mkdtemp())
+    (links / "bubble_render").symlink_to(checkout)
+    sys.path.insert(0, str(links))  # before the editable install's finder
+
+import resource
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from scipy.ndimage import map_coordinates
+
+from bubble_render.pipeline import run
+from bubble_render.render.images import read_image
+from bubble_render.render.plate import fit_to_view, underwater_plate
+from bubble_render.render.sequence import SequenceRenderer
+from bubble_render.render.variant import choose_variant
+from bubble_render.scene import load_scene, with_overrides
+from bubble_render.sim import simulate
+from bubble_render.sim.mesh import build_meshes
+
+ROOT = Path(__file__).resolve().parents[1]
+FRAMES = [1, 26, 48]
+
+
+def cost(variant: str) -> None:
+    with tempfile.TemporaryDirectory() as folder:
+        scene = load_scene(ROOT / "scenes" / "default.yaml")
+        scene = with_overrides(scene, {"output.directory": folder})
+        list(run(scene, [1], "all", variant))  # kernels compiled and cached
+        for done in run(scene, FRAMES, "all", variant):
+            exr = next(path for path in done.paths if path.suffix == ".exr")
+            print(
+                f"frame {done.frame}: render {done.timings['render']:.2f} s "
+                f"(tracer {done.timings['mitsuba']:.2f} s), write {done.timings['write']:.2f} s, "
+                f"EXR {exr.stat().st_size / 1e6:.2f} MB"
+            )
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak resident memory {peak:.0f} MB")
+
+
+def _lookup(plate, stmap):
+    height, width, _ = plate.shape
+    x, y = stmap[..., 0] * width - 0.5, (1.0 - stmap[..., 1]) * height - 0.5
+    return np.dstack(
+        [map_coordinates(plate[..., c], [y, x], order=1, mode="nearest") for c in range(3)]
+    )
+
+
+def stmap(variant: str) -> None:
+    scene = load_scene(ROOT / "scenes" / "default.yaml")
+    width, height = scene.render.resolution
+    states = simulate.frames(scene, np.random.default_rng(scene.seed))
+    bubbles = next(state for number, state in states if number == 26)
+    meshes = build_meshes(bubbles, scene.mesh.profile_points, scene.mesh.segments)
+    sky = np.full((16, 32, 3), 0.5, dtype=np.float32)
+    rows, columns = np.mgrid[0:height, 0:width] / np.array([height, width])[:, None, None]
+    plates = {
+        "built-in (rendered over)": underwater_plate(width, height),
+        "smooth gradient": np.dstack([0.2 + 0.6 * columns, 0.3 + 0.5 * rows, 0.6 - 0.4 * rows]),
+        "dusk-reef.exr": fit_to_view(
+            read_image(ROOT / "scenes/plates/dusk-reef.exr")[0], width, height
+        ),
+    }
+    frames = {}
+    for name, plate in plates.items():
+        plate = np.ascontiguousarray(plate, dtype=np.float32)
+        renderer = SequenceRenderer(scene, scene.render.camera, plate, sky, variant)
+        frames[name] = (plate, renderer.render(meshes, seed=26))
+    _, passes = frames["built-in (rendered over)"]
+    covered = passes.coverage > 0
+    for name, (plate, truth) in list(frames.items())[1:]:
+        alpha = passes.coverage[..., None]
+        rebuilt = passes.reflect + passes.transmit * _lookup(plate, passes.stmap)
+        rebuilt += (1 - alpha) * plate
+        error = np.mean((rebuilt - truth.beauty)[covered] ** 2)
+        print(f"STMap rebuild over {name}: PSNR {10 * np.log10(1 / error):.1f} dB")
+
+
+def main() -> None:
+    variant = choose_variant("auto").variant
+    print(f"variant {variant}")
+    cost(variant)
+    if "--package" not in sys.argv:
+        stmap(variant)
+
+
+if __name__ == "__main__":
+    main()
