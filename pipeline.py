@@ -576,7 +576,7 @@ def _write_element(path, scene, frame, result, element, seed, variant, digest) -
     write_exr(
         path,
         element,
-        {name: layer.astype(np.float32) for name, layer in layers.items()},
+        {name: np.asarray(layer, dtype=np.float32) for name, layer in layers.items()},
         attributes,
         scene.output.compression,
         half_layers=tuple(colours),

@@ -7,7 +7,8 @@ the code before the passes and after.
 
 1. Cost: frames 1, 26 and 48 of the default scene through the pipeline (640x360, its 128 spp):
    seconds in the renderer, seconds writing the frame's files, the EXR's size, and resident
-   memory after the frames.
+   memory after the frames; then the whole sequence's wall seconds per frame (the frame time an
+   artist waits, writing overlapping the next frame's render).
 2. STMap: frame 26 rendered over the built-in plate, its element rebuilt over two plates it never
    saw (`reflect + transmit x STMap(plate)`, bilinear as Nuke's STMap node) against real renders
    over them: PSNR over the bubble pixels (peak 1).
@@ -28,6 +29,7 @@ if "--package" in sys.argv:
 
 import resource
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +60,11 @@ def cost(variant: str) -> None:
                 f"(tracer {done.timings['mitsuba']:.2f} s), write {done.timings['write']:.2f} s, "
                 f"EXR {exr.stat().st_size / 1e6:.2f} MB"
             )
+        # the whole sequence, as the command line runs it: writing overlaps the next render
+        start = time.perf_counter()
+        count = sum(1 for _ in run(scene, list(range(1, scene.frames.count + 1)), "all", variant))
+        seconds = time.perf_counter() - start
+        print(f"whole sequence: {count} frames, {seconds / count:.3f} s per frame")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak resident memory {peak:.0f} MB")
 

@@ -11,6 +11,9 @@ primaries and white its RGB has.
 
 from __future__ import annotations
 
+import functools
+import os
+
 import numpy as np
 import OpenImageIO as oiio
 
@@ -33,7 +36,7 @@ CHROMATICITIES = {
 def colour_space(working: str) -> str:
     """The OpenColorIO name of the working space `working` (a key of `SPACES`) in the config
     in use; `RenderError` if the config has none of its names."""
-    names = oiio.ColorConfig().getColorSpaceNames()
+    names = _colour_space_names(os.environ.get("OCIO", ""))
     found = next((name for name in SPACES[working] if name in names), None)
     if found is None:
         raise RenderError(
@@ -41,6 +44,13 @@ def colour_space(working: str) -> str:
             f"{' or '.join(map(repr, SPACES[working]))}"
         )
     return found
+
+
+@functools.cache
+def _colour_space_names(config: str) -> tuple[str, ...]:
+    """The colour spaces of the config that ``$OCIO`` names (`config`; '' for the built-in
+    one), read once: reading a config takes tens of milliseconds, a frame's EXR needs it."""
+    return tuple(oiio.ColorConfig().getColorSpaceNames())
 
 
 def convert(pixels: np.ndarray, source: str, target: str) -> np.ndarray:

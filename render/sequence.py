@@ -627,18 +627,14 @@ class SequenceRenderer:
 
         `motion` (needed when the shutter is open) moves each bubble across the shutter. Each
         state traces only the pixels its bubbles can reach (`footprint`); every other pixel is
-        the plate, exactly.
+        the plate, exactly. What follows the states (their average, the slots' ranking) runs
+        on the pixels some state traced only, so its cost follows the bubbles too.
         """
         if motion is None and len(self.times) > 1 and meshes:
             raise ValueError("an open shutter needs the bubbles' motion")
         start = time.perf_counter()
         width, height = self.settings.resolution
-        plate_frame = np.zeros((height * width, len(FRAME_CHANNELS)), dtype=np.float32)
-        plate_frame[:, :3] = self.seen_plate.reshape(-1, 3)
-        total = np.zeros(plate_frame.shape, dtype=np.float64)
-        reached = np.zeros(height * width, dtype=bool)
-        samples = np.zeros(height * width, dtype=np.float32)
-        slots, slot_coverage = [], []
+        states = []
         for index, moment in enumerate(self.times):
             offsets = None
             if moment != 0 and meshes:
@@ -647,32 +643,34 @@ class SequenceRenderer:
                 self.set_bubbles(meshes, offsets)
             else:
                 self._move_bubbles(offsets)
-            rectangles = self.footprint(offsets)
-            state_seed_ = state_seed(seed, index)
-            state = plate_frame.copy()
-            state_slots = np.zeros((height * width, SLOTS), dtype=np.int64)
-            state_coverage = np.zeros((height * width, SLOTS), dtype=np.float32)
-            if self.jit:
-                pixels = np.flatnonzero(footprint_mask(rectangles, width, height))
-                traced = self._traced(pixels, state_seed_)
-                state[pixels], state_slots[pixels], state_coverage[pixels], taken = traced
-                samples[pixels] += taken
-                reached[pixels] = True
-            else:
-                for rectangle in merged_rectangles(rectangles):
-                    pixels = _rectangle_pixels(rectangle, width)
-                    traced = self._render_scalar(state_seed_, tuple(rectangle.tolist()))
-                    state[pixels], state_slots[pixels], state_coverage[pixels] = traced
-                    samples[pixels] += self.state_spp
-                    reached[pixels] = True
-            total += state
-            slots.append(state_slots)
-            slot_coverage.append(state_coverage / len(self.times))
-        image = plate_frame.copy()
-        # averaged where some state traced; elsewhere the plate exactly, as every state saw it
-        image[reached] = total[reached] / len(self.times)
+            states.append(self._traced_state(self.footprint(offsets), state_seed(seed, index)))
+        reached = np.unique(np.concatenate([pixels for pixels, *_ in states]))
+        count = len(self.times)
+        plate_rows = np.zeros((len(reached), len(FRAME_CHANNELS)))
+        plate_rows[:, :3] = self.seen_plate.reshape(-1, 3)[reached]
+        total = np.zeros(plate_rows.shape)
+        untraced = np.full(len(reached), count)
+        slots = np.zeros((len(reached), count * SLOTS), dtype=np.int64)
+        slot_coverage = np.zeros(slots.shape, dtype=np.float32)
+        samples = np.zeros(height * width, dtype=np.float32)
+        for index, (pixels, frame, state_slots, state_coverage, taken) in enumerate(states):
+            rows = np.searchsorted(reached, pixels)
+            total[rows] += frame
+            untraced[rows] -= 1
+            columns = slice(index * SLOTS, (index + 1) * SLOTS)
+            slots[rows, columns] = state_slots
+            slot_coverage[rows, columns] = state_coverage / count
+            samples[pixels] += taken
+        # a state that did not trace a pixel saw the plate there, exactly
+        total += untraced[:, None] * plate_rows
+        image = np.zeros((height * width, len(FRAME_CHANNELS)), dtype=np.float32)
+        image[:, :3] = self.seen_plate.reshape(-1, 3)
+        image[reached] = total / count
         image = image.reshape(height, width, -1)
-        slots, slot_coverage = ranked(np.hstack(slots), np.hstack(slot_coverage), SLOTS)
+        ranked_slots, ranked_coverage = ranked(slots, slot_coverage, SLOTS)
+        slots = np.zeros((height * width, SLOTS), dtype=np.int64)
+        slot_coverage = np.zeros(slots.shape, dtype=np.float32)
+        slots[reached], slot_coverage[reached] = ranked_slots, ranked_coverage
         slots = slots.reshape(height, width, SLOTS)
         vectors = self._vectors(image, slots[..., 0], motion)
         image[..., FRAME_CHANNELS.index("Z")] /= self.scale  # depth back in scene units
@@ -681,12 +679,32 @@ class SequenceRenderer:
             self._view.plate_distance / self.scale,
             self._bubble_ids,
             time.perf_counter() - start,
-            self.state_spp * len(self.times),
+            self.state_spp * count,
             samples.reshape(height, width),
             slots,
             slot_coverage.reshape(height, width, SLOTS),
             vectors,
         )
+
+    def _traced_state(self, rectangles: np.ndarray, seed: int):
+        """One state's pixels in the footprint of `rectangles`: (n,) their flat indices (each
+        once), (n, len(FRAME_CHANNELS)) their frame channels, (n, SLOTS) their slots and the
+        slots' coverage, (n,) the samples each took."""
+        width, height = self.settings.resolution
+        if self.jit:
+            pixels = np.flatnonzero(footprint_mask(rectangles, width, height))
+            return (pixels, *self._traced(pixels, seed))
+        pieces = [
+            (_rectangle_pixels(rectangle, width), *self._render_scalar(seed, tuple(rectangle)))
+            for rectangle in merged_rectangles(rectangles).tolist()
+        ]
+        if not pieces:
+            slots = np.zeros((0, SLOTS), np.int64)
+            return slots[:, 0], np.zeros((0, len(FRAME_CHANNELS))), slots, slots, 0.0
+        pixels, frame, slots, coverage = (
+            np.concatenate(part) for part in zip(*pieces, strict=True)
+        )
+        return pixels, frame, slots, coverage, float(self.state_spp)
 
     def _vectors(self, image: np.ndarray, slots: np.ndarray, motion: FrameMotion | None):
         """(h, w, 4) forward and backward motion vectors of the frame's bubble surface (depths
