@@ -3,7 +3,9 @@
 Exit codes: 0 when every requested frame was written, 2 for bad input (scene file, flags,
 simulation files, an output that is an input), 1 for any other failure, 130 after SIGINT and 143
 after SIGTERM. Progress is a bar on a terminal and one flushed line per frame
-otherwise (``FRAME 12 DONE 1.84s renders/bubbles.0012.exr``), which render farms can match.
+otherwise (``FRAME 12 DONE 1.84s renders/bubbles.0012.exr``, or ``FRAME 12 SKIPPED (up to
+date) ...`` for a frame the manifest has whole), which render farms can match; ``--progress``
+adds the percentage in Open Job Description's or Tractor's syntax after each.
 """
 
 from __future__ import annotations
@@ -25,6 +27,12 @@ from bubble_render.frames import parse_frame_range
 
 #: the signals that stop a run (exit code 128 + the signal: 130 and 143)
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: what follows each FRAME line (``--progress``): the percentage done, in a farm's own syntax
+PROGRESS_FORMATS = {
+    "frames": None,
+    "openjd": "openjd_progress: {percent:.1f}",
+    "tractor": "TR_PROGRESS {percent:.0f}%",
+}
 
 
 def _resolution(text: str) -> tuple[int, int]:
@@ -116,6 +124,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="override any scene key by its dotted name, e.g. --set simulation.eta=0.1 "
         "(the value is read as YAML; repeatable)",
     )
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="render every requested frame, also those the output folder's manifest has whole "
+        "for this scene (by default they are skipped)",
+    )
+    parser.add_argument(
+        "--progress",
+        choices=PROGRESS_FORMATS,
+        default="frames",
+        help="the progress line after each frame's FRAME line when not on a terminal: frames "
+        "(default: none more), openjd (openjd_progress: 25.0, for Deadline and other Open Job "
+        "Description runtimes) or tractor (TR_PROGRESS 25%%)",
+    )
     parser.add_argument("--debug", action="store_true", help="show the traceback of a failure")
     parser.add_argument("--version", action="version", version=f"bubble-render {__version__}")
     return parser
@@ -147,10 +169,12 @@ class Console:
 class Reporter:
     """Progress: a rich bar on a terminal, plain flushed lines otherwise."""
 
-    def __init__(self, total: int, console: Console):
+    def __init__(self, total: int, console: Console, progress: str = "frames"):
         self.total = total
         self.done = 0
         self.console = console
+        self.progress = PROGRESS_FORMATS[progress]
+        self.skipped = 0
         self._progress = None
         if console.isatty():
             from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -167,11 +191,17 @@ class Reporter:
 
     def frame(self, done) -> None:
         self.done += 1
+        self.skipped += done.skipped
         first = done.paths[0] if done.paths else ""
         if self._progress is not None:
             self._progress.update(self._task, advance=1, description=f"frame {done.frame}")
         else:
-            self.console.say(f"FRAME {done.frame} DONE {done.seconds:.2f}s {first}")
+            if done.skipped:
+                self.console.say(f"FRAME {done.frame} SKIPPED (up to date) {first}")
+            else:
+                self.console.say(f"FRAME {done.frame} DONE {done.seconds:.2f}s {first}")
+            if self.progress is not None:
+                self.console.say(self.progress.format(percent=100.0 * self.done / self.total))
 
     def close(self) -> None:
         if self._progress is not None:
@@ -325,8 +355,8 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
         f" -> {scene.output.directory}"
     )
     start = time.perf_counter()
-    reporter = Reporter(1 if args.stage == "keyframes" else len(frames), console)
-    finished = prepared.run(variant)
+    reporter = Reporter(1 if args.stage == "keyframes" else len(frames), console, args.progress)
+    finished = prepared.run(variant, args.overwrite)
     try:
         for done in finished:
             reporter.frame(done)
@@ -336,8 +366,10 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
         finished.close()  # a stop waits here for the frame being written
         reporter.close()
     elapsed = time.perf_counter() - start
+    skipped = f", {reporter.skipped} skipped (up to date)" if reporter.skipped else ""
     console.say(
         f"done: {len(frames)} frame(s) in {elapsed:.1f}s ({elapsed / len(frames):.2f}s per frame)"
+        f"{skipped}"
     )
     return 0
 

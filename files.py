@@ -1,7 +1,8 @@
 """Writing output files so that nothing is lost: unique temporaries, fsync, then rename.
 
 A file is written under a fresh temporary name in its own folder (``mkstemp``: created
-exclusively, so a link planted there is never followed, and two runs never share one), flushed
+exclusively, so a link planted there is never followed, and two runs never share one; the name
+carries the host and process id, so that a later run removes what a killed one left), flushed
 to disk, then renamed over its target in one step: a reader sees the old file or the whole new
 one. Any failure, an interrupt or a stop included, removes the temporary on the way out.
 """
@@ -10,6 +11,8 @@ from __future__ import annotations
 
 import errno
 import os
+import re
+import socket
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -18,7 +21,12 @@ from typing import BinaryIO
 
 from bubble_render.errors import OutputError
 
-__all__ = ["atomic_path", "atomic_stream", "write_bytes"]
+__all__ = ["atomic_path", "atomic_stream", "remove_stale", "staged_path", "write_bytes"]
+
+#: this host's name as temporaries carry it (letters, digits and _ only)
+_HOST = re.sub(r"[^A-Za-z0-9_]", "_", socket.gethostname()) or "host"
+#: a temporary's name: ``.<target name>.<host>-<pid>.<mkstemp's 8>.partial<extension>``
+_TEMPORARY = re.compile(r"^\..+\.(?P<host>[A-Za-z0-9_]+)-(?P<pid>\d+)\.[A-Za-z0-9_]{8}\.partial")
 
 
 @contextmanager
@@ -34,15 +42,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         When the folder or the file cannot be written (``cannot write PATH: reason``).
     """
     path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, name = tempfile.mkstemp(
-            prefix=f".{path.name}.", suffix=f".partial{path.suffix}", dir=path.parent
-        )
-    except OSError as error:
-        raise _output_error(path, error) from None
-    os.close(handle)
-    temporary = Path(name)
+    temporary = staged_path(path)
     try:
         yield temporary
         _flush_to_disk(temporary)
@@ -51,6 +51,54 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         raise _output_error(path, error) from None
     finally:
         temporary.unlink(missing_ok=True)
+
+
+def staged_path(path: str | Path) -> Path:
+    """A fresh, empty temporary file beside `path`, with its extension, named for the host and
+    process that own it (`remove_stale` knows it by that name); the caller renames or removes it.
+
+    Raises
+    ------
+    OutputError
+        When the folder cannot be written.
+    """
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, name = tempfile.mkstemp(
+            prefix=f".{path.name}.{_HOST}-{os.getpid()}.",
+            suffix=f".partial{path.suffix}",
+            dir=path.parent,
+        )
+    except OSError as error:
+        raise _output_error(path, error) from None
+    os.close(handle)
+    return Path(name)
+
+
+def remove_stale(directory: str | Path) -> list[Path]:
+    """Remove the temporaries under `directory` (its subfolders too) that a process of this
+    host left when it was killed (its process id no longer runs); those of running processes
+    and other hosts stay. The removed paths."""
+    removed = []
+    for folder, _, names in os.walk(directory):
+        for name in names:
+            owner = _TEMPORARY.match(name)
+            if owner and owner["host"] == _HOST and not _running(int(owner["pid"])):
+                path = Path(folder) / name
+                path.unlink(missing_ok=True)
+                removed.append(path)
+    return removed
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
 
 
 @contextmanager

@@ -26,7 +26,9 @@ import numpy as np
 
 from bubble_render import __version__
 from bubble_render.errors import OutputError, RenderError, SceneError, SimulationError
+from bubble_render.files import remove_stale, staged_path
 from bubble_render.frames import expand_template
+from bubble_render.manifest import commit, done, read_manifest
 from bubble_render.scene import BUILTIN_BACKGROUND, PLATE_ENVIRONMENT, Camera, Scene
 from bubble_render.sim import records, trajectory
 from bubble_render.sim.bubbles import Bubbles
@@ -45,6 +47,7 @@ __all__ = [
     "keyframe_frames",
     "preflight",
     "prepare",
+    "render_hash",
     "render_seed",
     "run",
     "scene_hash",
@@ -72,6 +75,8 @@ class FrameDone:
     bubbles: int
     paths: tuple[Path, ...]
     timings: dict[str, float] = field(default_factory=dict)
+    #: the manifest had the frame whole already: nothing was rendered (``bubbles`` is 0)
+    skipped: bool = False
 
 
 def check_frames(scene: Scene, frames: list[int]) -> list[int]:
@@ -330,25 +335,70 @@ class Prepared:
     #: the frames' bubbles and motion read from their files (``render`` stage), else None
     recorded: list | None
 
-    def run(self, variant: str = "") -> Iterator[FrameDone]:
+    def run(self, variant: str = "", overwrite: bool = False) -> Iterator[FrameDone]:
         """The frames, each yielded when done; `variant` (a Mitsuba variant) is needed by the
-        stages that render, ``all`` and ``render``."""
+        stages that render, ``all`` and ``render``. Those skip the frames the output folder's
+        manifest has whole for this scene and variant (first, each a `FrameDone` with
+        ``skipped``), unless `overwrite`."""
         scene, frames, stage = self.scene, self.frames, self.stage
         if stage == "keyframes":
             return _keyframes(scene, frames)
         if stage == "sim":
             return _simulation_stage(scene, _recording(scene, _simulated(scene, frames)))
-        source = self.recorded if stage == "render" else _simulated(scene, frames)
+        remove_stale(scene.output.directory)
+        skipped, todo = ([], frames) if overwrite else _up_to_date(scene, frames, variant)
+        # the USD stage holds every frame of the run, skipped or not
+        rendered = self._rendered(set(todo), variant) if todo or scene.output.usd else ()
+        return _chain(skipped, rendered)
+
+    def _rendered(self, todo: set[int], variant: str) -> Iterator[FrameDone]:
+        """The `todo` frames rendered (of the run's, the others meshed for the USD stage)."""
+        scene, stage, wanted = self.scene, self.stage, set(self.frames)
         camera = scene.render.camera
-        if camera is None:  # the framing needs every frame's bubbles first
+        if stage == "render":
+            source = self.recorded
+        else:  # the default camera frames the whole sequence, whichever frames a run renders
+            source = _simulated(scene, self.frames if camera else _every_frame(scene))
+        if camera is None:
             source = list(source)
             camera = default_camera(scene, [bubbles for _, bubbles, _ in source])
             from bubble_render.render.water import check_water
 
             check_water(scene, camera)  # as `preflight` does a placed camera's: before writing
+        source = (item for item in source if item[0] in wanted)
         if stage == "all":
             source = _recording(scene, source)
-        return _render(scene, source, camera, variant)
+        if not scene.output.usd:
+            source = (item for item in source if item[0] in todo)
+        return _render(scene, source, camera, variant, todo)
+
+
+def _chain(*parts) -> Iterator:
+    """The items of `parts` in turn, as a generator: closing it closes the part it is in."""
+    for part in parts:
+        yield from part
+
+
+def _every_frame(scene: Scene) -> list[int]:
+    return list(range(1, scene.frames.count + 1))
+
+
+def _up_to_date(scene: Scene, frames: list[int], variant: str) -> tuple[list[FrameDone], list]:
+    """The `frames` whose files the output folder's manifest has whole for this scene and
+    variant, as skipped `FrameDone`s, and the others."""
+    directory = Path(scene.output.directory)
+    entries = read_manifest(directory)
+    digest = render_hash(scene, variant)
+    skipped, todo = [], []
+    for frame in frames:
+        start = time.perf_counter()
+        paths = list(_frame_files(scene, frame).values())
+        if done(directory, entries.get(frame), digest, paths):
+            seconds = time.perf_counter() - start
+            skipped.append(FrameDone(frame, seconds, 0, tuple(paths), skipped=True))
+        else:
+            todo.append(frame)
+    return skipped, todo
 
 
 def prepare(scene: Scene, frames: list[int], stage: str) -> Prepared:
@@ -357,14 +407,19 @@ def prepare(scene: Scene, frames: list[int], stage: str) -> Prepared:
     if stage not in STAGES:
         raise ValueError(f"{stage!r} is not a valid option, must be one of {', '.join(STAGES)}")
     frames = check_frames(scene, frames)
-    recorded = _recorded(scene, frames) if stage == "render" else None  # inputs first
+    recorded = None
+    if stage == "render":  # inputs first; the default camera frames the whole sequence
+        recorded = _recorded(scene, frames if scene.render.camera else _every_frame(scene))
     preflight(scene, frames, stage)
     return Prepared(scene, frames, stage, recorded)
 
 
-def run(scene: Scene, frames: list[int], stage: str, variant: str = "") -> Iterator[FrameDone]:
-    """Run a stage over the requested frames: `prepare` it, then its frames as they are done."""
-    return prepare(scene, frames, stage).run(variant)
+def run(
+    scene: Scene, frames: list[int], stage: str, variant: str = "", overwrite: bool = False
+) -> Iterator[FrameDone]:
+    """Run a stage over the requested frames: `prepare` it, then its frames as they are done
+    (`Prepared.run`)."""
+    return prepare(scene, frames, stage).run(variant, overwrite)
 
 
 def _simulation_stage(scene: Scene, source) -> Iterator[FrameDone]:
@@ -400,21 +455,35 @@ def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> Camera:
 
 
 def simulation_hash(scene: Scene) -> str:
-    """SHA-256 of the settings that decide the motion (seed, frames, bubbles, simulation), after
-    any overrides: the simulation files stay good for a scene whose look changes."""
+    """SHA-256 of what decides the motion: the settings (seed, frames, bubbles, simulation) as
+    validated, overrides included, and bubble-render's version. The simulation files stay
+    good for a scene whose look changes, and not for another version's simulator."""
     settings = scene.model_dump(mode="json", include={"seed", "frames", "bubbles", "simulation"})
-    return hashlib.sha256(json.dumps(settings, sort_keys=True).encode("utf-8")).hexdigest()
+    return _digest({"settings": settings, "version": __version__})
 
 
 def scene_hash(scene: Scene) -> str:
-    """SHA-256 of the scene file's bytes ('' for a scene not read from a file)."""
-    if scene.source is None:
-        return ""
-    return hashlib.sha256(Path(scene.source).read_bytes()).hexdigest()
+    """SHA-256 of the scene as validated (overrides included; where its files go,
+    ``output.directory``, left out) and bubble-render's version."""
+    settings = scene.model_dump(mode="json", exclude={"output": {"directory"}})
+    return _digest({"settings": settings, "version": __version__})
 
 
-def _render(scene: Scene, source, camera: Camera, variant: str) -> Iterator[FrameDone]:
-    """Render the frames of `source`, three stages deep.
+def render_hash(scene: Scene, variant: str) -> str:
+    """SHA-256 of what decides a frame's files: the scene (`scene_hash`) and the Mitsuba
+    variant that renders it. A frame recorded with another is rendered again on resume."""
+    return _digest({"scene": scene_hash(scene), "variant": variant})
+
+
+def _digest(settings: dict) -> str:
+    return hashlib.sha256(json.dumps(settings, sort_keys=True).encode("utf-8")).hexdigest()
+
+
+def _render(
+    scene: Scene, source, camera: Camera, variant: str, todo: set[int]
+) -> Iterator[FrameDone]:
+    """Render the `todo` frames of `source`, three stages deep; the others of `source` are
+    meshed for the USD stage only.
 
     While Mitsuba renders frame N (it releases the GIL), one worker builds frame N+1's meshes
     (pymeshlab releases it too) and another writes frame N-1's files, so a frame costs little
@@ -429,7 +498,6 @@ def _render(scene: Scene, source, camera: Camera, variant: str) -> Iterator[Fram
     plate = _plate(scene)
     sky = convert(environment_pixels(scene, plate, camera), "rec709", working)
     plate = convert(plate, "rec709", working)
-    digest = scene_hash(scene)
     frames = iter(source)
     renderer = None
     stage = None
@@ -465,6 +533,9 @@ def _render(scene: Scene, source, camera: Camera, variant: str) -> Iterator[Fram
             while (current := upcoming.result()) is not None:
                 frame, bubbles, motion, meshes, mesh_seconds = current
                 upcoming = mesher.submit(meshed, next(frames, None))
+                if frame not in todo:
+                    stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
+                    continue
                 render_start = time.perf_counter()
                 if renderer is None:
                     renderer = SequenceRenderer(scene, camera, plate, sky, variant)
@@ -481,18 +552,7 @@ def _render(scene: Scene, source, camera: Camera, variant: str) -> Iterator[Fram
                     done = pending.result()
                     yield replace(done, seconds=time.perf_counter() - start)
                     start = time.perf_counter()
-                job = (
-                    scene,
-                    frame,
-                    len(bubbles),
-                    meshes,
-                    result,
-                    plate,
-                    seed,
-                    variant,
-                    digest,
-                    timings,
-                )
+                job = (scene, frame, len(bubbles), meshes, result, plate, seed, variant, timings)
                 pending = writer.submit(_write_frame, *job)
             if pending is not None:
                 yield replace(pending.result(), seconds=time.perf_counter() - start)
@@ -502,8 +562,9 @@ def _render(scene: Scene, source, camera: Camera, variant: str) -> Iterator[Fram
             stage.save(usd_path(scene))
 
 
-def _write_frame(scene, frame, count, meshes, result, plate, seed, variant, digest, timings):
-    """Denoise if asked, compose and write one frame's files; its `FrameDone`."""
+def _write_frame(scene, frame, count, meshes, result, plate, seed, variant, timings):
+    """Denoise if asked, compose and write one frame's files, committed together with its
+    manifest entry (`manifest.commit`); its `FrameDone`."""
     from bubble_render.render.images import bubble_element, denoise, over, write_png
     from bubble_render.sim.ply import write_ply
 
@@ -514,23 +575,38 @@ def _write_frame(scene, frame, count, meshes, result, plate, seed, variant, dige
             f"frame {frame} came out with non-finite pixels (NaN or inf): nothing written for it"
         )
     beauty = denoise(result.beauty) if scene.render.denoise else result.beauty
-    paths = frame_paths(scene, frame)
-    images = {key: path for key, path in paths.items() if key != "sim"}
-    if "mesh" in images:
-        write_ply(images["mesh"], meshes)
-    element = bubble_element(beauty, result.coverage, plate)
-    if "exr" in images:
-        _write_element(images["exr"], scene, frame, result, element, seed, variant, digest)
-    if "png" in images:
-        colour, alpha = element[..., :3], element[..., 3]
-        if not output.png_alpha:
-            colour, alpha = over(element, plate), None
-        write_png(images["png"], colour, alpha, output.display, output.view, output.colorspace)
-    timings = {**timings, "write": time.perf_counter() - start}
+    images = _frame_files(scene, frame)
+    staged = {}
+    try:
+        for path in images.values():
+            staged[path] = staged_path(path)
+        if "mesh" in images:
+            write_ply(staged[images["mesh"]], meshes)
+        element = bubble_element(beauty, result.coverage, plate)
+        if "exr" in images:
+            exr = staged[images["exr"]]
+            _write_element(exr, scene, frame, result, element, seed, variant)
+        if "png" in images:
+            colour, alpha = element[..., :3], element[..., 3]
+            if not output.png_alpha:
+                colour, alpha = over(element, plate), None
+            png = staged[images["png"]]
+            write_png(png, colour, alpha, output.display, output.view, output.colorspace)
+        timings = {**timings, "write": time.perf_counter() - start}
+        seconds = timings["render"] + timings["write"]
+        commit(Path(output.directory), frame, render_hash(scene, variant), seconds, staged)
+    finally:
+        for temporary in staged.values():
+            temporary.unlink(missing_ok=True)
     return FrameDone(frame, 0.0, count, tuple(images.values()), timings)
 
 
-def _write_element(path, scene, frame, result, element, seed, variant, digest) -> None:
+def _frame_files(scene: Scene, frame: int) -> dict[str, Path]:
+    """The files a rendered frame is made of (its manifest entry lists them)."""
+    return {key: path for key, path in frame_paths(scene, frame).items() if key != "sim"}
+
+
+def _write_element(path, scene, frame, result, element, seed, variant) -> None:
     """The frame's EXR: the element and every pass, its data window the bubbles' box."""
     from bubble_render.render import cryptomatte
     from bubble_render.render.colour import CHROMATICITIES, colour_space
@@ -562,8 +638,7 @@ def _write_element(path, scene, frame, result, element, seed, variant, digest) -
         "framesPerSecond": float(scene.frames.fps),
         "spp": result.spp,
         "seed": seed,
-        "sceneHash": digest,
-        "renderSeconds": float(result.seconds),
+        "sceneHash": scene_hash(scene),
         "variant": variant,
         "version": __version__,
     }

@@ -170,6 +170,9 @@ def write_exr(
     spec.alpha_channel = 3
     spec.attribute("compression", compression)
     spec.attribute("Software", f"bubble-render {__version__}")
+    # OpenImageIO stamps the time of writing otherwise: a frame's bytes follow its scene and
+    # seed only, so that a resumed run's checksums compare
+    spec.attribute("DateTime", "")
     for name, value in attributes.items():
         spec.attribute(f"bubble_render:{name}", value)
     for name, value in (header or {}).items():

@@ -276,12 +276,11 @@ class _Cached:
     normals: np.ndarray
 
     def fits(self, offsets, axis, volume, resolution) -> bool:
-        scale = float(np.abs(offsets).max())
         return (
             resolution == self.resolution
-            and abs(volume - self.volume) <= 1e-12 * self.volume
+            and volume == self.volume
             and np.array_equal(axis, self.axis)
-            and np.abs(offsets - self.offsets).max() <= 1e-12 * scale
+            and np.array_equal(offsets, self.offsets)
         )
 
 
@@ -310,7 +309,7 @@ def build_meshes(
     cache : dict, optional
         Kept by the caller from frame to frame: a bubble whose shape has not changed since
         (only moved, as a settled circle does) reuses its mesh, moved, since every step of the
-        construction commutes with a translation.
+        construction commutes with a translation. The meshes are the same with it or without.
 
     Raises
     ------
@@ -319,17 +318,21 @@ def build_meshes(
     """
     start = time.perf_counter()
     resolutions = resolutions or [(profile_points, segments)] * len(bubbles)
-    curves = bspline.dense(bubbles.control_points, PROFILE_OVERSAMPLE)
     centers = contour.centroid(bubbles.control_points)
+    # A mesh is a function of its shape rounded (to 2^-24 of its size, far below the mesh's
+    # own error): a bubble that only moved meets its shape again bit for bit and reuses its
+    # mesh, which a fresh build would give bit for bit too, whichever frame a run starts at.
+    shapes = _rounded(bubbles.control_points - centers[:, None, :])
+    volumes = bubbles.volumes.astype(np.float32).astype(np.float64)
     fresh = {} if cache is not None else None
     meshes = []
     for index, bubble_id in enumerate(bubbles.ids.tolist()):
-        offsets = bubbles.control_points[index] - centers[index]
-        shape = (offsets, bubbles.axes[index], float(bubbles.volumes[index]), resolutions[index])
+        offsets = shapes[index]
+        shape = (offsets, bubbles.axes[index], float(volumes[index]), resolutions[index])
         entry = cache.get(bubble_id) if cache is not None else None
         if entry is None or not entry.fits(*shape):
-            built = _bubble_mesh(bubble_id, curves[index] - centers[index], *shape[1:])
-            entry = _Cached(offsets, *shape[1:], *built)
+            curve = bspline.dense(offsets[None], PROFILE_OVERSAMPLE)[0]
+            entry = _Cached(offsets, *shape[1:], *_bubble_mesh(bubble_id, curve, *shape[1:]))
         if fresh is not None:
             fresh[bubble_id] = entry
         position = np.array([*centers[index], bubbles.depths[index]])
@@ -347,6 +350,14 @@ def build_meshes(
     if timings is not None:
         timings["build"] = timings.get("build", 0.0) + time.perf_counter() - start
     return meshes
+
+
+def _rounded(offsets: np.ndarray) -> np.ndarray:
+    """(N, n, 2) `offsets` rounded to multiples of 2^-24 of the power of two above each
+    bubble's largest."""
+    largest = np.abs(offsets).max(axis=(1, 2), keepdims=True)
+    quantum = 2.0 ** (np.ceil(np.log2(np.maximum(largest, 1e-300))) - 24)
+    return np.round(offsets / quantum) * quantum
 
 
 def _bubble_mesh(bubble_id, curve, axis, volume, resolution):

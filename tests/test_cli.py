@@ -16,6 +16,8 @@ def test_renders_the_requested_frames(write_scene, tmp_path, capsys):
         "bubbles.0002.png",
         "bubbles.0003.exr",
         "bubbles.0003.png",
+        "manifest.json",
+        "manifest.json.lock",
         "meshes",
         "sim",
     ]

@@ -137,8 +137,9 @@ def test_cache_reuses_the_mesh_of_a_bubble_that_only_moved(rng):
     reused = build_meshes(moved, 45, 36, cache=cache)
     assert all(cache[i] is entries[i] for i in (0, 1))  # the circles only moved
     fresh = build_meshes(moved, 45, 36)
-    for a, b in zip(reused, fresh, strict=True):
-        np.testing.assert_allclose(a.vertices, b.vertices, atol=1e-5)
+    for a, b in zip(reused, fresh, strict=True):  # bit for bit: a run may start at any frame
+        assert np.array_equal(a.vertices, b.vertices)
+        assert np.array_equal(a.normals, b.normals)
         assert np.array_equal(a.faces, b.faces)
     merged = Simulator(Simulation(), 24.0, rng).step(_frame("two_touching", 0, rng))
     build_meshes(merged, 45, 36, cache=cache)

@@ -71,7 +71,9 @@ def test_exr_has_premultiplied_rgba_half_and_float_data_layers(rendered):
     assert spec.get_int_attribute("bubble_render:frame") == 3
     assert spec.get_int_attribute("bubble_render:spp") == 4
     assert len(spec.get_string_attribute("bubble_render:sceneHash")) == 64
-    assert spec.get_float_attribute("bubble_render:renderSeconds") > 0
+    # no wall time nor date in the header: identical frames have identical bytes
+    assert spec.getattribute("bubble_render:renderSeconds") is None
+    assert spec.getattribute("DateTime") is None
     assert spec.get_string_attribute("bubble_render:version")
     for values in channels.values():
         assert np.isfinite(values).all()

@@ -1,0 +1,262 @@
+"""Resume and whole frames: the manifest, skipped frames, killed runs, runs side by side."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from bubble_render import pipeline
+from bubble_render.cli import run
+from bubble_render.files import remove_stale, staged_path
+from bubble_render.manifest import MANIFEST, file_record
+from bubble_render.render.images import read_exr
+
+#: a sequence long enough to be killed in the middle of, quick per frame
+SCENE = """\
+version: 1
+seed: 3
+frames: {count: 12}
+bubbles:
+  placed:
+    - {center: [-0.7, -0.5], radius: 0.45}
+    - {center: [0.6, -0.2], radius: 0.4}
+render: {resolution: [32, 20], spp: 2, max_depth: 6, camera: {position: [0, 0, 8]}}
+output: {directory: OUT}
+"""
+#: as SCENE, but framed by the default camera (over the whole sequence)
+FRAMED = SCENE.replace(", camera: {position: [0, 0, 8]}", "")
+
+
+def _manifest(folder: Path) -> dict:
+    return json.loads((folder / MANIFEST).read_text())["frames"]
+
+
+def _checksums(folder: Path) -> dict:
+    """Every frame's files and their checksums, as the manifest lists them."""
+    return {frame: entry["files"] for frame, entry in _manifest(folder).items()}
+
+
+def _on_disk(folder: Path) -> dict:
+    """The SHA-256 of every file the manifest names, read from the disk."""
+    return {
+        frame: {name: file_record(folder / name) for name in files}
+        for frame, files in _checksums(folder).items()
+    }
+
+
+def _temporaries(folder: Path) -> list[Path]:
+    return [path for path in folder.rglob("*") if ".partial" in path.name]
+
+
+def _cli(scene: Path, *flags: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "bubble_render.cli", str(scene), *flags],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def test_a_rerun_skips_every_whole_frame_and_says_so(write_scene, tmp_path, capsys):
+    scene = write_scene(SCENE)
+    assert run([str(scene), "--frames", "1-4"]) == 0
+    out = tmp_path / "out"
+    before = {path: path.stat().st_mtime_ns for path in out.rglob("*.exr")}
+    capsys.readouterr()
+    assert run([str(scene), "--frames", "1-4"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[:3] for line in lines if line.startswith("FRAME")] == [
+        ["FRAME", str(frame), "SKIPPED"] for frame in range(1, 5)
+    ]
+    assert "4 skipped (up to date)" in lines[-1]
+    assert {path: path.stat().st_mtime_ns for path in out.rglob("*.exr")} == before
+    assert _on_disk(out) == _checksums(out)
+
+
+def test_overwrite_renders_again_to_the_same_bytes(write_scene, tmp_path, capsys):
+    scene = write_scene(SCENE)
+    assert run([str(scene), "--frames", "2-3"]) == 0
+    first = _checksums(tmp_path / "out")
+    capsys.readouterr()
+    assert run([str(scene), "--frames", "2-3", "--overwrite"]) == 0
+    assert capsys.readouterr().out.count(" DONE ") == 2
+    assert _checksums(tmp_path / "out") == first  # EXR, PNG and PLY, byte for byte
+
+
+def test_a_new_look_renders_again_and_a_damaged_frame_alone_is_redone(
+    write_scene, tmp_path, capsys
+):
+    scene = write_scene(SCENE)
+    out = tmp_path / "out"
+    assert run([str(scene), "--frames", "1-3"]) == 0
+    capsys.readouterr()
+    assert run([str(scene), "--frames", "1-3", "--spp", "3"]) == 0  # another look
+    assert capsys.readouterr().out.count(" DONE ") == 3
+    looks = {entry["render_hash"] for entry in _manifest(out).values()}
+    assert (
+        len(looks) == 1
+        and read_exr(out / "bubbles.0002.exr")[0].getattribute("bubble_render:spp") == 3
+    )
+    damaged = out / "bubbles.0002.exr"
+    damaged.write_bytes(damaged.read_bytes()[:-100])  # a truncated copy, say
+    (out / "bubbles.0003.png").unlink()
+    assert run([str(scene), "--frames", "1-3", "--spp", "3"]) == 0
+    printed = capsys.readouterr().out
+    assert "FRAME 1 SKIPPED" in printed
+    assert "FRAME 2 DONE" in printed and "FRAME 3 DONE" in printed
+    assert _on_disk(out) == _checksums(out)
+
+
+def test_files_without_their_manifest_entry_are_not_a_whole_frame(write_scene, tmp_path, capsys):
+    """A run killed between a frame's renames and its entry leaves files and no entry."""
+    scene = write_scene(SCENE)
+    out = tmp_path / "out"
+    assert run([str(scene), "--frames", "1-2"]) == 0
+    document = json.loads((out / MANIFEST).read_text())
+    del document["frames"]["2"]
+    (out / MANIFEST).write_text(json.dumps(document))
+    capsys.readouterr()
+    assert run([str(scene), "--frames", "1-2"]) == 0
+    printed = capsys.readouterr().out
+    assert "FRAME 1 SKIPPED" in printed and "FRAME 2 DONE" in printed
+    assert set(_manifest(out)) == {"1", "2"}
+
+
+def test_the_scene_hash_is_of_the_scene_as_validated(write_scene, tmp_path):
+    plain = write_scene(SCENE)
+    reworded = write_scene("# the same scene, written otherwise\n" + SCENE, name="other.yaml")
+    hashes = [
+        pipeline.scene_hash(pipeline_scene)
+        for pipeline_scene in (
+            _loaded(plain),
+            _loaded(reworded),
+            _loaded(plain, {"output.directory": str(tmp_path / "elsewhere")}),
+            _loaded(plain, {"render.spp": 3}),
+        )
+    ]
+    assert hashes[0] == hashes[1] == hashes[2]  # comments and where the files go do not count
+    assert hashes[3] != hashes[0]  # an override does
+
+
+def _loaded(path: Path, overrides: dict | None = None):
+    from bubble_render.scene import load_scene, with_overrides
+
+    return with_overrides(load_scene(path), overrides or {})
+
+
+def test_render_stage_refuses_simulation_files_of_another_version(write_scene, monkeypatch, capsys):
+    scene = write_scene(SCENE)
+    assert run([str(scene), "--stage", "sim", "--frames", "1-2"]) == 0
+    monkeypatch.setattr(pipeline, "__version__", "99.0.0")
+    assert run([str(scene), "--stage", "render", "--frames", "1-2"]) == 2
+    error = capsys.readouterr().err
+    assert "simulation_hash" in error and "--stage sim" in error
+
+
+def test_frames_of_a_framed_scene_match_the_whole_run(write_scene, tmp_path):
+    """The default camera frames the whole sequence, so a chunk renders what a full run does."""
+    scene = write_scene(FRAMED)
+    assert run([str(scene)]) == 0
+    whole = _checksums(tmp_path / "out")
+    chunk = tmp_path / "chunk"
+    assert run([str(scene), "--stage", "sim", "--out", str(chunk)]) == 0
+    assert run([str(scene), "--stage", "render", "--frames", "5-6", "--out", str(chunk)]) == 0
+    assert _checksums(chunk) == {frame: whole[frame] for frame in ("5", "6")}
+
+
+def test_progress_lines_in_open_job_descriptions_and_tractors_syntax(write_scene, capsys):
+    scene = write_scene(SCENE)
+    assert run([str(scene), "--frames", "1-4", "--progress", "openjd"]) == 0
+    # the Open Job Description runtime's own pattern (openjd-sessions' ActionMonitoringFilter)
+    lines = capsys.readouterr().out.splitlines()
+    progress = [float(m[1]) for m in map(re.compile(r"^openjd_progress: (.+)$").match, lines) if m]
+    assert progress == [25.0, 50.0, 75.0, 100.0]
+    assert run([str(scene), "--frames", "1-4", "--progress", "tractor"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line for line in lines if line.startswith("TR_PROGRESS")] == [
+        "TR_PROGRESS 25%",
+        "TR_PROGRESS 50%",
+        "TR_PROGRESS 75%",
+        "TR_PROGRESS 100%",
+    ]
+
+
+def test_a_killed_run_resumes_to_the_frames_of_an_uninterrupted_one(write_scene, tmp_path):
+    scene = write_scene(SCENE)
+    reference = tmp_path / "reference"
+    assert run([str(scene), "--out", str(reference)]) == 0
+    process = _cli(scene)
+    for line in process.stdout:  # kill -9 while frames are being written
+        if line.startswith("FRAME 4 DONE"):
+            break
+    process.send_signal(signal.SIGKILL)
+    process.wait(timeout=60)
+    out = tmp_path / "out"
+    resumed = _cli(scene)
+    printed, errors = resumed.communicate(timeout=300)
+    assert resumed.returncode == 0, errors
+    assert "FRAME 1 SKIPPED" in printed and printed.count(" DONE ") < 12
+    assert _checksums(out) == _checksums(reference)
+    assert _on_disk(out) == _checksums(out)
+    assert _temporaries(out) == []
+
+
+def test_two_runs_into_one_folder_both_finish_with_every_frame_whole(write_scene, tmp_path):
+    scene = write_scene(SCENE)
+    runs = [_cli(scene, "--frames", frames) for frames in ("1-8", "5-12")]
+    for process in runs:
+        _, errors = process.communicate(timeout=300)
+        assert process.returncode == 0, errors
+    out = tmp_path / "out"
+    assert sorted(map(int, _manifest(out))) == list(range(1, 13))
+    assert _on_disk(out) == _checksums(out)
+    assert _temporaries(out) == []
+
+
+def test_a_dead_processs_temporaries_are_removed_and_a_live_ones_kept(tmp_path):
+    mine = staged_path(tmp_path / "bubbles.0001.exr")
+    child = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import sys; from bubble_render.files import staged_path; "
+            "print(staged_path(sys.argv[1]))",
+            str(tmp_path / "meshes" / "frame.0001.ply"),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    left = Path(child.stdout.strip())
+    assert left.exists() and str(os.getpid()) not in left.name
+    for _ in range(50):  # its process id is gone once the child is reaped
+        removed = remove_stale(tmp_path)
+        if removed:
+            break
+        time.sleep(0.1)
+    assert removed == [left] and not left.exists()
+    assert mine.exists()
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
+def test_a_stopped_run_commits_the_frame_it_was_writing(write_scene, tmp_path, stop):
+    scene = write_scene(SCENE)
+    process = _cli(scene)
+    for line in process.stdout:
+        if line.startswith("FRAME 2 DONE"):
+            break
+    process.send_signal(stop)
+    process.communicate(timeout=60)
+    assert process.returncode == 128 + stop
+    out = tmp_path / "out"
+    assert _on_disk(out) == _checksums(out)
+    assert len(list(out.glob("bubbles.*.exr"))) == len(_manifest(out)) >= 2
+    assert _temporaries(out) == []
