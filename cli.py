@@ -138,6 +138,19 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: none more), openjd (openjd_progress: 25.0, for Deadline and other Open Job "
         "Description runtimes) or tractor (TR_PROGRESS 25%%)",
     )
+    engine = parser.add_mutually_exclusive_group()
+    engine.add_argument(
+        "--workers",
+        type=_positive,
+        help="render the frames on a Dask cluster of this many worker processes started on this "
+        "machine (the simulation stays in this process)",
+    )
+    engine.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="render the frames on a running Dask cluster: tcp://HOST:PORT or its scheduler "
+        "file; its workers must see the output folder and the scene's files",
+    )
     parser.add_argument("--debug", action="store_true", help="show the traceback of a failure")
     parser.add_argument("--version", action="version", version=f"bubble-render {__version__}")
     return parser
@@ -356,7 +369,14 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
     )
     start = time.perf_counter()
     reporter = Reporter(1 if args.stage == "keyframes" else len(frames), console, args.progress)
-    finished = prepared.run(variant, args.overwrite)
+    if args.workers or args.scheduler:
+        from bubble_render.cluster import cluster_frames
+
+        finished = cluster_frames(
+            prepared, variant, args.overwrite, workers=args.workers, scheduler=args.scheduler
+        )
+    else:
+        finished = prepared.run(variant, args.overwrite)
     try:
         for done in finished:
             reporter.frame(done)

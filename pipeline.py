@@ -9,6 +9,7 @@ under a temporary name and renamed, so an interrupted run leaves whole frames or
 
 from __future__ import annotations
 
+import atexit
 import errno
 import hashlib
 import json
@@ -491,7 +492,6 @@ def _render(
     """
     from bubble_render.render.colour import convert
     from bubble_render.render.lighting import environment_pixels
-    from bubble_render.render.sequence import SequenceRenderer
     from bubble_render.sim.mesh import build_meshes
 
     working = scene.output.colorspace
@@ -538,7 +538,7 @@ def _render(
                     continue
                 render_start = time.perf_counter()
                 if renderer is None:
-                    renderer = SequenceRenderer(scene, camera, plate, sky, variant)
+                    renderer = _renderer(scene, camera, plate, sky, variant)
                 seed = render_seed(scene, frame)
                 result = renderer.render(meshes, seed=seed, motion=motion)
                 if stage is not None:
@@ -560,6 +560,29 @@ def _render(
         # the frames rendered so far, even when the run stops early
         if stage is not None and stage.frames:
             stage.save(usd_path(scene))
+
+
+#: the process's one Mitsuba scene, kept from run to run (a Dask worker renders many chunks):
+#: loading one costs a second, and Mitsuba keeps some memory of every scene it loads
+_KEPT: dict = {}
+# let go of it before drjit shuts down at exit (a Dask worker's would crash the process)
+atexit.register(_KEPT.clear)
+
+
+def _renderer(scene: Scene, camera: Camera, plate: np.ndarray, sky: np.ndarray, variant: str):
+    """The `SequenceRenderer` of this scene, camera, plate, environment and variant: the one
+    kept from an earlier run when it is of them, else a new one, kept in its place."""
+    from bubble_render.render.sequence import SequenceRenderer
+
+    key = (
+        render_hash(scene, variant),
+        camera.model_dump_json(),
+        hashlib.sha256(plate.tobytes() + sky.tobytes()).hexdigest(),
+    )
+    if key not in _KEPT:
+        _KEPT.clear()
+        _KEPT[key] = SequenceRenderer(scene, camera, plate, sky, variant)
+    return _KEPT[key]
 
 
 def _write_frame(scene, frame, count, meshes, result, plate, seed, variant, timings):

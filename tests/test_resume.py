@@ -31,8 +31,6 @@ bubbles:
 render: {resolution: [32, 20], spp: 2, max_depth: 6, camera: {position: [0, 0, 8]}}
 output: {directory: OUT}
 """
-#: as SCENE, but framed by the default camera (over the whole sequence)
-FRAMED = SCENE.replace(", camera: {position: [0, 0, 8]}", "")
 
 
 def _manifest(folder: Path) -> dict:
@@ -163,13 +161,13 @@ def test_render_stage_refuses_simulation_files_of_another_version(write_scene, m
 
 def test_frames_of_a_framed_scene_match_the_whole_run(write_scene, tmp_path):
     """The default camera frames the whole sequence, so a chunk renders what a full run does."""
-    scene = write_scene(FRAMED)
-    assert run([str(scene)]) == 0
+    scene, framed = write_scene(SCENE), ["--set", "render.camera=null"]
+    assert run([str(scene), *framed]) == 0
     whole = _checksums(tmp_path / "out")
-    chunk = tmp_path / "chunk"
-    assert run([str(scene), "--stage", "sim", "--out", str(chunk)]) == 0
-    assert run([str(scene), "--stage", "render", "--frames", "5-6", "--out", str(chunk)]) == 0
-    assert _checksums(chunk) == {frame: whole[frame] for frame in ("5", "6")}
+    chunk = ["--out", str(tmp_path / "chunk"), *framed]
+    assert run([str(scene), "--stage", "sim", *chunk]) == 0
+    assert run([str(scene), "--stage", "render", "--frames", "5-6", *chunk]) == 0
+    assert _checksums(tmp_path / "chunk") == {frame: whole[frame] for frame in ("5", "6")}
 
 
 def test_progress_lines_in_open_job_descriptions_and_tractors_syntax(write_scene, capsys):

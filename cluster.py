@@ -1,0 +1,198 @@
+"""A sequence's frames on a Dask cluster: ``--workers N`` (a `LocalCluster` of N processes on
+this machine) or ``--scheduler ADDRESS`` (an existing cluster, by its address or its scheduler
+file, whose workers see the same output folder and scene file).
+
+The simulation stays here (frame N needs frame N-1): ``all`` writes the simulation files first,
+as ``--stage sim`` does, then the frames go to the workers in chunks, each a task that renders
+its frames with the ``render`` stage, as a farm's chunk job does: from the simulation files, its
+frames committed one by one to the output folder's manifest (`manifest`), so that they are
+byte-identical to a one-process run's. A worker keeps its Mitsuba scene from chunk to chunk
+(`pipeline`), so a scene serves all the frames a worker renders. A worker that dies has its
+chunk run again on another: the frames it had committed are skipped there, so nothing renders
+twice and nothing is lost. Each frame done is reported to this process as a Dask event, so
+progress reads as a one-process run's.
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
+
+from distributed import Client, LocalCluster, get_worker, wait
+from distributed.diagnostics.plugin import WorkerPlugin
+
+from bubble_render import pipeline
+from bubble_render.errors import RenderError, SceneError
+from bubble_render.files import remove_stale
+from bubble_render.pipeline import FrameDone, Prepared
+
+__all__ = ["CHUNKS_PER_WORKER", "RETRIES", "cluster_frames"]
+
+#: chunks a worker gets on average: small enough to balance the load and to lose little with a
+#: worker, large enough that the scheduling costs nothing next to a frame
+CHUNKS_PER_WORKER = 4
+#: how often a chunk that raised is tried again (a worker's death is retried by Dask itself)
+RETRIES = 2
+#: seconds between looks at the chunks while no frame is reported
+_POLL = 0.2
+
+
+def cluster_frames(
+    prepared: Prepared,
+    variant: str,
+    overwrite: bool = False,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+) -> Iterator[FrameDone]:
+    """The frames of `prepared` (an ``all`` or ``render`` run), rendered on a Dask cluster,
+    each yielded as it is committed (its ``seconds`` the worker's).
+
+    Parameters
+    ----------
+    workers : int, optional
+        Start a `LocalCluster` of this many single-threaded worker processes.
+    scheduler : str, optional
+        Or use a running cluster: ``tcp://HOST:PORT``, or the path of its scheduler file.
+
+    Raises
+    ------
+    SceneError
+        A stage other than ``all`` and ``render``, or ``output.usd`` (its stage holds every
+        frame, so one process writes it).
+    RenderError
+        When a chunk fails after its retries, or a frame is not whole at the end.
+    """
+    scene, frames = prepared.scene, prepared.frames
+    if prepared.stage not in ("all", "render"):
+        raise SceneError(
+            f"--workers and --scheduler render frames: not --stage {prepared.stage}",
+            source="command line",
+        )
+    if scene.output.usd:
+        raise SceneError(
+            "output.usd writes one stage of every frame from one process: render without "
+            "--workers or --scheduler, or set output.usd to false",
+            source="command line",
+            key="output.usd",
+        )
+    if prepared.stage == "all":  # the simulation files the workers render from
+        simulated = frames if scene.render.camera else list(range(1, scene.frames.count + 1))
+        for _ in pipeline.run(scene, simulated, "sim"):
+            pass
+    if workers is not None:
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        client = Client(cluster)
+    else:
+        cluster = None
+        client = _connect(scheduler)
+    try:
+        yield from _frames_on(client, scene, frames, variant, overwrite)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+        remove_stale(scene.output.directory)  # what a killed worker of this host left
+
+
+class _Mesher(WorkerPlugin):
+    """A worker plugin that imports the mesher (pymeshlab) in the worker's main thread when
+    the worker starts: imported first in a task's thread, pymeshlab corrupts the heap at exit."""
+
+    name = "bubble-render-mesher"
+
+    def setup(self, worker) -> None:
+        import bubble_render.sim.mesh  # noqa: F401
+
+
+def _connect(scheduler: str) -> Client:
+    """A client of the scheduler at `scheduler`: an address, or a scheduler file's path."""
+    where = "--scheduler"
+    try:
+        if Path(scheduler).is_file():
+            return Client(scheduler_file=scheduler, timeout="20s")
+        return Client(scheduler, timeout="20s")
+    except (OSError, TimeoutError, ValueError) as error:
+        raise SceneError(
+            f"cannot reach the Dask scheduler {scheduler!r}: {error}",
+            source="command line",
+            key=where,
+        ) from None
+
+
+def _frames_on(client, scene, frames, variant, overwrite) -> Iterator[FrameDone]:
+    """Submit the chunks, then yield each frame as its event arrives, once."""
+    client.register_plugin(_Mesher())
+    topic = f"bubble-render-{uuid.uuid4().hex[:12]}"
+    reports: queue.Queue = queue.Queue()
+    client.subscribe_topic(topic, lambda event: reports.put(event[1]))
+    slots = max(1, sum(client.nthreads().values()))
+    size = max(1, math.ceil(len(frames) / (slots * CHUNKS_PER_WORKER)))
+    chunks = [frames[start : start + size] for start in range(0, len(frames), size)]
+    futures = [
+        client.submit(
+            _render_chunk,
+            scene,
+            chunk,
+            variant,
+            overwrite,
+            topic,
+            key=f"{topic}-frames-{chunk[0]}-{chunk[-1]}",
+            retries=RETRIES,
+        )
+        for chunk in chunks
+    ]
+    reported: set[int] = set()
+    try:
+        while len(reported) < len(frames):
+            try:
+                report = reports.get(timeout=_POLL)
+            except queue.Empty:
+                failed = [future for future in futures if future.status == "error"]
+                if failed:
+                    raise RenderError(f"frames on the cluster: {failed[0].exception()}") from None
+                if all(future.done() for future in futures) and reports.empty():
+                    break
+                continue
+            if report["frame"] in reported:  # a chunk run again after its worker died
+                continue
+            reported.add(report["frame"])
+            yield FrameDone(
+                report["frame"],
+                report["seconds"],
+                report["bubbles"],
+                tuple(Path(path) for path in report["paths"]),
+                report["timings"],
+                report["skipped"],
+            )
+        wait(futures)
+    finally:
+        client.cancel(futures)
+        client.unsubscribe_topic(topic)
+    missing = sorted(set(frames) - reported)
+    if missing:
+        raise RenderError(f"frames {missing[:5]} were not rendered on the cluster")
+
+
+def _render_chunk(scene, frames, variant, overwrite, topic) -> list[int]:
+    """On a worker: render `frames` (the ``render`` stage), reporting each on `topic`."""
+    from bubble_render.render.variant import choose_variant
+
+    choose_variant(variant)  # this process' libLLVM, before Mitsuba loads
+    worker = get_worker()
+    for done in pipeline.run(scene, frames, "render", variant, overwrite):
+        report = {
+            "frame": done.frame,
+            "seconds": done.seconds,
+            "bubbles": done.bubbles,
+            "paths": [str(path) for path in done.paths],
+            "timings": done.timings,
+            "skipped": done.skipped,
+        }
+        worker.log_event(topic, report)
+    return frames

@@ -1,0 +1,114 @@
+"""Frames on a Dask cluster on loopback: the same bytes as one process, and a worker that dies."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from bubble_render.cli import run
+from bubble_render.manifest import MANIFEST, file_record
+
+pytestmark = pytest.mark.slow
+
+#: long enough that a worker can be killed while frames remain, quick per frame
+SCENE = """\
+version: 1
+seed: 11
+frames: {count: 16}
+bubbles:
+  placed:
+    - {center: [-0.7, -0.5], radius: 0.45}
+    - {center: [0.6, -0.2], radius: 0.4}
+render: {resolution: [48, 32], spp: 8, max_depth: 8, camera: {position: [0, 0, 8]}}
+output: {directory: OUT}
+"""
+
+
+def _checksums(folder: Path) -> dict:
+    entries = json.loads((folder / MANIFEST).read_text())["frames"]
+    return {frame: entry["files"] for frame, entry in entries.items()}
+
+
+def _whole(folder: Path) -> bool:
+    """Every file the manifest lists is on disk with its checksum, and no temporary is left."""
+    on_disk = {
+        frame: {name: file_record(folder / name) for name in files}
+        for frame, files in _checksums(folder).items()
+    }
+    leftovers = [path for path in folder.rglob("*") if ".partial" in path.name]
+    return on_disk == _checksums(folder) and not leftovers
+
+
+@pytest.fixture
+def reference(write_scene, tmp_path) -> dict:
+    """The scene's frames rendered by one process: their checksums."""
+    assert run([str(write_scene(SCENE)), "--out", str(tmp_path / "one")]) == 0
+    return _checksums(tmp_path / "one")
+
+
+def test_workers_render_the_bytes_of_one_process(write_scene, tmp_path, reference):
+    scene = write_scene(SCENE)
+    done = subprocess.run(
+        [sys.executable, "-m", "bubble_render.cli", str(scene), "--workers", "2"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stderr
+    frames = [line.split()[1] for line in done.stdout.splitlines() if line.startswith("FRAME")]
+    assert sorted(map(int, frames)) == list(range(1, 17))  # each frame reported once
+    assert _checksums(tmp_path / "out") == reference
+    assert _whole(tmp_path / "out")
+
+
+def test_a_worker_killed_mid_run_has_its_frames_rendered_elsewhere(
+    write_scene, tmp_path, reference
+):
+    from distributed import Client, LocalCluster
+
+    scene = write_scene(SCENE)
+    out = tmp_path / "out"
+    scheduler_file = tmp_path / "scheduler.json"
+    with (
+        LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            host="127.0.0.1",
+            dashboard_address=None,
+            scheduler_kwargs={"scheduler_file": str(scheduler_file)},
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        victim = next(iter(client.run(os.getpid).values()))
+        whole_at_kill = []
+
+        def kill_when_frames_are_done():
+            deadline = time.monotonic() + 300
+            while time.monotonic() < deadline:
+                if (out / MANIFEST).exists() and len(_checksums(out)) >= 3:
+                    os.kill(victim, signal.SIGKILL)
+                    whole_at_kill.append(len(_checksums(out)))
+                    return
+                time.sleep(0.02)
+
+        killer = threading.Thread(target=kill_when_frames_are_done, daemon=True)
+        killer.start()
+        assert run([str(scene), "--scheduler", str(scheduler_file)]) == 0
+        killer.join(timeout=10)
+        assert whole_at_kill and whole_at_kill[0] < 16  # killed while frames remained
+        assert victim not in client.run(os.getpid).values()  # the nanny started another
+    assert _checksums(out) == reference
+    assert _whole(out)
+
+
+def test_the_usd_stage_is_refused_on_a_cluster(write_scene, capsys):
+    assert run([str(write_scene(SCENE)), "--workers", "2", "--set", "output.usd=true"]) == 2
+    assert "output.usd" in capsys.readouterr().err
