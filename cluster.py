@@ -16,6 +16,7 @@ progress reads as a one-process run's.
 from __future__ import annotations
 
 import math
+import os
 import queue
 import uuid
 from collections.abc import Iterator
@@ -83,16 +84,18 @@ def cluster_frames(
         simulated = frames if scene.render.camera else list(range(1, scene.frames.count + 1))
         for _ in pipeline.run(scene, simulated, "sim"):
             pass
+    threads = None
     if workers is not None:
         cluster = LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
         )
         client = Client(cluster)
+        threads = max(1, (os.cpu_count() or 1) // workers)  # the machine's cores, shared
     else:
         cluster = None
         client = _connect(scheduler)
     try:
-        yield from _frames_on(client, scene, frames, variant, overwrite)
+        yield from _frames_on(client, scene, frames, variant, overwrite, threads)
     finally:
         client.close()
         if cluster is not None:
@@ -125,8 +128,9 @@ def _connect(scheduler: str) -> Client:
         ) from None
 
 
-def _frames_on(client, scene, frames, variant, overwrite) -> Iterator[FrameDone]:
-    """Submit the chunks, then yield each frame as its event arrives, once."""
+def _frames_on(client, scene, frames, variant, overwrite, threads) -> Iterator[FrameDone]:
+    """Submit the chunks, then yield each frame as its event arrives, once; `threads`: each
+    worker's render threads (None: drjit's own choice, every core of its machine)."""
     client.register_plugin(_Mesher())
     topic = f"bubble-render-{uuid.uuid4().hex[:12]}"
     reports: queue.Queue = queue.Queue()
@@ -142,6 +146,7 @@ def _frames_on(client, scene, frames, variant, overwrite) -> Iterator[FrameDone]
             variant,
             overwrite,
             topic,
+            threads,
             key=f"{topic}-frames-{chunk[0]}-{chunk[-1]}",
             retries=RETRIES,
         )
@@ -179,11 +184,14 @@ def _frames_on(client, scene, frames, variant, overwrite) -> Iterator[FrameDone]
         raise RenderError(f"frames {missing[:5]} were not rendered on the cluster")
 
 
-def _render_chunk(scene, frames, variant, overwrite, topic) -> list[int]:
-    """On a worker: render `frames` (the ``render`` stage), reporting each on `topic`."""
-    from bubble_render.render.variant import choose_variant
+def _render_chunk(scene, frames, variant, overwrite, topic, threads) -> list[int]:
+    """On a worker: render `frames` (the ``render`` stage) on `threads` threads, reporting
+    each on `topic`."""
+    from bubble_render.render.variant import choose_variant, set_thread_count
 
     choose_variant(variant)  # this process' libLLVM, before Mitsuba loads
+    if threads is not None:
+        set_thread_count(threads)
     worker = get_worker()
     for done in pipeline.run(scene, frames, "render", variant, overwrite):
         report = {

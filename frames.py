@@ -6,7 +6,8 @@ import re
 
 __all__ = ["expand_template", "parse_frame_range"]
 
-_RANGE = re.compile(r"^(\d{1,12})(?:-(\d{1,12})(?:x(\d{1,12}))?)?$")
+#: ``N``, ``A-B`` or ``A-BxS``, and ``A-B:S`` as Open Job Description writes a stepped range
+_RANGE = re.compile(r"^(\d{1,12})(?:-(\d{1,12})(?:[x:](\d{1,12}))?)?$")
 _PRINTF = re.compile(r"%0(\d)d")
 
 
@@ -19,7 +20,8 @@ def parse_frame_range(text: str, last: int) -> list[int]:
     Parameters
     ----------
     text : str
-        Comma-separated items, each ``N``, ``A-B`` or ``A-BxS`` (every S-th frame from A to B).
+        Comma-separated items, each ``N``, ``A-B`` or ``A-BxS`` (every S-th frame from A to B;
+        ``A-B:S`` too, as Open Job Description writes it).
     last : int
         The sequence's last frame (``frames.count``).
 
@@ -38,6 +40,8 @@ def parse_frame_range(text: str, last: int) -> list[int]:
     >>> parse_frame_range("1-5", 48)
     [1, 2, 3, 4, 5]
     >>> parse_frame_range("1-9x4", 48)
+    [1, 5, 9]
+    >>> parse_frame_range("1-9:4", 48)
     [1, 5, 9]
     >>> parse_frame_range("5,7,9,2-3", 48)
     [2, 3, 5, 7, 9]

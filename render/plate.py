@@ -63,12 +63,17 @@ def underwater_plate(width: int, height: int) -> np.ndarray:
     # Caustic shimmer just under the surface.
     ripple = np.sin(40 * x + 3 * np.sin(23 * v + 5 * x)) * np.sin(31 * v - 2 * np.sin(17 * x))
     encoded = encoded + (0.06 * np.clip(ripple, 0, None) * np.exp(-v / 0.18))[..., None]
-    # Suspended specks, softly lit.
+    # Suspended specks, softly lit: each only where it is above 1e-14 (8 radii), not the frame
+    rows, columns = v[:, 0], x[0, :]
     for _ in range(int(140 * aspect)):
         px, py = rng.uniform(-0.5 * aspect, 0.5 * aspect), rng.uniform(0, 1)
         radius, brightness = rng.uniform(0.0015, 0.005), rng.uniform(0.05, 0.25) * (1.2 - py)
-        speck = np.exp(-((x - px) ** 2 + (v - py) ** 2) / (2 * radius**2))
-        encoded = encoded + brightness * speck[..., None]
+        near = np.s_[
+            np.searchsorted(rows, py - 8 * radius) : np.searchsorted(rows, py + 8 * radius),
+            np.searchsorted(columns, px - 8 * radius) : np.searchsorted(columns, px + 8 * radius),
+        ]
+        speck = np.exp(-((x[near] - px) ** 2 + (v[near] - py) ** 2) / (2 * radius**2))
+        encoded[near] += brightness * speck[..., None]
     vignette = 1.0 - 0.45 * ((u - 0.5) ** 2 + (v - 0.45) ** 2) * 2
     encoded = np.clip(encoded * vignette[..., None], 0.0, 1.0)
     return srgb_to_linear(encoded).astype(np.float32)

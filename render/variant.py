@@ -208,6 +208,15 @@ def _has_cuda() -> bool:
     return dr.has_backend(dr.JitBackend.CUDA)
 
 
+def set_thread_count(count: int) -> None:
+    """Let drjit's JIT variants render on `count` threads (of this process), as the share of
+    the cores a worker gets when several run on one machine."""
+    with _drjit_silenced():
+        import drjit as dr
+
+    dr.set_thread_count(int(count))
+
+
 def set_variant(variant: str) -> None:
     """Activate `variant` in Mitsuba, turning its failure into a `RenderError`."""
     mi = load_mitsuba()

@@ -15,6 +15,7 @@ def test_doctests_pass():
     ("text", "expected"),
     [
         ("1-48x2", list(range(1, 49, 2))),
+        ("1-48:2", list(range(1, 49, 2))),
         ("3", [3]),
         ("4, 2-3 ,3", [2, 3, 4]),
         ("1-48", list(range(1, 49))),
