@@ -361,6 +361,13 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
         if choice.warning:
             print(choice.warning, file=sys.stderr, flush=True)
         variant = choice.variant
+    engine = None
+    if args.workers or args.scheduler:  # its own checks, before the run is announced
+        from bubble_render.cluster import cluster_frames
+
+        engine = cluster_frames(
+            prepared, variant, args.overwrite, workers=args.workers, scheduler=args.scheduler
+        )
     width, height = scene.render.resolution
     what = f"{width}x{height} at {scene.render.spp} spp, {variant}" if variant else args.stage
     console.say(
@@ -369,14 +376,7 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
     )
     start = time.perf_counter()
     reporter = Reporter(1 if args.stage == "keyframes" else len(frames), console, args.progress)
-    if args.workers or args.scheduler:
-        from bubble_render.cluster import cluster_frames
-
-        finished = cluster_frames(
-            prepared, variant, args.overwrite, workers=args.workers, scheduler=args.scheduler
-        )
-    else:
-        finished = prepared.run(variant, args.overwrite)
+    finished = engine if engine is not None else prepared.run(variant, args.overwrite)
     try:
         for done in finished:
             reporter.frame(done)

@@ -66,8 +66,11 @@ def cluster_frames(
         frame, so one process writes it).
     RenderError
         When a chunk fails after its retries, or a frame is not whole at the end.
+
+    The run is checked when this is called, before anything starts; the frames come as the
+    iterator is read.
     """
-    scene, frames = prepared.scene, prepared.frames
+    scene = prepared.scene
     if prepared.stage not in ("all", "render"):
         raise SceneError(
             f"--workers and --scheduler render frames: not --stage {prepared.stage}",
@@ -80,6 +83,11 @@ def cluster_frames(
             source="command line",
             key="output.usd",
         )
+    return _cluster_frames(prepared, variant, overwrite, workers, scheduler)
+
+
+def _cluster_frames(prepared, variant, overwrite, workers, scheduler) -> Iterator[FrameDone]:
+    scene, frames = prepared.scene, prepared.frames
     if prepared.stage == "all":  # the simulation files the workers render from
         simulated = frames if scene.render.camera else list(range(1, scene.frames.count + 1))
         for _ in pipeline.run(scene, simulated, "sim"):

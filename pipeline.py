@@ -3,8 +3,10 @@
 Stages: ``sim`` simulates and writes ``sim/frame.####.json``; ``render`` renders from those
 files without simulating; ``all`` does both; ``keyframes`` draws the requested frames' contours
 into ``keyframes.png``. Simulation is sequential (frame N needs N-1), so it always runs from the
-first step; only the requested frames are written, meshed and rendered. Every file is written
-under a temporary name and renamed, so an interrupted run leaves whole frames or none.
+first step; only the requested frames are written, meshed and rendered. A frame's files are
+written under temporary names, then renamed into place with the frame's entry in the output
+folder's manifest (`manifest.commit`), so an interrupted run leaves whole frames or none; a
+rerun skips the frames the manifest has whole for the same scene and variant.
 """
 
 from __future__ import annotations
