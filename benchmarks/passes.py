@@ -50,10 +50,13 @@ FRAMES = [1, 26, 48]
 
 def cost(variant: str) -> None:
     with tempfile.TemporaryDirectory() as folder:
-        scene = load_scene(ROOT / "scenes" / "default.yaml")
-        scene = with_overrides(scene, {"output.directory": folder})
-        list(run(scene, [1], "all", variant))  # kernels compiled and cached
-        for done in run(scene, FRAMES, "all", variant):
+        # a folder for each run: a rerun into one would skip the frames it has whole
+        def scene(name):
+            default = load_scene(ROOT / "scenes" / "default.yaml")
+            return with_overrides(default, {"output.directory": str(Path(folder) / name)})
+
+        list(run(scene("warm"), [1], "all", variant))  # kernels compiled and cached
+        for done in run(scene("frames"), FRAMES, "all", variant):
             exr = next(path for path in done.paths if path.suffix == ".exr")
             print(
                 f"frame {done.frame}: render {done.timings['render']:.2f} s "
@@ -62,7 +65,7 @@ def cost(variant: str) -> None:
             )
         # the whole sequence, as the command line runs it: writing overlaps the next render
         start = time.perf_counter()
-        count = sum(1 for _ in run(scene, list(range(1, scene.frames.count + 1)), "all", variant))
+        count = sum(1 for _ in run(scene("sequence"), list(range(1, 49)), "all", variant))
         seconds = time.perf_counter() - start
         print(f"whole sequence: {count} frames, {seconds / count:.3f} s per frame")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

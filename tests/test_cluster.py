@@ -2,19 +2,18 @@
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import pytest
+from manifests import checksums, whole
 
 from bubble_render.cli import run
-from bubble_render.manifest import MANIFEST, file_record
+from bubble_render.manifest import MANIFEST
 
 pytestmark = pytest.mark.slow
 
@@ -32,26 +31,11 @@ output: {directory: OUT}
 """
 
 
-def _checksums(folder: Path) -> dict:
-    entries = json.loads((folder / MANIFEST).read_text())["frames"]
-    return {frame: entry["files"] for frame, entry in entries.items()}
-
-
-def _whole(folder: Path) -> bool:
-    """Every file the manifest lists is on disk with its checksum, and no temporary is left."""
-    on_disk = {
-        frame: {name: file_record(folder / name) for name in files}
-        for frame, files in _checksums(folder).items()
-    }
-    leftovers = [path for path in folder.rglob("*") if ".partial" in path.name]
-    return on_disk == _checksums(folder) and not leftovers
-
-
 @pytest.fixture
 def reference(write_scene, tmp_path) -> dict:
     """The scene's frames rendered by one process: their checksums."""
     assert run([str(write_scene(SCENE)), "--out", str(tmp_path / "one")]) == 0
-    return _checksums(tmp_path / "one")
+    return checksums(tmp_path / "one")
 
 
 def test_workers_render_the_bytes_of_one_process(write_scene, tmp_path, reference):
@@ -65,8 +49,8 @@ def test_workers_render_the_bytes_of_one_process(write_scene, tmp_path, referenc
     assert done.returncode == 0, done.stderr
     frames = [line.split()[1] for line in done.stdout.splitlines() if line.startswith("FRAME")]
     assert sorted(map(int, frames)) == list(range(1, 17))  # each frame reported once
-    assert _checksums(tmp_path / "out") == reference
-    assert _whole(tmp_path / "out")
+    assert checksums(tmp_path / "out") == reference
+    assert whole(tmp_path / "out")
 
 
 def test_a_worker_killed_mid_run_has_its_frames_rendered_elsewhere(
@@ -87,26 +71,28 @@ def test_a_worker_killed_mid_run_has_its_frames_rendered_elsewhere(
         ) as cluster,
         Client(cluster) as client,
     ):
-        victim = next(iter(client.run(os.getpid).values()))
-        whole_at_kill = []
+        pids = client.run(os.getpid)  # worker address to process id
+        killed = []  # (process id, frames whole at the kill)
 
-        def kill_when_frames_are_done():
+        def kill_a_busy_worker_once_frames_are_done():
             deadline = time.monotonic() + 300
             while time.monotonic() < deadline:
-                if (out / MANIFEST).exists() and len(_checksums(out)) >= 3:
-                    os.kill(victim, signal.SIGKILL)
-                    whole_at_kill.append(len(_checksums(out)))
-                    return
+                if (out / MANIFEST).exists() and len(checksums(out)) >= 3:
+                    busy = [address for address, keys in client.processing().items() if keys]
+                    if busy:  # a worker holding a chunk
+                        os.kill(pids[busy[0]], signal.SIGKILL)
+                        killed.append((pids[busy[0]], len(checksums(out))))
+                        return
                 time.sleep(0.02)
 
-        killer = threading.Thread(target=kill_when_frames_are_done, daemon=True)
+        killer = threading.Thread(target=kill_a_busy_worker_once_frames_are_done, daemon=True)
         killer.start()
         assert run([str(scene), "--scheduler", str(scheduler_file)]) == 0
         killer.join(timeout=10)
-        assert whole_at_kill and whole_at_kill[0] < 16  # killed while frames remained
-        assert victim not in client.run(os.getpid).values()  # the nanny started another
-    assert _checksums(out) == reference
-    assert _whole(out)
+        assert killed and killed[0][1] < 16  # killed while frames remained
+        assert killed[0][0] not in client.run(os.getpid).values()  # the nanny started another
+    assert checksums(out) == reference
+    assert whole(out)
 
 
 def test_the_usd_stage_is_refused_on_a_cluster(write_scene, capsys):

@@ -3,18 +3,17 @@ one-process run, step by step and chunk by chunk as the farm would run them."""
 
 from __future__ import annotations
 
-import json
 import re
 import shlex
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 import pytest
+from manifests import checksums
 from ruamel.yaml import YAML
 
 from bubble_render.cli import run
 from bubble_render.frames import parse_frame_range
-from bubble_render.manifest import MANIFEST
 
 FARM = Path(__file__).resolve().parents[1] / "farm"
 
@@ -31,16 +30,11 @@ output: {directory: OUT}
 """
 
 
-def _checksums(folder: Path) -> dict:
-    entries = json.loads((folder / MANIFEST).read_text())["frames"]
-    return {frame: entry["files"] for frame, entry in entries.items()}
-
-
 @pytest.fixture
 def reference(write_scene, tmp_path) -> dict:
     """The frames of one process rendering the whole sequence: their checksums."""
     assert run([str(write_scene(SCENE)), "--out", str(tmp_path / "one")]) == 0
-    return _checksums(tmp_path / "one")
+    return checksums(tmp_path / "one")
 
 
 def _openjd_tasks(parameters: dict[str, str]) -> list[tuple[str, list[str]]]:
@@ -90,7 +84,7 @@ def test_the_open_job_description_template_renders_the_frames_of_one_process(
         assert run(line[1:]) == 0
     progress = re.findall(r"^openjd_progress: (.+)$", capsys.readouterr().out, re.MULTILINE)
     assert all(0 <= float(value) <= 100 for value in progress) and progress[-1] == "100.0"
-    assert _checksums(out) == reference
+    assert checksums(out) == reference
 
 
 def test_a_stepped_range_of_the_template_reaches_the_command_line(write_scene, tmp_path):
@@ -152,4 +146,4 @@ def test_the_opencue_job_follows_its_specification_and_renders_the_frames_of_one
             line = shlex.split(line.replace("#FRAME_END#", str(chunk[-1])))
             assert line[0] == "bubble-render"
             assert run(line[1:]) == 0
-    assert _checksums(out) == reference
+    assert checksums(out) == reference

@@ -12,11 +12,12 @@ import time
 from pathlib import Path
 
 import pytest
+from manifests import checksums, whole
 
 from bubble_render import pipeline
 from bubble_render.cli import run
 from bubble_render.files import remove_stale, staged_path
-from bubble_render.manifest import MANIFEST, file_record
+from bubble_render.manifest import MANIFEST
 from bubble_render.render.images import read_exr
 
 #: a sequence long enough to be killed in the middle of, quick per frame
@@ -35,23 +36,6 @@ output: {directory: OUT}
 
 def _manifest(folder: Path) -> dict:
     return json.loads((folder / MANIFEST).read_text())["frames"]
-
-
-def _checksums(folder: Path) -> dict:
-    """Every frame's files and their checksums, as the manifest lists them."""
-    return {frame: entry["files"] for frame, entry in _manifest(folder).items()}
-
-
-def _on_disk(folder: Path) -> dict:
-    """The SHA-256 of every file the manifest names, read from the disk."""
-    return {
-        frame: {name: file_record(folder / name) for name in files}
-        for frame, files in _checksums(folder).items()
-    }
-
-
-def _temporaries(folder: Path) -> list[Path]:
-    return [path for path in folder.rglob("*") if ".partial" in path.name]
 
 
 def _cli(scene: Path, *flags: str) -> subprocess.Popen:
@@ -76,17 +60,17 @@ def test_a_rerun_skips_every_whole_frame_and_says_so(write_scene, tmp_path, caps
     ]
     assert "4 skipped (up to date)" in lines[-1]
     assert {path: path.stat().st_mtime_ns for path in out.rglob("*.exr")} == before
-    assert _on_disk(out) == _checksums(out)
+    assert whole(out)
 
 
 def test_overwrite_renders_again_to_the_same_bytes(write_scene, tmp_path, capsys):
     scene = write_scene(SCENE)
     assert run([str(scene), "--frames", "2-3"]) == 0
-    first = _checksums(tmp_path / "out")
+    first = checksums(tmp_path / "out")
     capsys.readouterr()
     assert run([str(scene), "--frames", "2-3", "--overwrite"]) == 0
     assert capsys.readouterr().out.count(" DONE ") == 2
-    assert _checksums(tmp_path / "out") == first  # EXR, PNG and PLY, byte for byte
+    assert checksums(tmp_path / "out") == first  # EXR, PNG and PLY, byte for byte
 
 
 def test_a_new_look_renders_again_and_a_damaged_frame_alone_is_redone(
@@ -110,7 +94,7 @@ def test_a_new_look_renders_again_and_a_damaged_frame_alone_is_redone(
     printed = capsys.readouterr().out
     assert "FRAME 1 SKIPPED" in printed
     assert "FRAME 2 DONE" in printed and "FRAME 3 DONE" in printed
-    assert _on_disk(out) == _checksums(out)
+    assert whole(out)
 
 
 def test_files_without_their_manifest_entry_are_not_a_whole_frame(write_scene, tmp_path, capsys):
@@ -163,11 +147,11 @@ def test_frames_of_a_framed_scene_match_the_whole_run(write_scene, tmp_path):
     """The default camera frames the whole sequence, so a chunk renders what a full run does."""
     scene, framed = write_scene(SCENE), ["--set", "render.camera=null"]
     assert run([str(scene), *framed]) == 0
-    whole = _checksums(tmp_path / "out")
+    full_run = checksums(tmp_path / "out")
     chunk = ["--out", str(tmp_path / "chunk"), *framed]
     assert run([str(scene), "--stage", "sim", *chunk]) == 0
     assert run([str(scene), "--stage", "render", "--frames", "5-6", *chunk]) == 0
-    assert _checksums(tmp_path / "chunk") == {frame: whole[frame] for frame in ("5", "6")}
+    assert checksums(tmp_path / "chunk") == {frame: full_run[frame] for frame in ("5", "6")}
 
 
 def test_progress_lines_in_open_job_descriptions_and_tractors_syntax(write_scene, capsys):
@@ -202,9 +186,8 @@ def test_a_killed_run_resumes_to_the_frames_of_an_uninterrupted_one(write_scene,
     printed, errors = resumed.communicate(timeout=300)
     assert resumed.returncode == 0, errors
     assert "FRAME 1 SKIPPED" in printed and printed.count(" DONE ") < 12
-    assert _checksums(out) == _checksums(reference)
-    assert _on_disk(out) == _checksums(out)
-    assert _temporaries(out) == []
+    assert checksums(out) == checksums(reference)
+    assert whole(out)
 
 
 def test_two_runs_into_one_folder_both_finish_with_every_frame_whole(write_scene, tmp_path):
@@ -215,8 +198,7 @@ def test_two_runs_into_one_folder_both_finish_with_every_frame_whole(write_scene
         assert process.returncode == 0, errors
     out = tmp_path / "out"
     assert sorted(map(int, _manifest(out))) == list(range(1, 13))
-    assert _on_disk(out) == _checksums(out)
-    assert _temporaries(out) == []
+    assert whole(out)
 
 
 def test_a_dead_processs_temporaries_are_removed_and_a_live_ones_kept(tmp_path):
@@ -255,6 +237,5 @@ def test_a_stopped_run_commits_the_frame_it_was_writing(write_scene, tmp_path, s
     process.communicate(timeout=60)
     assert process.returncode == 128 + stop
     out = tmp_path / "out"
-    assert _on_disk(out) == _checksums(out)
+    assert whole(out)
     assert len(list(out.glob("bubbles.*.exr"))) == len(_manifest(out)) >= 2
-    assert _temporaries(out) == []
