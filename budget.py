@@ -79,13 +79,15 @@ class Estimate:
 def estimate(scene: Scene) -> Estimate:
     """The peak memory and the work of rendering `scene`, from its settings alone.
 
-    Bubbles only ever merge, so the bubbles the scene starts with are the most there will be.
+    Bubbles only ever merge or burst once released, so the bubbles the scene starts with and
+    those its sources release are the most there will be (`sources.most_bubbles`).
     With `mesh.level_of_detail` each bubble may get as few as `FEWEST_RINGS` by
     `FEWEST_SEGMENTS`, and that lower bound is counted.
     """
+    from bubble_render.sim.sources import most_bubbles  # it imports the scene, which this serves
+
     width, height = scene.render.resolution
-    spec = scene.bubbles
-    bubbles = spec.random.count if spec.random is not None else len(spec.placed)
+    bubbles = most_bubbles(scene)
     points = scene.simulation.contour_points
     rings, segments = scene.mesh.profile_points, scene.mesh.segments
     if scene.mesh.level_of_detail:

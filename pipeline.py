@@ -307,8 +307,9 @@ def _recorded(scene: Scene, frames: list[int]) -> list[tuple[int, Bubbles, Frame
     """The requested frames' bubbles and motion, read back from their ``sim`` files, all of
     them checked (against the scene file too) before the first frame renders."""
     digest = simulation_hash(scene)
-    spec = scene.bubbles
-    released = len(spec.placed) if spec.placed is not None else spec.random.count
+    from bubble_render.sim.sources import most_bubbles
+
+    released = most_bubbles(scene)
     recorded = []
     for frame in frames:
         expected = records.Expected(frame, digest, released, scene.simulation.contour_points)

@@ -250,14 +250,70 @@ class RandomBubbles(_Model):
         return self
 
 
+class UniformRadius(_Model):
+    distribution: Literal["uniform"]
+    range: tuple[Length, Length] = Field(description="smallest and largest radius")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> UniformRadius:
+        if self.range[0] > self.range[1]:
+            raise ValueError("range must be [smallest, largest]")
+        return self
+
+
+class LogNormalRadius(_Model):
+    distribution: Literal["lognormal"]
+    mean: Length = Field(description="the radii's mean")
+    spread: Real = Field(
+        0.3, gt=0, le=2, description="standard deviation of the radius' natural log"
+    )
+
+
+class Source(_Model):
+    name: str = Field(
+        pattern=r"^[A-Za-z0-9_.-]{1,64}$",
+        description="names the source's own random stream: adding a source changes no other's",
+    )
+    shape: Literal["point", "disc", "box"] = "point"
+    center: Point2
+    size: tuple[Length, Length] | None = Field(
+        None, description="disc: [radius, radius]; box: [width, height]; point: none"
+    )
+    rate: Real = Field(
+        0.0, ge=0, le=1e6, description="bubbles per second (realistic) or per step (paper)"
+    )
+    burst: Integer = Field(0, ge=0, le=1_000_000, description="bubbles released at start")
+    start: Integer = Field(1, ge=1, description="first frame it releases bubbles in")
+    stop: Integer | None = Field(None, ge=1, description="last frame (none: to the end)")
+    radius: UniformRadius | LogNormalRadius = Field(discriminator="distribution")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Source:
+        if (self.shape == "point") != (self.size is None):
+            raise ValueError("size is for a disc ([radius, radius]) or a box ([width, height])")
+        if self.stop is not None and self.stop < self.start:
+            raise ValueError("stop must not come before start")
+        if self.rate == 0 and self.burst == 0:
+            raise ValueError("a source releases bubbles: give a rate, a burst or both")
+        return self
+
+
 class Bubbles(_Model):
     placed: list[PlacedBubble] | None = Field(None, description="empty: the plate alone")
     random: RandomBubbles | None = None
+    sources: list[Source] = Field(
+        default_factory=list, max_length=64, description="emitters releasing bubbles over time"
+    )
 
     @model_validator(mode="after")
     def _one_kind(self) -> Bubbles:
-        if (self.placed is None) == (self.random is None):
-            raise ValueError("give exactly one of 'placed' (a list) or 'random'")
+        if self.placed is not None and self.random is not None:
+            raise ValueError("give at most one of 'placed' (a list) or 'random'")
+        if self.placed is None and self.random is None and not self.sources:
+            raise ValueError("give 'placed' (a list), 'random' or 'sources'")
+        names = [source.name for source in self.sources]
+        if len(set(names)) != len(names):
+            raise ValueError("each source needs a name of its own")
         return self
 
 
@@ -837,7 +893,9 @@ def _check_in_water(scene: Scene, document: Any, name: str) -> None:
                     col,
                     f"bubbles.placed[{index}].center",
                 )
-    elif not bottom <= spec.random.region[0][1] <= spec.random.region[1][1] < surface:
+    elif spec.random is not None and not (
+        bottom <= spec.random.region[0][1] <= spec.random.region[1][1] < surface
+    ):
         line, col = _position(document, ("bubbles", "random", "region"))
         raise SceneError(
             f"the region must lie inside the water (simulation.bottom {bottom} to "
@@ -847,6 +905,18 @@ def _check_in_water(scene: Scene, document: Any, name: str) -> None:
             col,
             "bubbles.random.region",
         )
+    for index, source in enumerate(spec.sources):
+        half = source.size[1] / 2 if source.shape == "box" else 0.0
+        if not bottom <= source.center[1] - half <= source.center[1] + half < surface:
+            line, col = _position(document, ("bubbles", "sources", index, "center"))
+            raise SceneError(
+                f"the source must lie inside the water (simulation.bottom {bottom} to "
+                f"simulation.surface {surface})",
+                name,
+                line,
+                col,
+                f"bubbles.sources[{index}].center",
+            )
 
 
 def _check_output(scene: Scene, document: Any, name: str) -> None:

@@ -57,18 +57,21 @@ def mitsuba_scale(scene: Scene) -> float:
 
     Mitsuba offsets every new ray by about 1e-4 of its own units, which bends the rays of
     sub-millimetre bubbles measurably too little when the scene is in metres. The scale comes
-    from the scene file's bubble sizes (the median placed radius, or the geometric mean of the
-    random range), so every frame and every chunk of a sequence gets the same one, and a scene
+    from the scene file's bubble sizes (the median of: the median placed radius or the geometric
+    mean of the random range, and each source's mean radius or its range's geometric mean), so
+    every frame and every chunk of a sequence gets the same one, and a scene
     with every length multiplied by 1000 hands Mitsuba the same numbers.
     """
     spec = scene.bubbles
+    typical = []
     if spec.random is not None:
-        typical = float(np.sqrt(spec.random.radius[0] * spec.random.radius[1]))
+        typical.append(float(np.sqrt(spec.random.radius[0] * spec.random.radius[1])))
     elif spec.placed:
-        typical = float(np.median([bubble.radius for bubble in spec.placed]))
-    else:
-        return 1.0
-    return 1.0 / typical
+        typical.append(float(np.median([bubble.radius for bubble in spec.placed])))
+    for source in spec.sources:
+        law = source.radius
+        typical.append(law.mean if law.distribution == "lognormal" else np.sqrt(np.prod(law.range)))
+    return 1.0 / float(np.median(typical)) if typical else 1.0
 
 
 def to_mitsuba(points, origin, scale: float) -> np.ndarray:

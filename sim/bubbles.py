@@ -47,6 +47,9 @@ class Bubbles:
     wobble_phases : (N,) float64
         Phase of each bubble's shape oscillation (realistic mode), radians, advanced each step
         by its natural angular frequency times the step.
+    born : (N,) int64
+        The step each bubble appeared at: 0 for the first state, its release for a source's
+        bubble, its merge for a merged one.
     """
 
     ids: np.ndarray
@@ -60,6 +63,7 @@ class Bubbles:
     turns: np.ndarray
     speeds: np.ndarray
     wobble_phases: np.ndarray
+    born: np.ndarray
 
     def __len__(self) -> int:
         return self.ids.size
@@ -94,8 +98,11 @@ class Bubbles:
         dimension: int = 3,
         phases: np.ndarray | None = None,
         wobble_phases: np.ndarray | None = None,
+        first_id: int = 0,
+        born: int = 0,
     ) -> Bubbles:
-        """Initial round bubbles at rest, with vertical axes and ids ``0 .. N-1``.
+        """Round bubbles at rest, with vertical axes and ids ``first_id ..``, appearing at step
+        `born`.
 
         The polygon is scaled so that the held measure is exact: area ``pi r^2`` in 2D mode,
         volume ``4/3 pi r^3`` in 3D mode.
@@ -119,7 +126,7 @@ class Bubbles:
             scale = np.cbrt(4.0 / 3.0 * np.pi * radii**3 / volume)
             points = centers[:, None, :] + (points - centers[:, None, :]) * scale[:, None, None]
         return cls(
-            ids=np.arange(count, dtype=np.int64),
+            ids=np.arange(first_id, first_id + count, dtype=np.int64),
             parents=((),) * count,
             control_points=points,
             axes=axes,
@@ -130,7 +137,16 @@ class Bubbles:
             turns=np.zeros(count),
             speeds=np.zeros(count),
             wobble_phases=_phases(wobble_phases, count),
+            born=np.full(count, born, dtype=np.int64),
         )
+
+    def joined(self, other: Bubbles) -> Bubbles:
+        """These bubbles and `other`'s (whose ids are all larger), in one state."""
+        arrays = {
+            name: np.concatenate([getattr(self, name), getattr(other, name)])
+            for name in _PER_BUBBLE
+        }
+        return Bubbles(parents=self.parents + other.parents, **arrays)
 
 
 #: the array fields, one entry per bubble

@@ -1,25 +1,26 @@
 """The simulation's per-frame files, ``sim/frame.####.json``: what the render stage can run from.
 
-Format (version 3)::
+Format (version 4)::
 
-    {"format": "bubble-render-simulation", "version": 3,
+    {"format": "bubble-render-simulation", "version": 4,
      "frame": 12, "step": 11, "time": 0.458, "mode": "paper", "dimension": 3,
      "contour_points": 90, "simulation_hash": "9f86d081...",
      "bubbles": [{"id": 7, "parents": [0, 1], "center": [x, y],
                   "control_points": [[x, y], ...], "area": A, "volume": V,
-                  "axis": [ax, ay], "depth": z,
+                  "axis": [ax, ay], "depth": z, "born": 0,
                   "backward": [dx, dy, dz], "forward": [dx, dy, dz]}, ...]}
 
 ``control_points`` are the counter-clockwise contour points the closed cubic B-spline passes
 through, in scene units (metres in realistic mode); ``axis`` is the unit direction of the axis of
 revolution through ``center`` (the area centroid); ``depth`` is the bubble's offset along z out of
-the simulation plane; ``backward`` and ``forward`` are the bubble's motion (x, y, z) from the
+the simulation plane; ``born`` the step it appeared at (0, its release by a source, or its merge);
+``backward`` and ``forward`` are the bubble's motion (x, y, z) from the
 previous frame and to the next (`trajectory.frame_motion`); ``time`` is in steps (paper mode) or
 seconds (realistic mode); ``simulation_hash`` is the SHA-256 (hex) of the scene settings that decide
 the motion (`pipeline.simulation_hash`: the seed, frames, bubbles and simulation sections), so a
 file stays good for a scene whose look changed, and only for one. Floats are written so that
-they read back bit for bit. Version 3 added ``simulation_hash``; files of an older version are
-refused.
+they read back bit for bit. Version 3 added ``simulation_hash``, version 4 ``born``; files of
+an older version are refused.
 
 `read_frame` trusts nothing in the file, and refuses with a `SceneError` that names the file and
 the field (``bubbles[3].control_points``):
@@ -29,10 +30,10 @@ the field (``bubbles[3].control_points``):
   finite and >= 0; ``mode`` paper or realistic; ``dimension`` 2 or 3; ``contour_points`` from
   8 to 4096; ``simulation_hash`` 64 lowercase hex digits or empty;
 - each bubble: exactly the keys above; ``id`` an integer in [0, 2**63), unique in the frame;
-  ``parents`` a list of such integers; ``control_points`` exactly ``contour_points`` [x, y]
-  pairs; ``center`` 2 numbers and ``axis`` a unit vector of 2; ``backward`` and ``forward`` 3
-  numbers; ``area`` and ``volume`` > 0; every number finite; no type converted (``"3"`` or
-  ``true`` is not a number).
+  ``parents`` a list of such integers; ``born`` such an integer; ``control_points`` exactly
+  ``contour_points`` [x, y] pairs; ``center`` 2 numbers and ``axis`` a unit vector of 2;
+  ``backward`` and ``forward`` 3 numbers; ``area`` and ``volume`` > 0; every number finite; no
+  type converted (``"3"`` or ``true`` is not a number).
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ __all__ = [
 ]
 
 FORMAT = "bubble-render-simulation"
-VERSION = 3
+VERSION = 4
 #: larger files are refused unread: 10,000 bubbles of 90 points make about 40 MB
 MAX_BYTES = 256 * 2**20
 #: how far from 1 a written axis's length may be: rounding, not a different axis
@@ -103,6 +104,7 @@ class _Bubble(_Schema):
     volume: Positive
     axis: Annotated[Pair, AfterValidator(_unit)]
     depth: Finite
+    born: Annotated[int, Field(ge=0, lt=2**63)]
     backward: Triple
     forward: Triple
 
@@ -170,6 +172,7 @@ def write_frame(
                 "volume": float(bubbles.volumes[i]),
                 "axis": bubbles.axes[i].tolist(),
                 "depth": float(bubbles.depths[i]),
+                "born": int(bubbles.born[i]),
                 "backward": motion.backward[i].tolist(),
                 "forward": motion.forward[i].tolist(),
             }
@@ -302,7 +305,7 @@ def _check_kind(record: Any, name: str) -> None:
     if not isinstance(record, dict) or record.get("format") != FORMAT:
         raise SceneError(f"is not a {FORMAT} file: {_REMAKE}", name, key="format")
     version = record.get("version")
-    if type(version) is not int or version != VERSION:  # not 3.0, nor true
+    if type(version) is not int or version != VERSION:  # not 4.0, nor true
         older = type(version) is int and 1 <= version < VERSION
         written = f"of version {version}, an older one" if older else "not of a known version"
         raise SceneError(
@@ -370,6 +373,7 @@ def _frame_record(frame: _Frame) -> FrameRecord:
         turns=np.zeros(count),
         speeds=np.zeros(count),
         wobble_phases=np.zeros(count),
+        born=np.array([entry.born for entry in entries], dtype=np.int64),
     )
     motion = FrameMotion(stacked("backward", 3), stacked("forward", 3))
     return FrameRecord(frame.model_dump(exclude={"bubbles"}), bubbles, motion)

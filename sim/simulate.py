@@ -27,6 +27,7 @@ from bubble_render.scene import Scene, Simulation
 from bubble_render.sim import bspline, coalescence, contour, deformation, motion, physics
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.revolution import revolved_volume
+from bubble_render.sim.sources import Releases
 
 __all__ = ["PHASES", "Simulator", "frames", "initial_bubbles"]
 
@@ -35,15 +36,17 @@ PHASES = ("deformation", "motion", "spline fit", "broad phase", "union", "conser
 
 
 def initial_bubbles(scene: Scene, rng: np.random.Generator) -> Bubbles:
-    """The bubbles of the scene file, placed or drawn from `rng` (uniform radii and centres).
+    """The bubbles of the scene file at the start, placed or drawn from `rng` (uniform radii and
+    centres); none for a scene of sources alone (`sources.Releases` adds theirs).
 
     In realistic mode their path and shape oscillations start at phases drawn from `rng`.
     """
     spec = scene.bubbles
+    centers, radii = np.zeros((0, 2)), np.zeros(0)  # sources alone: none at the start
     if spec.placed is not None:
         centers = np.array([bubble.center for bubble in spec.placed], dtype=np.float64)
         radii = np.array([bubble.radius for bubble in spec.placed], dtype=np.float64)
-    else:
+    elif spec.random is not None:
         (x0, y0), (x1, y1) = spec.random.region
         radii = rng.uniform(*spec.random.radius, size=spec.random.count)
         centers = rng.uniform((x0, y0), (x1, y1), size=(spec.random.count, 2))
@@ -75,6 +78,11 @@ class Simulator:
         self.seconds = 1.0 / (fps * parameters.steps_per_frame)
         self.time = 0.0
         self.steps = 0
+        #: no bubble has had an id from this one up: ids are never used twice, a burst bubble's
+        #: included
+        self.next_id = 0
+        #: the sources' releases (none without ``bubbles.sources``)
+        self.releases: Releases | None = None
         #: seconds each touching pair of ids has been in contact (realistic contact time)
         self.contacts: dict[tuple[int, int], float] = {}
         #: wall seconds spent in each of `PHASES`, summed over all steps
@@ -113,7 +121,21 @@ class Simulator:
             bubbles = bubbles.select(contour.centroid(bubbles.control_points)[:, 1] < p.surface)
         self.time += self.seconds
         self.steps += 1
-        return bubbles
+        return self.released(bubbles)
+
+    def released(self, bubbles: Bubbles) -> Bubbles:
+        """`bubbles` with those the sources release at the current step."""
+        if self.releases is None:
+            return bubbles
+        born = self.releases.at(self.steps, bubbles, self._new_ids(bubbles, 0))
+        self._new_ids(bubbles, len(born))
+        return bubbles.joined(born) if len(born) else bubbles
+
+    def _new_ids(self, bubbles: Bubbles, count: int) -> int:
+        """The first of `count` ids that no bubble has had (the rest follow it), taken."""
+        first = max(self.next_id, int(bubbles.ids.max()) + 1 if len(bubbles) else 0)
+        self.next_id = first + count
+        return first
 
     def _relaxation(self, bubbles: Bubbles, radii: np.ndarray):
         """The deformation speed ``eta`` (N,), the further arguments of the deformation step and
@@ -217,8 +239,8 @@ class Simulator:
         for group in groups:
             merged_away[group] = True
         kept = bubbles.select(~merged_away)
-        first_id = int(bubbles.ids.max()) + 1
         new_count = len(groups)
+        first_id = self._new_ids(bubbles, new_count)
         phases = wobble_phases = np.zeros(new_count)
         if p.mode == "realistic":
             phases, wobble_phases = self.rng.uniform(0, 2 * np.pi, (2, new_count))
@@ -236,6 +258,7 @@ class Simulator:
             turns=np.concatenate([kept.turns, np.zeros(new_count)]),
             speeds=np.concatenate([kept.speeds, speeds]),
             wobble_phases=np.concatenate([kept.wobble_phases, wobble_phases]),
+            born=np.concatenate([kept.born, np.full(new_count, self.steps + 1)]),
         )
 
     def _conserve(self, bubbles: Bubbles) -> Bubbles:
@@ -315,8 +338,11 @@ def frames(scene: Scene, rng: np.random.Generator) -> Iterator[tuple[int, Bubble
     SimulationError
         When a contour stops being finite or degenerates, naming the frame and bubble.
     """
-    bubbles = initial_bubbles(scene, rng)
     simulator = Simulator(scene.simulation, scene.frames.fps, rng)
+    bubbles = initial_bubbles(scene, rng)
+    if scene.bubbles.sources:
+        simulator.releases = Releases(scene)
+        bubbles = simulator.released(bubbles)
     for frame in range(1, scene.frames.count + 1):
         if frame > 1:
             for _ in range(scene.simulation.steps_per_frame):

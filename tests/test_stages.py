@@ -20,12 +20,13 @@ def test_simulation_files_read_back_bit_for_bit(write_scene, tmp_path):
     motion = trajectory.frame_motion(frames[2][1], frames[1][1], None)
     records.write_frame(path, 3, 2, 2.0, "paper", 3, frames[2][1], motion)
     header, bubbles, read_motion = records.read_frame(path)
-    assert header["format"] == "bubble-render-simulation" and header["version"] == 3
+    assert header["format"] == "bubble-render-simulation" and header["version"] == 4
     assert read_motion.forward.tobytes() == motion.forward.tobytes()
     assert read_motion.backward.tobytes() == motion.backward.tobytes()
     original = frames[2][1]
     assert bubbles.control_points.tobytes() == original.control_points.tobytes()
     assert bubbles.parents == original.parents and np.array_equal(bubbles.ids, original.ids)
+    assert np.array_equal(bubbles.born, original.born)
     entry = json.loads(path.read_text())["bubbles"][0]
     assert set(entry) == {
         "id",
@@ -36,6 +37,7 @@ def test_simulation_files_read_back_bit_for_bit(write_scene, tmp_path):
         "volume",
         "axis",
         "depth",
+        "born",
         "backward",
         "forward",
     }

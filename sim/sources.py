@@ -1,0 +1,160 @@
+"""Bubble sources (``bubbles.sources``): emitters that release bubbles as the sequence runs.
+
+A source releases ``burst`` bubbles in its ``start`` frame, then ``rate`` bubbles a second
+(realistic mode) or a step (paper mode) until its ``stop`` frame, evenly: by the end of step k of
+its life it has released ``floor(rate_per_step * k)`` of them, so a column of bubbles from an air
+stone is as steady as its rate. Each bubble is born round and at rest, at a point of the
+source's shape (a point; a disc, horizontal, spread over x and the depth z; or a box in the
+simulation plane), with a radius from its distribution (uniform, or log-normal by its mean and
+the standard deviation of its log, as real bubble sizes are, kept within a quarter and four
+times the mean). A bubble is born only where it overlaps no bubble in the plane (coalescence
+would merge it at once; a bubble reaches as far as its contour's farthest point): one that
+finds no free place in `PLACES` tries waits for the next step, so births are never lost, only
+delayed while the source is crowded.
+
+Every source draws from its own random stream, seeded by the scene's seed and its name: adding
+or removing a source changes the births of no other (their motion, which the bubbles share,
+may change). Releases are deterministic for a seed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from bubble_render.scene import Scene, Source
+from bubble_render.sim.bubbles import Bubbles
+
+__all__ = ["PLACES", "Releases", "most_bubbles", "steps_of"]
+
+#: positions tried for a bubble in a step before it waits for the next
+PLACES = 12
+#: log-normal radii are kept within this factor of their mean
+RADIUS_FACTOR = 4.0
+
+
+def steps_of(scene: Scene, source: Source) -> tuple[int, int, float]:
+    """A source's first and last step (of the states frames show) and the bubbles it releases
+    a step, besides its burst."""
+    per_frame = scene.simulation.steps_per_frame
+    last_step = (scene.frames.count - 1) * per_frame
+    first = (source.start - 1) * per_frame
+    stop = source.stop if source.stop is not None else scene.frames.count
+    last = min(last_step, (stop - 1) * per_frame + per_frame - 1)
+    per_step = source.rate
+    if scene.simulation.mode == "realistic":
+        per_step = source.rate / (scene.frames.fps * per_frame)
+    return first, last, per_step
+
+
+def most_bubbles(scene: Scene) -> int:
+    """The most bubbles a frame of `scene` can hold: those placed or drawn at the start and all
+    its sources release (merges and bursts only lower it)."""
+    spec = scene.bubbles
+    count = len(spec.placed) if spec.placed is not None else 0
+    count += spec.random.count if spec.random is not None else 0
+    for source in spec.sources:
+        first, last, per_step = steps_of(scene, source)
+        if last >= first:
+            count += source.burst + math.floor(per_step * (last - first + 1))
+    return count
+
+
+class Releases:
+    """The bubbles `scene`'s sources release, step by step.
+
+    Parameters
+    ----------
+    scene : Scene
+    """
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self._sources = [
+            (source, *steps_of(scene, source), _stream(scene.seed, source.name))
+            for source in scene.bubbles.sources
+        ]
+        #: radii waiting for a free place, per source
+        self._waiting: list[list[float]] = [[] for _ in self._sources]
+
+    def at(self, step: int, bubbles: Bubbles, first_id: int) -> Bubbles:
+        """The bubbles released at `step` (ids from `first_id`, born `step`), placed where they
+        overlap none of `bubbles` nor each other."""
+        parameters = self.scene.simulation
+        centers, radii, depths, phases = [], [], [], []
+        # each bubble's reach: its contour's farthest point from its centre (it may not be round)
+        centers_now = bubbles.centers
+        reach = np.linalg.norm(bubbles.control_points - centers_now[:, None, :], axis=2)
+        taken = (centers_now, reach.max(axis=1) if len(bubbles) else np.zeros(0))
+        for index, (source, first, last, per_step, stream) in enumerate(self._sources):
+            waiting = self._waiting[index]
+            if first <= step <= last:
+                count = math.floor(per_step * (step - first + 1))
+                count -= math.floor(per_step * (step - first))
+                count += source.burst if step == first else 0
+                waiting.extend(_radii(source, stream, count))
+            still = []
+            for radius in waiting:
+                place = _free_place(source, stream, radius, taken, centers, radii)
+                if place is None:
+                    still.append(radius)
+                    continue
+                (x, y, z) = place
+                centers.append((x, y))
+                radii.append(radius)
+                depths.append(z)
+                phases.append(stream.uniform(0, 2 * np.pi, 2))
+            self._waiting[index] = still
+        phases = np.array(phases).reshape(-1, 2).T
+        born = Bubbles.circles(
+            np.array(centers).reshape(-1, 2),
+            np.array(radii),
+            parameters.contour_points,
+            parameters.dimension,
+            *(phases if parameters.mode == "realistic" else (None, None)),
+            first_id=first_id,
+            born=step,
+        )
+        return replace(born, depths=np.array(depths, dtype=np.float64))
+
+
+def _stream(seed: int, name: str) -> np.random.Generator:
+    """The source's own random numbers: from the scene's seed and the source's name."""
+    key = int.from_bytes(hashlib.sha256(name.encode("utf-8")).digest()[:8], "little")
+    return np.random.default_rng([seed, key])
+
+
+def _radii(source: Source, stream: np.random.Generator, count: int) -> list[float]:
+    law = source.radius
+    if law.distribution == "uniform":
+        return stream.uniform(*law.range, size=count).tolist()
+    # the mean of a log-normal is exp(mu + sigma^2 / 2)
+    mu = math.log(law.mean) - law.spread**2 / 2
+    radii = stream.lognormal(mu, law.spread, size=count)
+    return np.clip(radii, law.mean / RADIUS_FACTOR, law.mean * RADIUS_FACTOR).tolist()
+
+
+def _free_place(source, stream, radius, taken, centers, radii):
+    """A point (x, y, depth) of the source's shape where a bubble of `radius` overlaps none of
+    `taken` (centres and radii) nor the bubbles placed this step; None after `PLACES` tries."""
+    (cx, cy), placed = source.center, (np.array(centers).reshape(-1, 2), np.array(radii))
+    for _ in range(PLACES if source.shape != "point" else 1):
+        if source.shape == "point":
+            x, y, z = cx, cy, 0.0
+        elif source.shape == "disc":
+            distance = source.size[0] * math.sqrt(stream.uniform())
+            angle = stream.uniform(0, 2 * np.pi)
+            x, y, z = cx + distance * math.cos(angle), cy, distance * math.sin(angle)
+        else:
+            width, height = source.size
+            x = cx + stream.uniform(-width / 2, width / 2)
+            y, z = cy + stream.uniform(-height / 2, height / 2), 0.0
+        if all(
+            not np.any(np.hypot(*(others - (x, y)).T) < others_radii + radius)
+            for others, others_radii in (taken, placed)
+        ):
+            return x, y, z
+    return None
