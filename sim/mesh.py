@@ -9,6 +9,7 @@ surface is closed and smooth and its section in the simulation plane is the cont
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
@@ -17,7 +18,7 @@ import pymeshlab
 
 from bubble_render.errors import SimulationError
 from bubble_render.sim import bspline, contour, quality, revolution
-from bubble_render.sim.bubbles import Bubbles
+from bubble_render.sim.bubbles import VERTICAL, Bubbles
 
 __all__ = [
     "BubbleMesh",
@@ -331,8 +332,14 @@ def build_meshes(
         shape = (offsets, bubbles.axes[index], float(volumes[index]), resolutions[index])
         entry = cache.get(bubble_id) if cache is not None else None
         if entry is None or not entry.fits(*shape):
-            curve = bspline.dense(offsets[None], PROFILE_OVERSAMPLE)[0]
-            entry = _Cached(offsets, *shape[1:], *_bubble_mesh(bubble_id, curve, *shape[1:]))
+            if _round(offsets):  # most bubbles of a crowd: a sphere, built once a resolution
+                vertices, faces, normals = _unit_sphere(*resolutions[index])
+                scale = np.cbrt(shape[2] / UNIT_SPHERE_VOLUME)
+                built = (vertices * scale, faces, normals)
+            else:
+                curve = bspline.dense(offsets[None], PROFILE_OVERSAMPLE)[0]
+                built = _bubble_mesh(bubble_id, curve, *shape[1:])
+            entry = _Cached(offsets, *shape[1:], *built)
         if fresh is not None:
             fresh[bubble_id] = entry
         position = np.array([*centers[index], bubbles.depths[index]])
@@ -350,6 +357,31 @@ def build_meshes(
     if timings is not None:
         timings["build"] = timings.get("build", 0.0) + time.perf_counter() - start
     return meshes
+
+
+#: the volume of the sphere of radius 1
+UNIT_SPHERE_VOLUME = 4.0 / 3.0 * np.pi
+#: a contour is a circle when its points' distances from its centre agree to this share (a
+#: circle that only moves stays one to 1e-12; the shape's rounding adds 1e-7)
+ROUND_TOLERANCE = 1e-6
+#: points of the circle the sphere templates are revolved from
+_TEMPLATE_POINTS = 256
+
+
+def _round(offsets: np.ndarray) -> bool:
+    """Whether a contour's (n, 2) `offsets` from its centre lie on a circle."""
+    distances = np.hypot(offsets[:, 0], offsets[:, 1])
+    return bool(np.ptp(distances) <= ROUND_TOLERANCE * distances.max())
+
+
+@functools.cache
+def _unit_sphere(profile_points: int, segments: int):
+    """The finished mesh of a round bubble of radius 1 (volume `UNIT_SPHERE_VOLUME` exactly) at
+    a resolution: vertices, faces, normals. Every round bubble of that resolution is it, scaled
+    to its volume, so a crowd's bubbles cost one mesh, not one each."""
+    circle = contour.circle(np.zeros((1, 2)), np.ones(1), _TEMPLATE_POINTS)
+    curve = bspline.dense(circle, PROFILE_OVERSAMPLE)[0]
+    return _bubble_mesh(-1, curve, VERTICAL, UNIT_SPHERE_VOLUME, (profile_points, segments))
 
 
 def _rounded(offsets: np.ndarray) -> np.ndarray:

@@ -144,3 +144,27 @@ def test_cache_reuses_the_mesh_of_a_bubble_that_only_moved(rng):
     merged = Simulator(Simulation(), 24.0, rng).step(_frame("two_touching", 0, rng))
     build_meshes(merged, 45, 36, cache=cache)
     assert set(cache) == {int(merged.ids[0])}  # departed bubbles leave the cache
+
+
+def test_a_crowd_of_round_bubbles_shares_one_mesh_scaled_to_each_volume(rng):
+    centers = rng.uniform(-20, 20, (200, 2))
+    radii = rng.uniform(0.05, 0.4, 200)
+    bubbles = Bubbles.circles(centers, radii, 48)
+    meshes = build_meshes(bubbles, 12, 16)
+    for mesh, volume in zip(meshes[:20], bubbles.volumes[:20], strict=True):
+        _assert_flawless(mesh, volume)
+    # each is one template, moved to its centre and scaled: the same shape to float32 rounding
+    shapes = [
+        (mesh.vertices - mesh.vertices.mean(axis=0)) / np.cbrt(v)
+        for mesh, v in zip(meshes, bubbles.volumes, strict=True)
+    ]
+    assert all(np.allclose(shape, shapes[0], atol=1e-4) for shape in shapes)
+    assert all(np.array_equal(mesh.faces, meshes[0].faces) for mesh in meshes)
+
+
+def test_a_merged_bubble_is_meshed_from_its_own_contour(rng):
+    merged = _frame("two_touching", 1, rng)
+    mesh = build_meshes(merged, 45, 36)[0]
+    radius = np.linalg.norm(mesh.vertices - mesh.vertices.mean(axis=0), axis=1)
+    assert np.ptp(radius) / radius.mean() > 0.05  # not a sphere: the merged outline's shape
+    _assert_flawless(mesh, merged.volumes[0], bound=90.0)
