@@ -878,45 +878,28 @@ def _check(scene: Scene, document: Any, name: str) -> None:
 
 
 def _check_in_water(scene: Scene, document: Any, name: str) -> None:
-    """Refuse bubbles that start outside the water column, pointing at the first one."""
+    """Refuse bubbles that start outside the water column, and sources outside it, pointing at
+    the first one."""
     bottom, surface = scene.simulation.bottom, scene.simulation.surface
+    water = f"(simulation.bottom {bottom} to simulation.surface {surface})"
     spec = scene.bubbles
-    if spec.placed is not None:
-        for index, bubble in enumerate(spec.placed):
-            if not bottom <= bubble.center[1] < surface:
-                line, col = _position(document, ("bubbles", "placed", index, "center"))
-                raise SceneError(
-                    f"centre height {bubble.center[1]} is outside the water "
-                    f"(simulation.bottom {bottom} to simulation.surface {surface})",
-                    name,
-                    line,
-                    col,
-                    f"bubbles.placed[{index}].center",
-                )
-    elif spec.random is not None and not (
+    outside = [
+        (("bubbles", "placed", index, "center"), f"centre height {bubble.center[1]} is outside")
+        for index, bubble in enumerate(spec.placed or [])
+        if not bottom <= bubble.center[1] < surface
+    ]
+    if spec.random is not None and not (
         bottom <= spec.random.region[0][1] <= spec.random.region[1][1] < surface
     ):
-        line, col = _position(document, ("bubbles", "random", "region"))
-        raise SceneError(
-            f"the region must lie inside the water (simulation.bottom {bottom} to "
-            f"simulation.surface {surface})",
-            name,
-            line,
-            col,
-            "bubbles.random.region",
-        )
+        outside.append((("bubbles", "random", "region"), "the region must lie inside"))
     for index, source in enumerate(spec.sources):
         half = source.size[1] / 2 if source.shape == "box" else 0.0
         if not bottom <= source.center[1] - half <= source.center[1] + half < surface:
-            line, col = _position(document, ("bubbles", "sources", index, "center"))
-            raise SceneError(
-                f"the source must lie inside the water (simulation.bottom {bottom} to "
-                f"simulation.surface {surface})",
-                name,
-                line,
-                col,
-                f"bubbles.sources[{index}].center",
-            )
+            outside.append((("bubbles", "sources", index, "center"), "the source must lie inside"))
+    if outside:
+        loc, problem = outside[0]
+        line, col = _position(document, loc)
+        raise SceneError(f"{problem} the water {water}", name, line, col, key_path(loc))
 
 
 def _check_output(scene: Scene, document: Any, name: str) -> None:
