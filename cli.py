@@ -11,6 +11,7 @@ adds the percentage in Open Job Description's or Tractor's syntax after each.
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import signal
 import sys
@@ -156,6 +157,42 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def build_validate_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="bubble-render validate",
+        description="Check a scene file and print it resolved: its extends laid out, the "
+        "overrides applied, every default filled in (YAML).",
+    )
+    parser.add_argument("scene", type=Path, help="scene file (YAML, version 1)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override any scene key by its dotted name, as for a run",
+    )
+    parser.add_argument("--debug", action="store_true", help="show the traceback of a failure")
+    return parser
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from ruamel.yaml import YAML
+
+    from bubble_render.scene import load_scene, with_overrides
+
+    overrides = {}
+    for assignment in args.set:
+        overrides.update(_assignment(assignment))
+    scene = with_overrides(load_scene(args.scene), overrides)
+    resolved = scene.model_dump(mode="json", exclude={"source"})
+    writer = YAML(typ="safe")
+    writer.default_flow_style = None
+    text = io.StringIO()
+    writer.dump(resolved, text)
+    Console().say(text.getvalue().rstrip("\n"))
+    return 0
+
+
 class Console:
     """Lines on stdout. One that is closed, or a pipe whose reader has gone (``| head``), only
     silences them: the frames are the product, and they go on being written."""
@@ -232,13 +269,18 @@ def _overrides(args: argparse.Namespace) -> dict[str, object]:
     }
     flags = {key: value for key, value in pairs.items() if value is not None}
     for assignment in args.set:
-        key, sep, value = assignment.partition("=")
-        if not sep or not key:
-            raise SceneError(f"--set {assignment[:60]!r} is not KEY=VALUE", source="command line")
-        from bubble_render.scene import parse_value
-
-        flags[key.strip()] = parse_value(value)  # null included: the key's own check decides
+        flags.update(_assignment(assignment))
     return flags
+
+
+def _assignment(text: str) -> dict[str, object]:
+    """A ``--set KEY=VALUE`` as ``{key: value}``, the value read as YAML."""
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise SceneError(f"--set {text[:60]!r} is not KEY=VALUE", source="command line")
+    from bubble_render.scene import parse_value
+
+    return {key.strip(): parse_value(value)}  # null included: the key's own check decides
 
 
 def _frames(args: argparse.Namespace, scene, default: list[int]) -> list[int]:
@@ -312,10 +354,13 @@ def run(argv: list[str] | None = None) -> int:
         # first of all: a signal from here on gives one line (this module imports only the
         # standard library, so the moments before are few)
         with _stoppable() as came:
-            args = build_parser().parse_args(argv)
+            argv = sys.argv[1:] if argv is None else list(argv)
+            validating = argv[:1] == ["validate"]
+            parser = build_validate_parser() if validating else build_parser()
+            args = parser.parse_args(argv[1:] if validating else argv)
             debug = args.debug
             try:
-                return _run(args, came)
+                return _validate(args) if validating else _run(args, came)
             except Exception:
                 if came:  # a failure once a stop was asked for: the stop is the news
                     raise Stopped(came[0]) from None

@@ -570,8 +570,13 @@ def load_scene(path: str | Path) -> Scene:
     return parse_scene(_read_scene_file(path), source=path)
 
 
-def parse_scene(text: str, source: Path | None = None) -> Scene:
-    """Validate YAML text as a scene; `source` names it in errors and anchors relative paths."""
+def parse_scene(text: str, source: Path | None = None, seen: tuple[str, ...] = ()) -> Scene:
+    """Validate YAML text as a scene; `source` names it in errors and anchors relative paths.
+
+    A scene with ``extends: BASE.yaml`` is that scene file (itself a valid scene, read relative
+    to this one's folder) with this file's keys laid over it: mappings merge key by key, any
+    other value (a list included) replaces the base's. `seen` holds the files already being
+    extended, so that a loop is refused."""
     name = str(source) if source is not None else "<scene>"
     try:
         document = _yaml_document(text)
@@ -583,12 +588,60 @@ def parse_scene(text: str, source: Path | None = None) -> Scene:
     if "source" in document:  # the field that says where the scene was read from
         line, col = _position(document, ("source",), key=True)
         raise SceneError("unknown key (check its spelling and level)", name, line, col, "source")
+    data = _plain(document)
+    if "extends" in document:
+        data = _extended(document, name, source, seen or ())
     try:
-        scene = Scene.model_validate({**_plain(document), "source": source})
+        scene = Scene.model_validate({**data, "source": source})
     except ValidationError as error:
         raise _scene_error(error, document, name) from None
     _check(scene, document, name)
     return scene
+
+
+#: how many scene files deep ``extends`` may go
+MAX_EXTENDS = 8
+#: the keys that hold an input file, relative to the scene file that names them
+_INPUT_KEYS = (("render", "background"), ("render", "environment", "image"))
+
+
+def _extended(document: Any, name: str, source: Path | None, seen: tuple[str, ...]) -> dict:
+    """The plain data of `document` laid over the scene file its ``extends`` names."""
+    base_name = document["extends"]
+    line, col = _position(document, ("extends",))
+    if not isinstance(base_name, str) or not base_name.strip():
+        raise SceneError("extends names a scene file (a path)", name, line, col, "extends")
+    folder = source.parent if source is not None else Path.cwd()
+    base_path = folder / _expand_home(base_name)
+    real = os.path.realpath(base_path)
+    if real in seen or (source is not None and real == os.path.realpath(source)):
+        raise SceneError("extends itself, through the files it extends", name, line, col, "extends")
+    if len(seen) >= MAX_EXTENDS:
+        raise SceneError(f"extends more than {MAX_EXTENDS} files deep", name, line, col, "extends")
+    trail = (*seen, *([os.path.realpath(source)] if source is not None else []))
+    base = parse_scene(_read_scene_file(base_path), base_path, trail)
+    base_data = base.model_dump(mode="json", exclude_unset=True, exclude={"source"})
+    for keys in _INPUT_KEYS:  # the base's own relative inputs, seen from this file's folder
+        parent = base_data
+        for key in keys[:-1]:
+            parent = parent.get(key) if isinstance(parent, dict) else None
+        value = parent.get(keys[-1]) if isinstance(parent, dict) else None
+        if (
+            isinstance(value, str)
+            and not value.startswith("builtin:")
+            and value != PLATE_ENVIRONMENT
+        ):
+            parent[keys[-1]] = os.path.relpath(base.resolve_input(value), folder)
+    child = _plain(document)
+    del child["extends"]
+    return _laid_over(base_data, child)
+
+
+def _laid_over(base: Any, top: Any) -> Any:
+    """`top` laid over `base`: mappings merged key by key, anything else `top`'s."""
+    if isinstance(base, dict) and isinstance(top, dict):
+        return {**base, **{key: _laid_over(base.get(key), value) for key, value in top.items()}}
+    return top
 
 
 def with_overrides(scene: Scene, overrides: dict[str, Any]) -> Scene:

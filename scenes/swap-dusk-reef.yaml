@@ -2,44 +2,11 @@
 # linear), lit by a torch-light environment map instead of the sky, through absorbing water.
 # bubble-render scenes/swap-dusk-reef.yaml
 # Plate and environment: scenes/plates/dusk-reef.exr, scenes/environments/torch.exr.
-version: 1
-seed: 7
-frames:
-  count: 48
-  fps: 24
-bubbles:
-  placed:
-    - {center: [-3.3, -2.2], radius: 0.42}
-    - {center: [-2.42, -2.05], radius: 0.38}
-    - {center: [-0.9, -3.1], radius: 0.55}
-    - {center: [0.25, -2.75], radius: 0.5}
-    - {center: [0.95, -1.7], radius: 0.3}
-    - {center: [2.3, -2.6], radius: 0.62}
-    - {center: [3.5, -1.5], radius: 0.35}
-simulation:
-  contour_points: 90
-  steps_per_frame: 1
-  eta: 0.05
-  rise_speed: 0.1
-  swing_sigma: 0.8
-mesh:
-  profile_points: 45
-  segments: 36
+extends: default.yaml
 render:
-  resolution: [640, 360]
   spp: 64
-  max_depth: 17
-  sampler: multijitter
   background: plates/dusk-reef.exr
-  background_distance: 6.0
-  camera:
-    fov: 40
-    position: [0, 0.5, 14]
-    target: [0, 0.5, 0]
   environment: {image: environments/torch.exr, rotation: 0, intensity: 1.0}
   exposure: 0.5
   water: {absorption: true, metres_per_unit: 0.1}
-output:
-  directory: renders/swap-dusk-reef
-  name: bubbles.####
-  formats: [exr, png]
+output: {directory: renders/swap-dusk-reef}
