@@ -40,6 +40,10 @@ class SimulationError(BubbleRenderError):
     """A numerical failure during the simulation (names the frame and the bubble)."""
 
 
+class MeshError(BubbleRenderError):
+    """A bubble's mesh that fails its checks (names the bubble and what is wrong)."""
+
+
 class OutputError(BubbleRenderError):
     """An output file or folder that cannot be written (exit code 1)."""
 

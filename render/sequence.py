@@ -55,7 +55,7 @@ from bubble_render.render.shutter import (
 from bubble_render.render.vectors import motion_vectors
 from bubble_render.render.water import check_water, water_sigma
 from bubble_render.scene import Camera, Scene
-from bubble_render.sim.mesh import BubbleMesh
+from bubble_render.sim.bubble_mesh import BubbleMesh
 from bubble_render.sim.trajectory import FrameMotion
 
 __all__ = ["FrameRender", "SequenceRenderer"]

@@ -12,16 +12,17 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pymeshlab
 
-from bubble_render.errors import SimulationError
+from bubble_render.errors import MeshError
 from bubble_render.sim import bspline, contour, quality, revolution
+from bubble_render.sim.bubble_mesh import BubbleMesh
 from bubble_render.sim.bubbles import VERTICAL, Bubbles
 
 __all__ = [
-    "BubbleMesh",
     "build_meshes",
     "clean",
     "level_of_detail",
@@ -34,29 +35,25 @@ __all__ = [
 PROFILE_OVERSAMPLE = 8
 
 
-@dataclass(frozen=True)
-class BubbleMesh:
-    """One bubble's closed triangle mesh.
+class Surface(NamedTuple):
+    """A closed triangle surface as built, before its clean-up."""
 
-    Attributes
-    ----------
-    bubble_id : int
-    vertices : (v, 3) float32
-    faces : (f, 3) int32
-        Counter-clockwise seen from outside (outward normals, positive signed volume).
-    normals : (v, 3) float32
-        Unit vertex normals, pointing out.
-    """
+    vertices: np.ndarray  # (v, 3) float64
+    faces: np.ndarray  # (f, 3) int64, outward
+    embedded: bool  # whether its construction rules out that it crosses itself
 
-    bubble_id: int
-    vertices: np.ndarray
-    faces: np.ndarray
-    normals: np.ndarray
+
+class Cleaned(NamedTuple):
+    """A surface after pymeshlab's clean-up and smoothing."""
+
+    vertices: np.ndarray  # (v, 3) float64
+    faces: np.ndarray  # (f, 3) int64, outward
+    normals: np.ndarray  # (v, 3) float64, unit, outward
 
 
 def revolve(
     curve: np.ndarray, center: np.ndarray, axis: np.ndarray, profile_points: int, segments: int
-) -> tuple[np.ndarray, np.ndarray]:
+) -> Surface:
     """Closed surface of revolution of a contour.
 
     Parameters
@@ -115,7 +112,7 @@ def revolve(
         and (r_a > 0).all()
         and (r_b > 0).all()
     )
-    return vertices, faces, embedded
+    return Surface(vertices, faces, embedded)
 
 
 #: harmonics of the in-plane radius kept by `star_surface`: a smooth, round-ish envelope
@@ -124,7 +121,7 @@ STAR_HARMONICS = 4
 
 def star_surface(
     curve: np.ndarray, center: np.ndarray, profile_points: int, segments: int
-) -> tuple[np.ndarray, np.ndarray]:
+) -> Surface:
     """A closed surface for a contour no axis can revolve cleanly (a long chain, a C shape).
 
     The contour's outer radius about its centroid, ``rho(theta)`` (the farthest crossing of each
@@ -174,7 +171,7 @@ def star_surface(
     faces = _sphere_topology(latitudes, segments)
     if quality.signed_volume(vertices, faces) < 0:
         faces = faces[:, ::-1]
-    return vertices, faces, True
+    return Surface(vertices, faces, True)
 
 
 def _sphere_topology(rings: int, segments: int) -> np.ndarray:
@@ -200,9 +197,7 @@ LOD_FULL_PIXELS = 64.0
 TAUBIN = (0.5, -0.53, 3)
 
 
-def clean(
-    vertices: np.ndarray, faces: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+def clean(vertices: np.ndarray, faces: np.ndarray) -> Cleaned:
     """pymeshlab's clean-up and smoothing of one revolved surface.
 
     Merges close vertices, removes duplicate and degenerate faces and unreferenced vertices,
@@ -232,7 +227,7 @@ def clean(
     if quality.signed_volume(vertices, faces) < 0:
         faces, normals = faces[:, ::-1], -normals
     normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
-    return vertices, faces, normals
+    return Cleaned(vertices, faces, normals)
 
 
 def restore_volume(
@@ -254,14 +249,23 @@ def level_of_detail(diameter_pixels: float, profile_points: int, segments: int) 
     )
 
 
-def _finished(surface, center: np.ndarray, volume: float):
-    """Cleaned, volume-restored vertices, faces and normals of a surface; its defects; and its
-    largest angle between adjacent faces."""
-    vertices, faces, embedded = surface
-    vertices, faces, normals = clean(vertices, faces)
-    vertices = restore_volume(vertices, faces, center, volume)
-    found = quality.defects(vertices, faces, volume, embedded)
-    return vertices, faces, normals, found, quality.max_dihedral_degrees(vertices, faces)
+class Finished(NamedTuple):
+    """A surface cleaned and scaled to its volume, with what its checks found."""
+
+    vertices: np.ndarray  # (v, 3) float64
+    faces: np.ndarray  # (f, 3) int64, outward
+    normals: np.ndarray  # (v, 3) float64, unit, outward
+    defects: list[str]  # `quality.defects`: empty when sound
+    roughness: float  # the largest angle between adjacent faces, degrees
+
+
+def _finished(surface: Surface, center: np.ndarray, volume: float) -> Finished:
+    """`surface` cleaned, volume-restored and checked."""
+    cleaned = clean(surface.vertices, surface.faces)
+    vertices = restore_volume(cleaned.vertices, cleaned.faces, center, volume)
+    found = quality.defects(vertices, cleaned.faces, volume, surface.embedded)
+    roughness = quality.max_dihedral_degrees(vertices, cleaned.faces)
+    return Finished(vertices, cleaned.faces, cleaned.normals, found, roughness)
 
 
 @dataclass
@@ -314,7 +318,7 @@ def build_meshes(
 
     Raises
     ------
-    SimulationError
+    MeshError
         When a mesh fails a check, naming the bubble and the check.
     """
     start = time.perf_counter()
@@ -397,12 +401,12 @@ def _bubble_mesh(bubble_id, curve, axis, volume, resolution):
     origin = np.zeros(2)
     bound = quality.TOLERANCES.dihedral_degrees
     results = [_finished(revolve(curve, origin, axis, *resolution), np.zeros(3), volume)]
-    if results[0][3] or results[0][4] > bound:
+    if results[0].defects or results[0].roughness > bound:
         # its axis does not revolve this contour cleanly: try the star-shaped surface
         star = star_surface(curve, origin, *resolution)
         results.append(_finished(star, np.zeros(3), volume))
-    sound = [result for result in results if not result[3]]
+    sound = [result for result in results if not result.defects]
     if not sound:
-        raise SimulationError(f"bubble {bubble_id}: its mesh is {', '.join(results[0][3])}")
-    vertices, faces, normals, _, _ = min(sound, key=lambda result: result[4])
-    return vertices, faces, normals
+        raise MeshError(f"bubble {bubble_id}: its mesh is {', '.join(results[0].defects)}")
+    best = min(sound, key=lambda result: result.roughness)
+    return best.vertices, best.faces, best.normals

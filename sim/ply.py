@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from bubble_render.files import atomic_stream
-from bubble_render.sim.mesh import BubbleMesh
+from bubble_render.sim.bubble_mesh import BubbleMesh
 
 __all__ = ["write_ply"]
 

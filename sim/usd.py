@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from bubble_render.files import atomic_path
-from bubble_render.sim.mesh import BubbleMesh
+from bubble_render.sim.bubble_mesh import BubbleMesh
 
 __all__ = ["UsdSequence", "check_usd"]
 

@@ -168,3 +168,21 @@ def test_a_merged_bubble_is_meshed_from_its_own_contour(rng):
     radius = np.linalg.norm(mesh.vertices - mesh.vertices.mean(axis=0), axis=1)
     assert np.ptp(radius) / radius.mean() > 0.05  # not a sphere: the merged outline's shape
     _assert_flawless(mesh, merged.volumes[0], bound=90.0)
+
+
+def test_a_mesh_that_fails_its_checks_is_a_mesh_error_naming_the_bubble(rng, monkeypatch):
+    from bubble_render.errors import MeshError
+
+    merged = _frame("two_touching", 1, rng)  # not round: revolved, then checked
+    monkeypatch.setattr(quality, "defects", lambda *args, **kwargs: ["open (2 boundary edges)"])
+    with pytest.raises(MeshError, match=rf"bubble {merged.ids[0]}: its mesh is open"):
+        build_meshes(merged, 45, 36)
+
+
+def test_the_renderer_takes_meshes_without_loading_the_mesher():
+    import subprocess
+    import sys
+
+    code = "import sys, bubble_render.render.sequence; print('pymeshlab' in sys.modules)"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert loaded.stdout.strip() == "False", loaded.stderr
