@@ -79,6 +79,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from bubble_render.pipeline import STAGES
     from bubble_render.scene import VARIANTS
 
     parser = _Parser(
@@ -93,11 +94,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--stage",
-        choices=("all", "sim", "render", "keyframes"),
+        choices=STAGES,
         default="all",
         help="all (default): simulate and render; sim: simulate only, writing "
         "sim/frame.####.json; render: render from those files; keyframes: draw the contours of "
-        "the frames (default: 10 spread over the sequence) into keyframes.png",
+        "the frames (default: 10 spread over the sequence) into keyframes.png; preview: from the "
+        "rendered PNG frames, a movie, a contact sheet and a review page under preview/",
     )
     parser.add_argument("--out", type=_directory, help="output directory (output.directory)")
     parser.add_argument("--spp", type=_positive, help="samples per pixel (render.spp)")
@@ -420,7 +422,8 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
         f" -> {scene.output.directory}"
     )
     start = time.perf_counter()
-    reporter = Reporter(1 if args.stage == "keyframes" else len(frames), console, args.progress)
+    one_file = args.stage in ("keyframes", "preview")
+    reporter = Reporter(1 if one_file else len(frames), console, args.progress)
     finished = engine if engine is not None else prepared.run(variant, args.overwrite)
     try:
         for done in finished:

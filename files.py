@@ -23,6 +23,9 @@ from bubble_render.errors import OutputError
 
 __all__ = ["atomic_path", "atomic_stream", "remove_stale", "staged_path", "write_bytes"]
 
+#: the process' umask, read once (reading it means setting it, which threads must not race)
+_UMASK = os.umask(0)
+os.umask(_UMASK)
 #: this host's name as temporaries carry it (letters, digits and _ only)
 _HOST = re.sub(r"[^A-Za-z0-9_]", "_", socket.gethostname()) or "host"
 #: a temporary's name: ``.<target name>.<host>-<pid>.<mkstemp's 8>.partial<extension>``
@@ -72,6 +75,8 @@ def staged_path(path: str | Path) -> Path:
         )
     except OSError as error:
         raise _output_error(path, error) from None
+    # mkstemp makes it private (0600); a frame is as readable as any file this process makes
+    os.fchmod(handle, 0o666 & ~_UMASK)
     os.close(handle)
     return Path(name)
 

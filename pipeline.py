@@ -58,7 +58,7 @@ __all__ = [
     "usd_path",
 ]
 
-STAGES = ("all", "sim", "render", "keyframes")
+STAGES = ("all", "sim", "render", "keyframes", "preview")
 #: key frames drawn when none are asked for, as in the paper's figures
 KEYFRAMES = 10
 
@@ -154,6 +154,8 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
 def _outputs(scene: Scene, frames: list[int], stage: str) -> list[Path]:
     if stage == "keyframes":
         return [Path(scene.output.directory) / "keyframes.png"]
+    if stage == "preview":
+        return [Path(scene.output.directory) / relative for relative in PREVIEW.values()]
     kinds = {"sim": ("sim",), "render": tuple(set(scene.output.formats) | {"mesh"})}
     wanted = kinds.get(stage)
     stage_file = [usd_path(scene)] if scene.output.usd and stage in ("all", "render") else []
@@ -187,7 +189,7 @@ def _frame_bytes(scene: Scene, stage: str) -> int:
     """An upper bound on one frame's files: uncompressed images (half RGBA and colour passes
     and float32 layers in the EXR, 8-bit RGBA PNG), no meshes (their size follows the
     bubbles)."""
-    if stage in ("sim", "keyframes"):
+    if stage in ("sim", "keyframes", "preview"):
         return 1 << 20
     width, height = scene.render.resolution
     return width * height * (10 * 2 + 20 * 4 + 4)
@@ -347,6 +349,8 @@ class Prepared:
         scene, frames, stage = self.scene, self.frames, self.stage
         if stage == "keyframes":
             return _keyframes(scene, frames)
+        if stage == "preview":
+            return _preview(scene, frames)
         if stage == "sim":
             return _simulation_stage(scene, _recording(scene, _simulated(scene, frames)))
         remove_stale(scene.output.directory)
@@ -702,12 +706,64 @@ def _levels_of_detail(
 
 
 def _keyframes(scene: Scene, frames: list[int]) -> Iterator[FrameDone]:
+    start = time.perf_counter()
+    path = Path(scene.output.directory) / "keyframes.png"
+    count = _draw_keyframes(scene, frames, path)
+    yield FrameDone(frames[-1], time.perf_counter() - start, count, (path,))
+
+
+def _draw_keyframes(scene: Scene, frames: list[int], path: Path) -> int:
+    """The contours of `frames` (simulated) drawn into `path`; the bubbles of the last."""
     from bubble_render.render.keyframes import draw_keyframes
     from bubble_render.sim import bspline
 
-    start = time.perf_counter()
-    simulated = _simulated(scene, frames)
-    contours = [bspline.dense(b.control_points, 4) for _, b, _ in simulated]
-    path = Path(scene.output.directory) / "keyframes.png"
+    contours = [bspline.dense(b.control_points, 4) for _, b, _ in _simulated(scene, frames)]
     draw_keyframes(contours, path)
-    yield FrameDone(frames[-1], time.perf_counter() - start, len(contours[-1]), (path,))
+    return len(contours[-1])
+
+
+#: what ``--stage preview`` writes, under the output folder
+PREVIEW = {
+    "movie": "preview/movie.mp4",
+    "sheet": "preview/contact-sheet.png",
+    "keyframes": "preview/keyframes.png",
+    "page": "preview/index.html",
+}
+
+
+def _preview(scene: Scene, frames: list[int]) -> Iterator[FrameDone]:
+    """The review of the rendered `frames` (those whose PNG is there): movie, contact sheet,
+    key frames' contours and the page that shows them with the timings and EXR headers."""
+    from bubble_render.render import preview
+
+    start = time.perf_counter()
+    directory = Path(scene.output.directory)
+    present = [frame for frame in frames if frame_paths(scene, frame)["png"].is_file()]
+    if not present:
+        raise SceneError(
+            "no rendered PNG frames to preview among those asked for: render them first",
+            source="command line",
+            key="--frames",
+        )
+    images = {frame: preview.read_display(frame_paths(scene, frame)["png"]) for frame in present}
+    paths = {name: directory / relative for name, relative in PREVIEW.items()}
+    preview.write_movie(paths["movie"], [images[frame] for frame in present], scene.frames.fps)
+    sheet = preview.contact_sheet([images[frame] for frame in preview.spread(present)])
+    preview.write_display_png(paths["sheet"], sheet)
+    _draw_keyframes(scene, keyframe_frames(scene), paths["keyframes"])
+    entries = read_manifest(directory)
+    seconds = {frame: entries[frame]["seconds"] for frame in present if frame in entries}
+    exrs = {frame: frame_paths(scene, frame).get("exr") for frame in present}
+    headers = {
+        frame: preview.exr_header(exr) for frame, exr in exrs.items() if exr and exr.is_file()
+    }
+    name = scene.source.name if scene.source else "scene"
+    title = f"bubble-render: {name}, frames {present[0]}-{present[-1]}"
+    preview.review_page(
+        paths["page"],
+        title,
+        *(Path(PREVIEW[name]).name for name in ("movie", "sheet", "keyframes")),
+        seconds,
+        headers,
+    )
+    yield FrameDone(present[-1], time.perf_counter() - start, 0, tuple(paths.values()))

@@ -239,3 +239,14 @@ def test_a_stopped_run_commits_the_frame_it_was_writing(write_scene, tmp_path, s
     out = tmp_path / "out"
     assert whole(out)
     assert len(list(out.glob("bubbles.*.exr"))) == len(_manifest(out)) >= 2
+
+
+def test_frames_are_as_readable_as_any_file_the_process_makes(write_scene, tmp_path):
+    """mkstemp makes temporaries private; the frames renamed from them must not stay so."""
+    assert run([str(write_scene(SCENE)), "--frames", "1"]) == 0
+    umask = os.umask(0)
+    os.umask(umask)
+    out = tmp_path / "out"
+    for name in checksums(out)["1"]:
+        assert (out / name).stat().st_mode & 0o777 == 0o666 & ~umask, name
+    assert (out / MANIFEST).stat().st_mode & 0o777 == 0o666 & ~umask
