@@ -128,6 +128,12 @@ def build_parser() -> argparse.ArgumentParser:
         "(the value is read as YAML; repeatable)",
     )
     parser.add_argument(
+        "--draft",
+        action="store_true",
+        help="a quick look: a quarter of the resolution, 8 samples a pixel, denoised when the "
+        "denoiser is installed, into draft/ of the output folder",
+    )
+    parser.add_argument(
         "--overwrite",
         action="store_true",
         help="render every requested frame, also those the output folder's manifest has whole "
@@ -390,6 +396,9 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
     console = Console()
     scene = with_overrides(load_scene(args.scene), _overrides(args))
     from bubble_render import pipeline
+
+    if args.draft:
+        scene = pipeline.draft_scene(scene)
 
     default = (
         pipeline.keyframe_frames(scene)

@@ -46,6 +46,7 @@ __all__ = [
     "Prepared",
     "check_frames",
     "default_camera",
+    "draft_scene",
     "frame_paths",
     "keyframe_frames",
     "preflight",
@@ -243,6 +244,35 @@ def usd_path(scene: Scene) -> Path:
     number, ``.usd``."""
     name = re.sub(r"[._-]?(#+|%0?\d*d)", "", scene.output.name) or "bubbles"
     return Path(scene.output.directory) / f"{name}.usd"
+
+
+#: a draft's samples per pixel, and its share of the resolution
+DRAFT_SPP, DRAFT_SCALE = 8, 4
+
+
+def draft_scene(scene: Scene) -> Scene:
+    """`scene` as a quick look (``--draft``): a quarter of its resolution (its aspect kept, and
+    16 pixels at least),
+    `DRAFT_SPP` samples, denoised when the denoiser is installed, one motion blur state in
+    four (two at least), into ``draft/`` of its output folder, so the final frames stay."""
+    import importlib.util
+
+    from bubble_render.scene import with_overrides
+
+    width, height = scene.render.resolution
+    shrink = max(1.0, min(DRAFT_SCALE, min(width, height) / 16))  # the aspect kept
+    steps = scene.render.motion_blur.steps
+    return with_overrides(
+        scene,
+        {
+            "render.resolution": [round(width / shrink), round(height / shrink)],
+            "render.spp": min(scene.render.spp, DRAFT_SPP),
+            "render.noise": None,
+            "render.denoise": importlib.util.find_spec("pyoidn") is not None,
+            "render.motion_blur.steps": max(2, steps // DRAFT_SCALE) if steps > 1 else steps,
+            "output.directory": str(Path(scene.output.directory) / "draft"),
+        },
+    )
 
 
 def render_seed(scene: Scene, frame: int) -> int:

@@ -140,3 +140,16 @@ def test_without_a_usable_llvm_it_falls_back_to_scalar_with_one_line(write_scene
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "scalar_rgb" in lines[0] and "libllvm19" in lines[0]
     assert "scalar_rgb" in result.stdout and (tmp_path / "out" / "bubbles.0001.exr").is_file()
+
+
+def test_a_draft_is_a_quick_look_beside_the_final_frames(write_scene, tmp_path):
+    from bubble_render.render.images import read_exr
+
+    scene = write_scene()
+    assert run([str(scene), "--frames", "1"]) == 0
+    final = (tmp_path / "out" / "bubbles.0001.exr").read_bytes()
+    assert run([str(scene), "--frames", "1", "--draft"]) == 0
+    spec, _ = read_exr(tmp_path / "out" / "draft" / "bubbles.0001.exr")
+    assert (spec.full_width, spec.full_height) == (26, 16)  # 64x40 shrunk, its aspect kept
+    assert spec.getattribute("bubble_render:spp") == 4  # the scene's 4, under the draft's 8
+    assert (tmp_path / "out" / "bubbles.0001.exr").read_bytes() == final  # the final stays
