@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import io
 import textwrap
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from ruamel.yaml import YAML
 
 from bubble_render.render import variant as variants
 
@@ -64,16 +67,38 @@ output:
 """
 
 
+def changed(text: str, changes: dict[str, Any]) -> str:
+    """Scene YAML `text` with dotted keys set (``{"render.spp": 2}``; None removes a key),
+    as YAML again. A key whose parent is not a mapping raises, rather than doing nothing."""
+    data = YAML(typ="safe").load(text)
+    for dotted, value in changes.items():
+        *parents, leaf = dotted.split(".")
+        node = data
+        for part in parents:
+            node = node.setdefault(part, {})
+        if value is None:
+            del node[leaf]  # a key that is not there raises
+        else:
+            node[leaf] = value
+    stream = io.StringIO()
+    YAML(typ="safe").dump(data, stream)
+    return stream.getvalue()
+
+
 @pytest.fixture
 def write_scene(tmp_path: Path):
-    """Write a scene file (the tiny default, or given text) into tmp_path and return its path.
+    """Write a scene file (the tiny default, or given text, with `changes` as in `changed`)
+    into tmp_path and return its path.
 
     ``OUT`` in the text becomes a fresh output folder under tmp_path.
     """
 
-    def write(text: str = TINY_SCENE, name: str = "scene.yaml") -> Path:
+    def write(
+        text: str = TINY_SCENE, name: str = "scene.yaml", changes: dict[str, Any] | None = None
+    ) -> Path:
+        text = textwrap.dedent(text).replace("OUT", str(tmp_path / "out"))
         path = tmp_path / name
-        path.write_text(textwrap.dedent(text).replace("OUT", str(tmp_path / "out")))
+        path.write_text(changed(text, changes) if changes else text)
         return path
 
     return write

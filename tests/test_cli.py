@@ -68,11 +68,7 @@ def test_bad_scene_exits_2_with_one_line_and_writes_nothing(
 
 
 def test_missing_background_exits_2_and_names_the_file(write_scene, tmp_path, capsys):
-    from conftest import TINY_SCENE
-
-    scene = write_scene(
-        TINY_SCENE.replace("  spp: 4\n", "  spp: 4\n  background: nowhere/plate.exr\n")
-    )
+    scene = write_scene(changes={"render.background": "nowhere/plate.exr"})
     assert run([str(scene)]) == 2
     assert "nowhere/plate.exr" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()

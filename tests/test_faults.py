@@ -88,8 +88,7 @@ def test_a_missing_denoiser_is_found_before_the_simulation_writes(
 ):
     import importlib.util
 
-    text = write_scene().read_text().replace("render:\n", "render:\n  denoise: true\n")
-    scene = load_scene(write_scene(text))
+    scene = load_scene(write_scene(changes={"render.denoise": True}))
     real_find_spec = importlib.util.find_spec
     monkeypatch.setattr(
         importlib.util,
@@ -160,7 +159,7 @@ def test_a_signal_stops_the_run_with_whole_frames_and_no_temporaries(
 
 
 def test_a_reader_that_goes_away_does_not_stop_the_render(write_scene, tmp_path):
-    scene = write_scene(LONG_SCENE.replace("count: 400", "count: 6"))
+    scene = write_scene(LONG_SCENE, changes={"frames.count": 6})
     read, write = os.pipe()
     process = _cli(scene, stdout=write)
     os.close(write)
@@ -173,7 +172,7 @@ def test_a_reader_that_goes_away_does_not_stop_the_render(write_scene, tmp_path)
 
 
 def test_a_closed_stdout_is_no_error(write_scene, tmp_path):
-    scene = write_scene(LONG_SCENE.replace("count: 400", "count: 2"))
+    scene = write_scene(LONG_SCENE, changes={"frames.count": 2})
     command = [sys.executable, "-m", "bubble_render.cli", str(scene)]
     closed = subprocess.run(
         ["bash", "-c", 'exec "$@" >&-', "bash", *command], capture_output=True, text=True
@@ -248,8 +247,7 @@ def test_a_run_that_would_write_over_its_plate_is_refused(write_scene, tmp_path)
     plate.parent.mkdir()
     assert oiio.ImageBuf(np.full((8, 8, 3), 0.5, np.float32)).write(str(plate))
     before = plate.read_bytes()
-    text = write_scene().read_text().replace("render:\n", f"render:\n  background: {plate}\n")
-    code = run([str(write_scene(text)), "--frames", "1"])
+    code = run([str(write_scene(changes={"render.background": str(plate)})), "--frames", "1"])
     assert code == 2
     assert plate.read_bytes() == before
 
@@ -302,8 +300,8 @@ def test_settings_at_the_limits_render_finite_frames(write_scene, tmp_path, bubb
 def test_a_plate_brighter_than_half_floats_hold_writes_no_inf(write_scene, tmp_path):
     plate = tmp_path / "bright.exr"
     assert oiio.ImageBuf(np.full((12, 16, 3), 1e5, np.float32)).write(str(plate))
-    text = write_scene().read_text().replace("render:\n", f"render:\n  background: {plate}\n")
-    assert run([str(write_scene(text)), "--frames", "1", "--variant", "scalar_rgb"]) == 0
+    scene = write_scene(changes={"render.background": str(plate)})
+    assert run([str(scene), "--frames", "1", "--variant", "scalar_rgb"]) == 0
     channels = read_exr(tmp_path / "out" / "bubbles.0001.exr")[1]
     assert all(np.isfinite(channel).all() for channel in channels.values())
     assert (
@@ -314,7 +312,7 @@ def test_a_plate_brighter_than_half_floats_hold_writes_no_inf(write_scene, tmp_p
 @pytest.mark.parametrize("delay", [0.25, 0.5, 1.0])
 def test_ctrl_c_while_the_run_starts_up_gives_one_line(write_scene, tmp_path, delay):
     # from the imports of the simulation and of Mitsuba to the first frame
-    process = _cli(write_scene(LONG_SCENE.replace("variant: scalar_rgb", "variant: auto")))
+    process = _cli(write_scene(LONG_SCENE, changes={"render.variant": "auto"}))
     time.sleep(delay)
     process.send_signal(signal.SIGINT)
     _, errors = process.communicate(timeout=60)

@@ -32,8 +32,7 @@ render:
   resolution: [96, 60]
   spp: 64
   max_depth: 12
-  camera: CAMERA
-  background: PLATE
+  camera: {fov: 40, position: [0, 0, 8], target: [0, 0, 0]}
 output:
   directory: OUT
 """
@@ -60,13 +59,16 @@ def _textured_plate(width, height):
     return np.dstack([stripes, 0.7 * stripes + 0.1, 0.3 + 0.2 * stripes]).astype(np.float32)
 
 
-def _render(write_scene, tmp_path, variant, name, plate, camera=FRONT, extra="", keys=""):
-    """Frame 2 of `SCENE` over `plate`, with `extra` top-level text and `keys` of render."""
+def _render(write_scene, tmp_path, variant, name, plate, camera=FRONT, changes=None):
+    """Frame 2 of `SCENE` over `plate` from `camera`, with `changes` (`conftest.changed`)."""
     plate_path = _write_plate(tmp_path / f"{name}.exr", plate)
-    text = SCENE.replace("CAMERA", json.dumps(camera)).replace("PLATE", str(plate_path))
-    text = text.replace("render:\n", "render:\n" + keys)
-    scene_path = write_scene(text.replace("OUT", str(tmp_path / name)) + extra, f"{name}.yaml")
-    scene = load_scene(scene_path)
+    changes = {
+        "render.camera": camera,
+        "render.background": str(plate_path),
+        "output.directory": str(tmp_path / name),
+        **(changes or {}),
+    }
+    scene = load_scene(write_scene(SCENE, f"{name}.yaml", changes))
     list(run(scene, [2], "all", variant))
     return scene
 
@@ -273,10 +275,10 @@ def test_smearing_a_frame_along_its_vectors_approximates_its_motion_blurred_rend
 ):
     width, height = 96, 60
     plate = _smooth_plate(width, height, 0.3)
-    fast = "simulation: {rise_speed: 0.5}\n"
-    sharp = _render(write_scene, tmp_path, jit_variant, "sharp", plate, extra=fast)
-    blur = "  motion_blur: {shutter: 1.0, steps: 8}\n"
-    blurred = _render(write_scene, tmp_path, jit_variant, "blurred", plate, extra=fast, keys=blur)
+    fast = {"simulation.rise_speed": 0.5}
+    sharp = _render(write_scene, tmp_path, jit_variant, "sharp", plate, changes=fast)
+    blur = {**fast, "render.motion_blur": {"shutter": 1.0, "steps": 8}}
+    blurred = _render(write_scene, tmp_path, jit_variant, "blurred", plate, changes=blur)
     _, frame = read_exr(frame_paths(sharp, 2)["exr"])
     _, streaked = read_exr(frame_paths(blurred, 2)["exr"])
     forward = (frame["forward.u"], frame["forward.v"])
@@ -322,9 +324,8 @@ def test_acescg_output_holds_the_same_picture_in_ap1_primaries(write_scene, tmp_
     width, height = 96, 60
     plate = _smooth_plate(width, height, 0.3)
     rec709 = _render(write_scene, tmp_path, jit_variant, "rec709", plate)
-    # (the scene's last block is its output)
     acescg = _render(
-        write_scene, tmp_path, jit_variant, "acescg", plate, extra="  colorspace: acescg\n"
+        write_scene, tmp_path, jit_variant, "acescg", plate, changes={"output.colorspace": "acescg"}
     )
     header, channels = read_exr(frame_paths(acescg, 2)["exr"])
     _, reference = read_exr(frame_paths(rec709, 2)["exr"])
@@ -352,13 +353,12 @@ def test_the_usd_stage_holds_the_ply_frames_and_the_motion_as_velocities(
 ):
     from pxr import Usd, UsdGeom
 
-    text = SCENE.replace("CAMERA", json.dumps(FRONT)).replace("  background: PLATE\n", "")
-    text = text.replace("frames: {count: 4", "frames: {count: 12")
-    # touching: they merge
-    text = text.replace("[-0.8, 0.0], radius: 0.6", "[-0.5, 0.0], radius: 0.6").replace(
-        "[0.9, 0.1], radius: 0.5", "[0.55, 0.1], radius: 0.5"
-    )
-    scene = load_scene(write_scene(text + "  usd: true\n"))
+    touching = [  # they merge
+        {"center": [-0.5, 0.0], "radius": 0.6},
+        {"center": [0.55, 0.1], "radius": 0.5},
+    ]
+    changes = {"frames.count": 12, "bubbles.placed": touching, "output.usd": True}
+    scene = load_scene(write_scene(SCENE, changes=changes))
     list(run(scene, list(range(1, 13)), "all", jit_variant))
     stage = Usd.Stage.Open(str(usd_path(scene)))
     assert stage.GetTimeCodesPerSecond() == 24 and stage.GetFramesPerSecond() == 24

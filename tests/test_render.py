@@ -3,7 +3,7 @@
 import numpy as np
 import OpenImageIO as oiio
 import pytest
-from conftest import TINY_SCENE
+from conftest import TINY_SCENE, changed
 
 from bubble_render.errors import SceneError
 from bubble_render.pipeline import frame_paths, run
@@ -29,17 +29,14 @@ def _asymmetric(width=WIDTH, height=HEIGHT):
     return np.stack([u, v, 0.3 + 0.4 * u * v], axis=-1)
 
 
-def _render(write_scene, tmp_path, variant, extra="", plate=None, frames=(1,), bubbles=None):
-    text = TINY_SCENE
+def _render(write_scene, tmp_path, variant, plate=None, frames=(1,), bubbles=None):
+    changes = {}
     if plate is not None:
         _write_plate(tmp_path / "plate.exr", plate)
-        text = text.replace("  spp: 4\n", "  spp: 4\n  background: plate.exr\n")
+        changes["render.background"] = "plate.exr"
     if bubbles is not None:
-        text = text.replace(
-            "    - {center: [-0.8, 0.0], radius: 0.6}\n    - {center: [0.9, 0.1], radius: 0.5}\n",
-            bubbles,
-        )
-    scene = load_scene(write_scene(text + extra))
+        changes["bubbles.placed"] = bubbles
+    scene = load_scene(write_scene(changes=changes))
     done = list(run(scene, list(frames), "all", variant))
     return scene, done
 
@@ -130,7 +127,7 @@ def test_exr_over_plate_gives_the_png(rendered):
 
 def test_with_no_bubbles_the_composite_is_the_plate(write_scene, tmp_path, variant):
     plate = _asymmetric()
-    scene, _ = _render(write_scene, tmp_path, variant, plate=plate, bubbles="    []\n")
+    scene, _ = _render(write_scene, tmp_path, variant, plate=plate, bubbles=[])
     composite, _ = read_image(frame_paths(scene, 1)["png"])
     np.testing.assert_allclose(srgb_to_linear(composite), plate, atol=1e-3 + 0.5 / 255 * 2)
     _, channels = read_exr(frame_paths(scene, 1)["exr"])
@@ -141,15 +138,14 @@ def _one_big_bubble(write_scene, tmp_path, variant, plate):
     """Render one bubble of radius 1.4 at the centre of a 96 x 96 view over `plate`, lit by
     nothing but the plate; return its scene."""
     _write_plate(tmp_path / "plate.exr", plate)
-    text = TINY_SCENE.replace("resolution: [64, 40]", "resolution: [96, 96]")
-    text = text.replace(
-        "  spp: 4\n", "  spp: 16\n  background: plate.exr\n  environment: {intensity: 0}\n"
-    )
-    text = text.replace(
-        "    - {center: [-0.8, 0.0], radius: 0.6}\n    - {center: [0.9, 0.1], radius: 0.5}\n",
-        "    - {center: [0.0, 0.0], radius: 1.4}\n",
-    )
-    scene = load_scene(write_scene(text))
+    changes = {
+        "render.resolution": [96, 96],
+        "render.spp": 16,
+        "render.background": "plate.exr",
+        "render.environment": {"intensity": 0},
+        "bubbles.placed": [{"center": [0.0, 0.0], "radius": 1.4}],
+    }
+    scene = load_scene(write_scene(changes=changes))
     list(run(scene, [1], "all", variant))
     return scene
 
@@ -186,14 +182,8 @@ def test_total_internal_reflection_darkens_the_rim(write_scene, tmp_path, varian
 
 
 def test_delta_lights_are_refused_with_what_to_use_instead():
-    text = (
-        TINY_SCENE.replace("OUT", "/tmp/unused")
-        + "  lights: [{type: point, position: [0, 5, 0]}]\n"
-    )
-    text = (
-        text.replace("output:\n  directory: /tmp/unused\n", "")
-        + "output: {directory: /tmp/unused}\n"
-    )
+    lights = {"render.lights": [{"type": "point", "position": [0, 5, 0]}]}
+    text = changed(TINY_SCENE.replace("OUT", "/tmp/unused"), lights)
     with pytest.raises(SceneError, match=r"delta light.*black.*disc or rectangle"):
         parse_scene(text)
 
@@ -202,14 +192,13 @@ def test_area_light_environment_file_exposure_and_roughness_render(write_scene, 
     sky = np.zeros((32, 64, 3), np.float32)
     sky[:8] = 2.0
     assert oiio.ImageBuf(sky).write(str(tmp_path / "sky.exr"))
-    extra = (
-        "  environment: {image: sky.exr, rotation: 90, intensity: 1.5}\n"
-        "  lights: [{type: disc, position: [0, 6, 2], size: 1.5, intensity: 20}]\n"
-        "  exposure: 1.0\n"
-        "  roughness: 0.1\n"
-    )
-    text = TINY_SCENE.replace("output:", extra + "output:")
-    scene = load_scene(write_scene(text))
+    changes = {
+        "render.environment": {"image": "sky.exr", "rotation": 90, "intensity": 1.5},
+        "render.lights": [{"type": "disc", "position": [0, 6, 2], "size": 1.5, "intensity": 20}],
+        "render.exposure": 1.0,
+        "render.roughness": 0.1,
+    }
+    scene = load_scene(write_scene(changes=changes))
     list(run(scene, [1], "all", variant))
     _, channels = read_exr(frame_paths(scene, 1)["exr"])
     assert np.isfinite(channels["R"]).all() and channels["R"][channels["A"] > 0.99].mean() > 0.01
@@ -217,13 +206,13 @@ def test_area_light_environment_file_exposure_and_roughness_render(write_scene, 
 
 def test_water_absorption_keeps_the_plate_and_tints_the_bubbles(write_scene, tmp_path, variant):
     plate = _asymmetric()
-    scene, _ = _render(write_scene, tmp_path, variant, plate=plate, extra="")
+    scene, _ = _render(write_scene, tmp_path, variant, plate=plate)
     base, _ = read_image(frame_paths(scene, 1)["png"])
-    text = TINY_SCENE.replace(
-        "  spp: 4\n",
-        "  spp: 4\n  background: plate.exr\n  water: {absorption: true, metres_per_unit: 0.5}\n",
-    )
-    scene = load_scene(write_scene(text, name="water.yaml"))
+    changes = {
+        "render.background": "plate.exr",
+        "render.water": {"absorption": True, "metres_per_unit": 0.5},
+    }
+    scene = load_scene(write_scene(name="water.yaml", changes=changes))
     list(run(scene, [1], "all", variant))
     watered, _ = read_image(frame_paths(scene, 1)["png"])
     _, channels = read_exr(frame_paths(scene, 1)["exr"])
@@ -237,8 +226,7 @@ def test_default_camera_frames_the_simulated_region(write_scene, tmp_path, varia
     from bubble_render.pipeline import default_camera
     from bubble_render.sim import simulate
 
-    text = TINY_SCENE.replace("  camera: {fov: 40, position: [0, 0, 8], target: [0, 0, 0]}\n", "")
-    scene = load_scene(write_scene(text))
+    scene = load_scene(write_scene(changes={"render.camera": None}))
     assert scene.render.camera is None
     frames = [b for _, b in simulate.frames(scene, np.random.default_rng(scene.seed))]
     camera = default_camera(scene, frames)
@@ -288,16 +276,17 @@ def test_denoiser_brings_a_one_sample_beauty_closer_to_the_converged_one(
     pytest.importorskip("pyoidn", reason="the denoise extra is not installed")
     renders = {}
     for name, settings in [
-        ("noisy", "spp: 1"),
-        ("denoised", "spp: 1\n  denoise: true"),
-        ("reference", "spp: 64"),
+        ("noisy", {"render.spp": 1}),
+        ("denoised", {"render.spp": 1, "render.denoise": True}),
+        ("reference", {"render.spp": 64}),
     ]:
-        text = TINY_SCENE.replace("spp: 4", settings).replace("OUT", f"OUT-{name}")
-        text = text.replace("resolution: [64, 40]", "resolution: [128, 128]").replace(
-            "    - {center: [-0.8, 0.0], radius: 0.6}\n    - {center: [0.9, 0.1], radius: 0.5}\n",
-            "    - {center: [0.0, 0.0], radius: 1.4}\n",
-        )
-        scene = load_scene(write_scene(text, f"{name}.yaml"))
+        changes = {
+            **settings,
+            "render.resolution": [128, 128],
+            "bubbles.placed": [{"center": [0.0, 0.0], "radius": 1.4}],
+            "output.directory": str(tmp_path / f"out-{name}"),
+        }
+        scene = load_scene(write_scene(name=f"{name}.yaml", changes=changes))
         list(run(scene, [1], "all", variant))
         renders[name] = read_exr(frame_paths(scene, 1)["exr"])[1]
     covered = renders["reference"]["A"] > 0.99  # inside the bubble: noise, not edges

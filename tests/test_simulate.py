@@ -7,25 +7,22 @@ import pytest
 import shapely
 from bubble_sets import BUBBLE_SETS
 
-from bubble_render.scene import Simulation, parse_scene
+from bubble_render.scene import Scene, Simulation
 from bubble_render.sim import coalescence, contour, physics, simulate
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.revolution import revolved_volume
 from bubble_render.sim.simulate import Simulator
 
-RANDOM_SCENE = """\
-version: 1
-seed: SEED
-frames: {count: 30}
-bubbles:
-  random: {count: 40, radius: [0.3, 0.7], region: [[-4, -4], [4, -1]]}
-simulation: {dimension: DIM}
-"""
+RANDOM_SCENE = {
+    "version": 1,
+    "frames": {"count": 30},
+    "bubbles": {"random": {"count": 40, "radius": [0.3, 0.7], "region": [[-4, -4], [4, -1]]}},
+}
 
 
 def _run(seed: int, dimension: int = 3):
-    text = RANDOM_SCENE.replace("SEED", str(seed)).replace("DIM", str(dimension))
-    scene = parse_scene(text)
+    data = {**RANDOM_SCENE, "seed": seed, "simulation": {"dimension": dimension}}
+    scene = Scene.model_validate(data)
     return list(simulate.frames(scene, np.random.default_rng(scene.seed)))
 
 

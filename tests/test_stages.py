@@ -85,9 +85,7 @@ def test_a_foreign_json_file_is_refused(tmp_path):
 
 
 def test_keyframes_draws_one_png_of_contours(write_scene, tmp_path):
-    from conftest import TINY_SCENE
-
-    scene = write_scene(TINY_SCENE.replace("count: 3", "count: 30"))
+    scene = write_scene(changes={"frames.count": 30})
     assert run([str(scene), "--stage", "keyframes"]) == 0
     image = oiio.ImageBuf(str(tmp_path / "out" / "keyframes.png"))
     pixels = image.get_pixels(oiio.FLOAT)
@@ -163,9 +161,9 @@ def test_a_failure_only_in_the_frame_after_the_last_asked_for_fails_nothing(
 def test_simulation_files_outlive_a_change_of_look_but_not_of_motion(write_scene, capsys):
     scene = write_scene()
     assert run([str(scene), "--stage", "sim"]) == 0
-    relit = scene.read_text().replace("spp: 4", "spp: 2\n  exposure: 1")
-    assert run([str(write_scene(relit)), "--stage", "render", "--frames", "2"]) == 0
-    moved = relit.replace("seed: 5", "seed: 6")
+    relit = {"render.spp": 2, "render.exposure": 1}
+    assert run([str(write_scene(changes=relit)), "--stage", "render", "--frames", "2"]) == 0
+    moved = write_scene(changes={**relit, "seed": 6})
     capsys.readouterr()
-    assert run([str(write_scene(moved)), "--stage", "render", "--frames", "2"]) == 2
+    assert run([str(moved), "--stage", "render", "--frames", "2"]) == 2
     assert "simulated with other settings" in capsys.readouterr().err
