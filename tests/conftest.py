@@ -35,6 +35,15 @@ def variant(request) -> str:
     return request.param
 
 
+@pytest.fixture(scope="module", params=VARIANTS)
+def module_variant(request) -> str:
+    """`variant`, for a module's fixtures that render once for all of its tests."""
+    reason = _skip_reason(request.param)
+    if reason:
+        pytest.skip(reason)
+    return request.param
+
+
 @pytest.fixture
 def jit_variant() -> str:
     """The JIT variant this machine runs (llvm_ad_rgb), or a skip with the reason."""
@@ -96,9 +105,19 @@ def write_scene(tmp_path: Path):
     def write(
         text: str = TINY_SCENE, name: str = "scene.yaml", changes: dict[str, Any] | None = None
     ) -> Path:
-        text = textwrap.dedent(text).replace("OUT", str(tmp_path / "out"))
-        path = tmp_path / name
-        path.write_text(changed(text, changes) if changes else text)
-        return path
+        return scene_file(tmp_path, text, name, changes)
 
     return write
+
+
+def scene_file(
+    folder: Path,
+    text: str = TINY_SCENE,
+    name: str = "scene.yaml",
+    changes: dict[str, Any] | None = None,
+) -> Path:
+    """`write_scene`'s file, in `folder` (``OUT`` in the text its ``out``)."""
+    text = textwrap.dedent(text).replace("OUT", str(folder / "out"))
+    path = folder / name
+    path.write_text(changed(text, changes) if changes else text)
+    return path

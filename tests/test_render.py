@@ -3,7 +3,7 @@
 import numpy as np
 import OpenImageIO as oiio
 import pytest
-from conftest import TINY_SCENE, changed
+from conftest import TINY_SCENE, changed, scene_file
 
 from bubble_render.errors import SceneError
 from bubble_render.pipeline import frame_paths, run
@@ -29,22 +29,24 @@ def _asymmetric(width=WIDTH, height=HEIGHT):
     return np.stack([u, v, 0.3 + 0.4 * u * v], axis=-1)
 
 
-def _render(write_scene, tmp_path, variant, plate=None, frames=(1,), bubbles=None):
+def _render(folder, variant, plate=None, frames=(1,), bubbles=None):
     changes = {}
     if plate is not None:
-        _write_plate(tmp_path / "plate.exr", plate)
+        _write_plate(folder / "plate.exr", plate)
         changes["render.background"] = "plate.exr"
     if bubbles is not None:
         changes["bubbles.placed"] = bubbles
-    scene = load_scene(write_scene(changes=changes))
+    scene = load_scene(scene_file(folder, changes=changes))
     done = list(run(scene, list(frames), "all", variant))
     return scene, done
 
 
-@pytest.fixture
-def rendered(write_scene, tmp_path, variant):
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory, module_variant):
+    """Frames 1 and 3 over an asymmetric plate, rendered once for the module's tests."""
     plate = _asymmetric()
-    scene, done = _render(write_scene, tmp_path, variant, plate=plate, frames=(1, 3))
+    folder = tmp_path_factory.mktemp("rendered")
+    scene, done = _render(folder, module_variant, plate=plate, frames=(1, 3))
     return scene, plate, done
 
 
@@ -127,7 +129,7 @@ def test_exr_over_plate_gives_the_png(rendered):
 
 def test_with_no_bubbles_the_composite_is_the_plate(write_scene, tmp_path, variant):
     plate = _asymmetric()
-    scene, _ = _render(write_scene, tmp_path, variant, plate=plate, bubbles=[])
+    scene, _ = _render(tmp_path, variant, plate=plate, bubbles=[])
     composite, _ = read_image(frame_paths(scene, 1)["png"])
     np.testing.assert_allclose(srgb_to_linear(composite), plate, atol=1e-3 + 0.5 / 255 * 2)
     _, channels = read_exr(frame_paths(scene, 1)["exr"])
@@ -206,7 +208,7 @@ def test_area_light_environment_file_exposure_and_roughness_render(write_scene, 
 
 def test_water_absorption_keeps_the_plate_and_tints_the_bubbles(write_scene, tmp_path, variant):
     plate = _asymmetric()
-    scene, _ = _render(write_scene, tmp_path, variant, plate=plate)
+    scene, _ = _render(tmp_path, variant, plate=plate)
     base, _ = read_image(frame_paths(scene, 1)["png"])
     changes = {
         "render.background": "plate.exr",
