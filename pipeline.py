@@ -45,7 +45,6 @@ __all__ = [
     "FrameDone",
     "Prepared",
     "check_frames",
-    "default_camera",
     "draft_scene",
     "frame_paths",
     "keyframe_frames",
@@ -399,6 +398,8 @@ class Prepared:
             source = _simulated(scene, self.frames if camera else _every_frame(scene))
         if camera is None:
             source = list(source)
+            from bubble_render.render.camera import default_camera
+
             camera = default_camera(scene, [bubbles for _, bubbles, _ in source])
             from bubble_render.render.water import check_water
 
@@ -466,30 +467,6 @@ def _simulation_stage(scene: Scene, source) -> Iterator[FrameDone]:
         path = frame_paths(scene, frame)["sim"]
         yield FrameDone(frame, time.perf_counter() - start, len(bubbles), (path,))
         start = time.perf_counter()
-
-
-def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> Camera:
-    """A camera that frames the region the bubbles cover over the frames, at the plate's aspect.
-
-    It looks along -z at the centre of that region, from as far as the horizontal field of view
-    needs to show the region with a tenth of its size to spare on each side.
-    """
-    fov = Camera().fov
-    points = [b.control_points.reshape(-1, 2) for b in bubbles_per_frame if len(b)]
-    if not points:
-        return Camera()
-    every = np.concatenate(points)
-    low, high = every.min(axis=0), every.max(axis=0)
-    center = (low + high) / 2
-    half = (high - low) / 2 * 1.2 + 1e-9
-    width, height = scene.render.resolution
-    tangent = np.tan(np.radians(fov) / 2)
-    distance = max(half[0] / tangent, half[1] * width / height / tangent)
-    target = (float(center[0]), float(center[1]), 0.0)
-    # derived, not written by anyone: it may stand past the limits a scene file's camera keeps
-    return Camera.model_construct(
-        fov=fov, position=(target[0], target[1], float(distance)), target=target
-    )
 
 
 def simulation_hash(scene: Scene) -> str:
@@ -589,8 +566,10 @@ def _render(
                     done = pending.result()
                     yield replace(done, seconds=time.perf_counter() - start)
                     start = time.perf_counter()
-                job = (scene, frame, len(bubbles), meshes, result, plate, seed, variant, timings)
-                pending = writer.submit(_write_frame, *job)
+                job = RenderedFrame(
+                    scene, frame, len(bubbles), meshes, result, plate, seed, variant, timings
+                )
+                pending = writer.submit(_write_frame, job)
             if pending is not None:
                 yield replace(pending.result(), seconds=time.perf_counter() - start)
     finally:
@@ -622,12 +601,33 @@ def _renderer(scene: Scene, camera: Camera, plate: np.ndarray, sky: np.ndarray, 
     return _KEPT[key]
 
 
-def _write_frame(scene, frame, count, meshes, result, plate, seed, variant, timings):
+@dataclass(frozen=True)
+class RenderedFrame:
+    """A frame the renderer is done with, for the writer: what its files are made from."""
+
+    scene: Scene
+    frame: int
+    #: the live bubbles
+    count: int
+    meshes: list
+    #: the renderer's `FrameRender`
+    result: object
+    #: (h, w, 3) the plate as the camera sees it, in the working colour space
+    plate: np.ndarray
+    seed: int
+    variant: str
+    #: the seconds of its stages so far
+    timings: dict[str, float]
+
+
+def _write_frame(job: RenderedFrame) -> FrameDone:
     """Denoise if asked, compose and write one frame's files, committed together with its
     manifest entry (`manifest.commit`); its `FrameDone`."""
     from bubble_render.render.images import bubble_element, denoise, over, write_png
     from bubble_render.sim.ply import write_ply
 
+    scene, frame, meshes, result, plate = job.scene, job.frame, job.meshes, job.result, job.plate
+    seed, variant, timings = job.seed, job.variant, job.timings
     start = time.perf_counter()
     output = scene.output
     if not np.isfinite(result.image).all():
@@ -658,7 +658,7 @@ def _write_frame(scene, frame, count, meshes, result, plate, seed, variant, timi
     finally:
         for temporary in staged.values():
             temporary.unlink(missing_ok=True)
-    return FrameDone(frame, 0.0, count, tuple(images.values()), timings)
+    return FrameDone(frame, 0.0, job.count, tuple(images.values()), timings)
 
 
 def _frame_files(scene: Scene, frame: int) -> dict[str, Path]:

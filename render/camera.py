@@ -1,12 +1,14 @@
-"""The scene file's camera as geometry: its up vector and what it sees of a bubble."""
+"""The scene file's camera as geometry: its up vector, what it sees of a bubble, and the camera
+a scene without one gets."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from bubble_render.scene import Camera
+from bubble_render.scene import Camera, Scene
+from bubble_render.sim.bubbles import Bubbles
 
-__all__ = ["pixels_across", "up_vector"]
+__all__ = ["default_camera", "pixels_across", "up_vector"]
 
 
 def up_vector(position, target) -> list[float]:
@@ -38,3 +40,27 @@ def pixels_across(centers: np.ndarray, radii: np.ndarray, camera: Camera, width:
     depth = (centers - position) @ forward
     focal = width / (2.0 * np.tan(np.radians(camera.fov) / 2.0))
     return np.where(depth > 0, 2.0 * radii * focal / np.where(depth > 0, depth, 1.0), np.inf)
+
+
+def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> Camera:
+    """A camera that frames the region the bubbles cover over the frames, at the plate's aspect.
+
+    It looks along -z at the centre of that region, from as far as the horizontal field of view
+    needs to show the region with a tenth of its size to spare on each side.
+    """
+    fov = Camera().fov
+    points = [b.control_points.reshape(-1, 2) for b in bubbles_per_frame if len(b)]
+    if not points:
+        return Camera()
+    every = np.concatenate(points)
+    low, high = every.min(axis=0), every.max(axis=0)
+    center = (low + high) / 2
+    half = (high - low) / 2 * 1.2 + 1e-9
+    width, height = scene.render.resolution
+    tangent = np.tan(np.radians(fov) / 2)
+    distance = max(half[0] / tangent, half[1] * width / height / tangent)
+    target = (float(center[0]), float(center[1]), 0.0)
+    # derived, not written by anyone: it may stand past the limits a scene file's camera keeps
+    return Camera.model_construct(
+        fov=fov, position=(target[0], target[1], float(distance)), target=target
+    )

@@ -225,7 +225,7 @@ def test_water_absorption_keeps_the_plate_and_tints_the_bubbles(write_scene, tmp
 
 
 def test_default_camera_frames_the_simulated_region(write_scene, tmp_path, variant):
-    from bubble_render.pipeline import default_camera
+    from bubble_render.render.camera import default_camera
     from bubble_render.sim import simulate
 
     scene = load_scene(write_scene(changes={"render.camera": None}))
