@@ -124,7 +124,7 @@ class Bubbles:
         if dimension == 3 and count:
             volume = revolution.revolved_volume(points, centers, axes)
             scale = np.cbrt(4.0 / 3.0 * np.pi * radii**3 / volume)
-            points = centers[:, None, :] + (points - centers[:, None, :]) * scale[:, None, None]
+            points = contour.scaled_about(points, centers, scale)
         return cls(
             ids=np.arange(first_id, first_id + count, dtype=np.int64),
             parents=((),) * count,

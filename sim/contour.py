@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["centroid", "circle", "circularity", "perimeter", "signed_area"]
+__all__ = ["centroid", "circle", "circularity", "perimeter", "scaled_about", "signed_area"]
 
 
 def signed_area(points: np.ndarray) -> np.ndarray:
@@ -82,3 +82,21 @@ def circle(center: np.ndarray, radius: np.ndarray, count: int) -> np.ndarray:
     # A regular polygon inscribed in radius R has area (count/2) R^2 sin(2 pi / count).
     scale = np.sqrt(2.0 * np.pi / (count * np.sin(2.0 * np.pi / count)))
     return center[:, None, :] + (radius[:, None, None] * scale) * unit[None]
+
+
+def scaled_about(points: np.ndarray, centers: np.ndarray, scales) -> np.ndarray:
+    """`points` scaled by `scales` about `centers`, shape by shape.
+
+    Parameters
+    ----------
+    points : (N, n, d) or (n, d) float
+    centers : (N, d) or (d,) float
+    scales : (N,) float or float
+
+    Examples
+    --------
+    >>> scaled_about(np.array([[2.0, 0.0], [0.0, 2.0]]), np.array([1.0, 1.0]), 2.0).tolist()
+    [[3.0, -1.0], [-1.0, 3.0]]
+    """
+    centers = np.asarray(centers)[..., None, :]
+    return centers + (points - centers) * np.asarray(scales)[..., None, None]

@@ -234,7 +234,8 @@ def restore_volume(
     vertices: np.ndarray, faces: np.ndarray, center: np.ndarray, volume: float
 ) -> np.ndarray:
     """The vertices scaled about `center` so that the mesh encloses exactly `volume`."""
-    return center + (vertices - center) * np.cbrt(volume / quality.signed_volume(vertices, faces))
+    scale = np.cbrt(volume / quality.signed_volume(vertices, faces))
+    return contour.scaled_about(vertices, center, scale)
 
 
 def level_of_detail(diameter_pixels: float, profile_points: int, segments: int) -> tuple[int, int]:

@@ -296,7 +296,7 @@ def _conserved(points: np.ndarray, axes: np.ndarray, held: np.ndarray, dimension
     measure = area if dimension == 2 else volume
     power = 2.0 if dimension == 2 else 3.0
     scale = (held / np.where(measure > 0, measure, np.nan)) ** (1.0 / power)
-    points = centers[:, None, :] + (points - centers[:, None, :]) * scale[:, None, None]
+    points = contour.scaled_about(points, centers, scale)
     return points, area * scale**2, volume * scale**3
 
 
