@@ -250,6 +250,11 @@ def test_contact_time_delays_the_merge(rng):
 def test_frame_one_is_the_initial_state():
     frame, bubbles = _run(3)[0]
     assert frame == 1 and len(bubbles) == 40
-    radii = bubbles.equivalent_radii(3)
-    assert (radii >= 0.3).all() and (radii <= 0.7).all()
-    np.testing.assert_allclose(bubbles.volumes, 4 / 3 * np.pi * radii**3)
+    # measured from the contours themselves: round, of the scene's radii, each holding the
+    # volume of its sphere (the polygon sits a hair outside the circle that holds it exactly)
+    offsets = bubbles.control_points - bubbles.centers[:, None, :]
+    distances = np.hypot(offsets[..., 0], offsets[..., 1])
+    assert np.ptp(distances, axis=1).max() < 1e-9
+    measured = distances.mean(axis=1)
+    assert (measured >= 0.3).all() and (measured <= 0.7 * 1.001).all()
+    np.testing.assert_allclose(bubbles.volumes, 4 / 3 * np.pi * measured**3, rtol=3e-3)
