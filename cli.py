@@ -119,14 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
         "found, else scalar_rgb",
     )
     parser.add_argument("--seed", type=_seed, help="random seed of the simulation (seed)")
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override any scene key by its dotted name, e.g. --set simulation.eta=0.1 "
-        "(the value is read as YAML; repeatable)",
-    )
+    _add_set(parser)
     parser.add_argument(
         "--draft",
         action="store_true",
@@ -172,15 +165,20 @@ def build_validate_parser() -> argparse.ArgumentParser:
         "overrides applied, every default filled in (YAML).",
     )
     parser.add_argument("scene", type=Path, help="scene file (YAML, version 1)")
+    _add_set(parser)
+    parser.add_argument("--debug", action="store_true", help="show the traceback of a failure")
+    return parser
+
+
+def _add_set(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override any scene key by its dotted name, as for a run",
+        help="override any scene key by its dotted name, e.g. --set simulation.eta=0.1 "
+        "(the value is read as YAML; repeatable)",
     )
-    parser.add_argument("--debug", action="store_true", help="show the traceback of a failure")
-    return parser
 
 
 def _validate(args: argparse.Namespace) -> int:
