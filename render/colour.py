@@ -58,7 +58,8 @@ def convert(pixels: np.ndarray, source: str, target: str) -> np.ndarray:
     if source == target:
         return pixels
     buffer = oiio.ImageBuf(np.ascontiguousarray(pixels, dtype=np.float32))
+    from bubble_render.render.images import pixels_of  # which converts with this module
+
     converted = oiio.ImageBufAlgo.colorconvert(buffer, colour_space(source), colour_space(target))
-    if converted.has_error:
-        raise RenderError(f"OpenColorIO {source} to {target}: {converted.geterror()}")
-    return np.ascontiguousarray(converted.get_pixels(oiio.FLOAT)[..., :3], dtype=np.float32)
+    pixels = pixels_of(converted, f"OpenColorIO {source} to {target}")
+    return np.ascontiguousarray(pixels[..., :3], dtype=np.float32)

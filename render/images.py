@@ -19,6 +19,7 @@ __all__ = [
     "denoise",
     "linear_to_srgb",
     "over",
+    "pixels_of",
     "read_exr",
     "read_image",
     "srgb_to_linear",
@@ -68,17 +69,24 @@ def bubble_element(beauty: np.ndarray, coverage: np.ndarray, plate: np.ndarray) 
     return element
 
 
+def pixels_of(buffer: oiio.ImageBuf, what: str, roi: oiio.ROI | None = None) -> np.ndarray:
+    """(h, w, c) float32 pixels of an OpenImageIO `buffer` (over `roi`, else its data window);
+    `RenderError` naming `what` when it has none."""
+    pixels = (
+        buffer.get_pixels(oiio.FLOAT, roi) if roi is not None else buffer.get_pixels(oiio.FLOAT)
+    )
+    if buffer.has_error or pixels is None or pixels.size == 0:
+        raise RenderError(f"{what}: {buffer.geterror() or 'no pixels'}")
+    return pixels
+
+
 def read_image(path: str | Path) -> tuple[np.ndarray, bool]:
     """Pixels of any image OpenImageIO reads, as (h, w, 3) float32 and whether they are linear.
 
     Float formats (EXR, HDR) are taken as linear light; integer formats (PNG, JPEG) as sRGB.
     """
     buffer = oiio.ImageBuf(str(path))
-    if buffer.has_error:
-        raise RenderError(f"cannot read {str(path)!r}: {buffer.geterror()}")
-    pixels = buffer.get_pixels(oiio.FLOAT)
-    if pixels is None or pixels.size == 0:
-        raise RenderError(f"cannot read {str(path)!r}: {buffer.geterror() or 'no pixels'}")
+    pixels = pixels_of(buffer, f"cannot read {str(path)!r}")
     channels = pixels.shape[2]
     rgb = np.repeat(pixels[..., :1], 3, axis=2) if channels < 3 else pixels[..., :3]
     linear = buffer.spec().format.basetype in (oiio.HALF, oiio.FLOAT, oiio.DOUBLE)
@@ -89,12 +97,8 @@ def read_exr(path: str | Path) -> tuple[oiio.ImageSpec, dict[str, np.ndarray]]:
     """An EXR's header and its channels over the whole display window, by name: (h, w)
     float32 each, 0 outside the data window (as compositors read it)."""
     buffer = oiio.ImageBuf(str(path))
-    if buffer.has_error:
-        raise RenderError(f"cannot read {str(path)!r}: {buffer.geterror()}")
+    pixels = pixels_of(buffer, f"cannot read {str(path)!r}", buffer.roi_full)
     spec = buffer.spec()
-    pixels = buffer.get_pixels(oiio.FLOAT, buffer.roi_full)
-    if pixels is None:
-        raise RenderError(f"cannot read {str(path)!r}: {buffer.geterror()}")
     return spec, {name: pixels[..., index] for index, name in enumerate(spec.channelnames)}
 
 
@@ -212,12 +216,8 @@ def write_png(
         colour = np.where(weight > 0, colour / np.where(weight > 0, weight, 1.0), 0.0)
     if display is not None:
         linear = oiio.ImageBuf(np.ascontiguousarray(colour, dtype=np.float32))
-        buffer = oiio.ImageBufAlgo.ociodisplay(linear, display, view, colour_space(working))
-        if buffer.has_error:
-            raise RenderError(
-                f"OpenColorIO display {display!r}, view {view!r}: {buffer.geterror()}"
-            )
-        encoded = buffer.get_pixels(oiio.FLOAT)[..., :3]
+        buffer = oiio.ImageBufAlgo.ociodisplay(linear, display, view or "", colour_space(working))
+        encoded = pixels_of(buffer, f"OpenColorIO display {display!r}, view {view!r}")[..., :3]
     else:
         encoded = linear_to_srgb(convert(colour, working, "rec709"))
     if alpha is not None:

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from bubble_render.render.images import read_image, srgb_to_linear
+from bubble_render.render.images import pixels_of, read_image, srgb_to_linear
 
 __all__ = [
     "fit_to_view",
@@ -149,7 +149,7 @@ def fit_to_view(
 def _resized(image: np.ndarray, width: int, height: int) -> np.ndarray:
     source = oiio.ImageBuf(np.ascontiguousarray(image, dtype=np.float32))
     resized = oiio.ImageBufAlgo.resize(source, roi=oiio.ROI(0, width, 0, height, 0, 1, 0, 3))
-    return resized.get_pixels(oiio.FLOAT)[..., :3]
+    return pixels_of(resized, f"cannot resize the plate to {width}x{height}")[..., :3]
 
 
 def load_plate(

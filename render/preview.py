@@ -17,6 +17,7 @@ import OpenImageIO as oiio
 
 from bubble_render.errors import OutputError
 from bubble_render.files import atomic_path, write_bytes
+from bubble_render.render.images import pixels_of
 
 __all__ = [
     "contact_sheet",
@@ -157,9 +158,7 @@ def exr_header(path: Path) -> dict[str, str]:
 def read_display(path: Path) -> np.ndarray:
     """A display-referred image (a PNG frame) as (h, w, 3) floats 0-1, as the file holds them
     (no linearisation: a preview shows the frames as encoded)."""
-    pixels = oiio.ImageBuf(str(path)).get_pixels(oiio.FLOAT)
-    if pixels is None or pixels.ndim != 3:
-        raise OutputError(f"cannot read {str(path)!r}: {oiio.geterror()}")
+    pixels = pixels_of(oiio.ImageBuf(str(path)), f"cannot read {str(path)!r}")
     return pixels[..., :3] if pixels.shape[2] >= 3 else np.repeat(pixels[..., :1], 3, axis=2)
 
 
