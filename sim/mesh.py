@@ -193,6 +193,8 @@ def _sphere_topology(rings: int, segments: int) -> np.ndarray:
 
 #: on-screen diameter (pixels) from which a bubble gets the full mesh resolution
 LOD_FULL_PIXELS = 64.0
+#: under this many pixels across, a bubble's mesh is `LOD_TINY` (profile points, segments)
+LOD_TINY_PIXELS, LOD_TINY = 3.0, (4, 6)
 #: Taubin smoothing (lambda, mu, steps): smooths without the shrinking of plain Laplacian steps
 TAUBIN = (0.5, -0.53, 3)
 
@@ -242,8 +244,11 @@ def level_of_detail(diameter_pixels: float, profile_points: int, segments: int) 
     """Mesh resolution for a bubble `diameter_pixels` across on screen.
 
     Full resolution from `LOD_FULL_PIXELS` up; below, both counts shrink in proportion, to no
-    fewer than 6 profile points and 8 segments.
+    fewer than 6 profile points and 8 segments; a bubble under `LOD_TINY_PIXELS` across, which
+    no pixel sees the facets of, gets `LOD_TINY` (a crowd's far bubbles: half the triangles).
     """
+    if diameter_pixels < LOD_TINY_PIXELS:
+        return min(profile_points, LOD_TINY[0]), min(segments, LOD_TINY[1])
     share = min(1.0, diameter_pixels / LOD_FULL_PIXELS)
     return max(6, min(profile_points, round(profile_points * share))), max(
         8, min(segments, round(segments * share))

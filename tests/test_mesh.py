@@ -109,7 +109,15 @@ def test_resolution_is_configurable(rng):
 def test_level_of_detail_shrinks_small_bubbles_only():
     assert level_of_detail(200.0, 45, 36) == (45, 36)
     assert level_of_detail(32.0, 45, 36) == (22, 18)
-    assert level_of_detail(1.0, 45, 36) == (6, 8)
+    assert level_of_detail(4.0, 45, 36) == (6, 8)
+    assert level_of_detail(1.0, 45, 36) == (4, 6)  # no pixel sees its facets
+
+
+def test_the_coarsest_meshes_pass_every_check(rng):
+    for name, steps in (("one", 0), ("two_touching", 1), ("three_in_a_row", 1)):
+        bubbles = _frame(name, steps, rng)
+        for mesh, volume in zip(build_meshes(bubbles, 4, 6), bubbles.volumes, strict=True):
+            _assert_flawless(mesh, volume, bound=90.0)
 
 
 def test_ply_round_trip_in_trimesh_and_meshlab(tmp_path, rng):
