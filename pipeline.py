@@ -16,7 +16,6 @@ import errno
 import hashlib
 import json
 import os
-import re
 import shutil
 import tempfile
 import time
@@ -30,8 +29,8 @@ import numpy as np
 from bubble_render import __version__
 from bubble_render.errors import OutputError, RenderError, SceneError, SimulationError
 from bubble_render.files import remove_stale, staged_path
-from bubble_render.frames import expand_template
 from bubble_render.manifest import commit, done, read_manifest
+from bubble_render.output import PREVIEW, frame_files, frame_paths, usd_path, write_element
 from bubble_render.scene import BUILTIN_BACKGROUND, PLATE_ENVIRONMENT, Camera, Scene
 from bubble_render.sim import records, trajectory
 from bubble_render.sim.bubbles import Bubbles
@@ -46,7 +45,6 @@ __all__ = [
     "Prepared",
     "check_frames",
     "draft_scene",
-    "frame_paths",
     "keyframe_frames",
     "preflight",
     "prepare",
@@ -55,7 +53,6 @@ __all__ = [
     "run",
     "scene_hash",
     "simulation_hash",
-    "usd_path",
 ]
 
 STAGES = ("all", "sim", "render", "keyframes", "preview")
@@ -225,24 +222,6 @@ def keyframe_frames(scene: Scene) -> list[int]:
     """`KEYFRAMES` frames spread evenly over the sequence, the first and the last included."""
     count = scene.frames.count
     return sorted({round(float(f)) for f in np.linspace(1, count, min(KEYFRAMES, count))})
-
-
-def frame_paths(scene: Scene, frame: int) -> dict[str, Path]:
-    """Where a frame's files go: one per output format, ``mesh`` when meshes are kept, ``sim``."""
-    directory = Path(scene.output.directory)
-    name = expand_template(scene.output.name, frame)
-    paths = {fmt: directory / f"{name}.{fmt}" for fmt in scene.output.formats}
-    if scene.output.meshes:
-        paths["mesh"] = directory / "meshes" / f"frame.{frame:04d}.ply"
-    paths["sim"] = directory / "sim" / f"frame.{frame:04d}.json"
-    return paths
-
-
-def usd_path(scene: Scene) -> Path:
-    """Where `output.usd` writes the sequence's stage: `output.name` without its frame
-    number, ``.usd``."""
-    name = re.sub(r"[._-]?(#+|%0?\d*d)", "", scene.output.name) or "bubbles"
-    return Path(scene.output.directory) / f"{name}.usd"
 
 
 #: a draft's samples per pixel, and its share of the resolution
@@ -431,7 +410,7 @@ def _up_to_date(scene: Scene, frames: list[int], variant: str) -> tuple[list[Fra
     skipped, todo = [], []
     for frame in frames:
         start = time.perf_counter()
-        paths = list(_frame_files(scene, frame).values())
+        paths = list(frame_files(scene, frame).values())
         if done(directory, entries.get(frame), digest, paths):
             seconds = time.perf_counter() - start
             skipped.append(FrameDone(frame, seconds, 0, tuple(paths), skipped=True))
@@ -635,7 +614,7 @@ def _write_frame(job: RenderedFrame) -> FrameDone:
             f"frame {frame} came out with non-finite pixels (NaN or inf): nothing written for it"
         )
     beauty = denoise(result.beauty) if scene.render.denoise else result.beauty
-    images = _frame_files(scene, frame)
+    images = frame_files(scene, frame)
     staged = {}
     try:
         for path in images.values():
@@ -645,7 +624,7 @@ def _write_frame(job: RenderedFrame) -> FrameDone:
         element = bubble_element(beauty, result.coverage, plate)
         if "exr" in images:
             exr = staged[images["exr"]]
-            _write_element(exr, scene, frame, result, element, seed, variant)
+            write_element(exr, scene, frame, result, element, seed, variant, scene_hash(scene))
         if "png" in images:
             colour, alpha = element[..., :3], element[..., 3]
             if not output.png_alpha:
@@ -659,65 +638,6 @@ def _write_frame(job: RenderedFrame) -> FrameDone:
         for temporary in staged.values():
             temporary.unlink(missing_ok=True)
     return FrameDone(frame, 0.0, job.count, tuple(images.values()), timings)
-
-
-def _frame_files(scene: Scene, frame: int) -> dict[str, Path]:
-    """The files a rendered frame is made of (its manifest entry lists them)."""
-    return {key: path for key, path in frame_paths(scene, frame).items() if key != "sim"}
-
-
-def _write_element(path, scene, frame, result, element, seed, variant) -> None:
-    """The frame's EXR: the element and every pass, its data window the bubbles' box."""
-    from bubble_render.render import cryptomatte
-    from bubble_render.render.colour import CHROMATICITIES, colour_space
-    from bubble_render.render.images import data_window, write_exr
-
-    depth = result.bubble_depth
-    layers = {
-        "Z": result.depth,
-        "N.X": result.normals[..., 0],
-        "N.Y": result.normals[..., 1],
-        "N.Z": result.normals[..., 2],
-        "particleid": result.ids,
-        # Nuke's depth convention, 1/z, so that no bubble (and outside the data window) is 0,
-        # infinitely far
-        "depth.Z": np.where(depth > 0, 1.0 / np.where(depth > 0, depth, 1.0), 0.0),
-    }
-    for index, name in enumerate(("forward.u", "forward.v", "backward.u", "backward.v")):
-        layers[name] = result.vectors[..., index]
-    for index, axis in enumerate("uv"):
-        layers[f"stmap.{axis}"] = result.stmap[..., index]
-    colours = {}
-    for name in ("reflect", "transmit"):
-        for index, channel in enumerate("RGB"):
-            colours[f"{name}.{channel}"] = getattr(result, name)[..., index]
-    layers.update(colours)
-    layers.update(cryptomatte.layers(result.slots, result.slot_coverage, result.bubble_ids))
-    attributes = {
-        "frame": frame,
-        "framesPerSecond": float(scene.frames.fps),
-        "spp": result.spp,
-        "seed": seed,
-        "sceneHash": scene_hash(scene),
-        "variant": variant,
-        "version": __version__,
-    }
-    working = scene.output.colorspace
-    header = {
-        "chromaticities": CHROMATICITIES[working],
-        "oiio:ColorSpace": colour_space(working),
-        **cryptomatte.header(result.bubble_ids),
-    }
-    write_exr(
-        path,
-        element,
-        {name: np.asarray(layer, dtype=np.float32) for name, layer in layers.items()},
-        attributes,
-        scene.output.compression,
-        half_layers=tuple(colours),
-        header=header,
-        window=data_window(result.coverage),
-    )
 
 
 def _levels_of_detail(
@@ -750,15 +670,6 @@ def _draw_keyframes(scene: Scene, frames: list[int], path: Path) -> int:
     contours = [bspline.dense(b.control_points, 4) for _, b, _ in _simulated(scene, frames)]
     draw_keyframes(contours, path)
     return len(contours[-1])
-
-
-#: what ``--stage preview`` writes, under the output folder
-PREVIEW = {
-    "movie": "preview/movie.mp4",
-    "sheet": "preview/contact-sheet.png",
-    "keyframes": "preview/keyframes.png",
-    "page": "preview/index.html",
-}
 
 
 def _preview(scene: Scene, frames: list[int]) -> Iterator[FrameDone]:

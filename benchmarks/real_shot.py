@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from bubble_render.pipeline import frame_paths, run
+from bubble_render.output import frame_paths
+from bubble_render.pipeline import run
 from bubble_render.render import sequence
 from bubble_render.scene import Scene, load_scene, with_overrides
 

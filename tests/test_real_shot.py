@@ -9,7 +9,8 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from bubble_render.pipeline import frame_paths, run
+from bubble_render.output import frame_paths
+from bubble_render.pipeline import run
 from bubble_render.render.images import read_exr
 from bubble_render.render.plate import fit_to_view, load_plate
 from bubble_render.scene import Scene

@@ -6,7 +6,8 @@ import pytest
 from conftest import TINY_SCENE, changed, scene_file
 
 from bubble_render.errors import SceneError
-from bubble_render.pipeline import frame_paths, run
+from bubble_render.output import frame_paths
+from bubble_render.pipeline import run
 from bubble_render.render.images import (
     linear_to_srgb,
     over,
