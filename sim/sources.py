@@ -85,10 +85,7 @@ class Releases:
         overlap none of `bubbles` nor each other."""
         parameters = self.scene.simulation
         centers, radii, depths, phases = [], [], [], []
-        # each bubble's reach: its contour's farthest point from its centre (it may not be round)
-        centers_now = bubbles.centers
-        reach = np.linalg.norm(bubbles.control_points - centers_now[:, None, :], axis=2)
-        taken = (centers_now, reach.max(axis=1) if len(bubbles) else np.zeros(0))
+        taken = None  # measured once a bubble is to be placed: most steps place none
         for index, (source, first, last, per_step, stream) in enumerate(self._sources):
             waiting = self._waiting[index]
             if first <= step <= last:
@@ -98,6 +95,7 @@ class Releases:
                 waiting.extend(_radii(source, stream, count))
             still = []
             for radius in waiting:
+                taken = _reaches(bubbles) if taken is None else taken
                 place = _free_place(source, stream, radius, taken, centers, radii)
                 if place is None:
                     still.append(radius)
@@ -119,6 +117,14 @@ class Releases:
             born=step,
         )
         return replace(born, depths=np.array(depths, dtype=np.float64))
+
+
+def _reaches(bubbles: Bubbles) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 2) the bubbles' centres and (N,) how far each reaches from it: its contour's
+    farthest point (a bubble may not be round)."""
+    centers = bubbles.centers
+    reach = np.linalg.norm(bubbles.control_points - centers[:, None, :], axis=2)
+    return centers, reach.max(axis=1) if len(bubbles) else np.zeros(0)
 
 
 def _stream(seed: int, name: str) -> np.random.Generator:
