@@ -19,7 +19,7 @@ import math
 import os
 import queue
 import uuid
-from collections.abc import Iterator
+from collections.abc import Generator
 from pathlib import Path
 
 from distributed import Client, LocalCluster, get_worker, wait
@@ -48,7 +48,7 @@ def cluster_frames(
     *,
     workers: int | None = None,
     scheduler: str | None = None,
-) -> Iterator[FrameDone]:
+) -> Generator[FrameDone]:
     """The frames of `prepared` (an ``all`` or ``render`` run), rendered on a Dask cluster,
     each yielded as it is committed (its ``seconds`` the worker's).
 
@@ -86,7 +86,7 @@ def cluster_frames(
     return _cluster_frames(prepared, variant, overwrite, workers, scheduler)
 
 
-def _cluster_frames(prepared, variant, overwrite, workers, scheduler) -> Iterator[FrameDone]:
+def _cluster_frames(prepared, variant, overwrite, workers, scheduler) -> Generator[FrameDone]:
     scene, frames = prepared.scene, prepared.frames
     if prepared.stage == "all":  # the simulation files the workers render from
         simulated = frames if scene.render.camera else list(range(1, scene.frames.count + 1))
@@ -136,7 +136,7 @@ def _connect(scheduler: str) -> Client:
         ) from None
 
 
-def _frames_on(client, scene, frames, variant, overwrite, threads) -> Iterator[FrameDone]:
+def _frames_on(client, scene, frames, variant, overwrite, threads) -> Generator[FrameDone]:
     """Submit the chunks, then yield each frame as its event arrives, once; `threads`: each
     worker's render threads (None: drjit's own choice, every core of its machine)."""
     client.register_plugin(_Mesher())

@@ -24,7 +24,7 @@ def frame_paths(scene: Scene, frame: int) -> dict[str, Path]:
     """Where a frame's files go: one per output format, ``mesh`` when meshes are kept, ``sim``."""
     directory = Path(scene.output.directory)
     name = expand_template(scene.output.name, frame)
-    paths = {fmt: directory / f"{name}.{fmt}" for fmt in scene.output.formats}
+    paths: dict[str, Path] = {fmt: directory / f"{name}.{fmt}" for fmt in scene.output.formats}
     if scene.output.meshes:
         paths["mesh"] = directory / "meshes" / f"frame.{frame:04d}.ply"
     paths["sim"] = directory / "sim" / f"frame.{frame:04d}.json"
@@ -80,7 +80,7 @@ def write_element(path, scene, frame, result, element, seed, variant, scene_hash
         "version": __version__,
     }
     working = scene.output.colorspace
-    header = {
+    header: dict[str, object] = {
         "chromaticities": CHROMATICITIES[working],
         "oiio:ColorSpace": colour_space(working),
         **cryptomatte.header(result.bubble_ids),

@@ -19,10 +19,11 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Generator, Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,6 +36,12 @@ from bubble_render.scene import BUILTIN_BACKGROUND, PLATE_ENVIRONMENT, Camera, S
 from bubble_render.sim import records, trajectory
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.trajectory import FrameMotion
+
+if TYPE_CHECKING:  # the render stage's modules load only when a run renders
+    from bubble_render.render.sequence import FrameRender
+
+#: one frame's simulated state: its number, its bubbles and their motion about it
+FrameState = tuple[int, Bubbles, FrameMotion]
 
 # The simulation, the mesher and Mitsuba (scipy, shapely, pymeshlab, drjit) are imported where
 # they run: a run refused by `prepare` loads none of them, and stays quick and small.
@@ -259,7 +266,7 @@ def render_seed(scene: Scene, frame: int) -> int:
     return (scene.seed * 1_000_003 + frame) % (1 << 31)
 
 
-def _simulated(scene: Scene, frames: list[int]) -> Iterator[tuple[int, Bubbles, FrameMotion]]:
+def _simulated(scene: Scene, frames: list[int]) -> Iterator[FrameState]:
     """The requested frames' bubbles and their motion, simulated (one frame past the last, for
     the motion).
 
@@ -293,7 +300,7 @@ def _with_motion(item, previous, following):
     return frame, bubbles, trajectory.frame_motion(bubbles, previous, following)
 
 
-def _recording(scene: Scene, source) -> Iterator[tuple[int, Bubbles, FrameMotion]]:
+def _recording(scene: Scene, source) -> Iterator[FrameState]:
     """The frames of `source`, each written to its ``sim`` file as it passes."""
     parameters, digest = scene.simulation, simulation_hash(scene)
     for frame, bubbles, motion in source:
@@ -347,9 +354,9 @@ class Prepared:
     frames: list[int]
     stage: str
     #: the frames' bubbles and motion read from their files (``render`` stage), else None
-    recorded: list | None
+    recorded: list[FrameState] | None
 
-    def run(self, variant: str = "", overwrite: bool = False) -> Iterator[FrameDone]:
+    def run(self, variant: str = "", overwrite: bool = False) -> Generator[FrameDone]:
         """The frames, each yielded when done; `variant` (a Mitsuba variant) is needed by the
         stages that render, ``all`` and ``render``. Those skip the frames the output folder's
         manifest has whole for this scene and variant (first, each a `FrameDone` with
@@ -367,19 +374,21 @@ class Prepared:
         rendered = self._rendered(set(todo), variant) if todo or scene.output.usd else ()
         return _chain(skipped, rendered)
 
-    def _rendered(self, todo: set[int], variant: str) -> Iterator[FrameDone]:
+    def _rendered(self, todo: set[int], variant: str) -> Generator[FrameDone]:
         """The `todo` frames rendered (of the run's, the others meshed for the USD stage)."""
         scene, stage, wanted = self.scene, self.stage, set(self.frames)
         camera = scene.render.camera
+        source: Iterable[FrameState]
         if stage == "render":
-            source = self.recorded
+            source = self.recorded or []
         else:  # the default camera frames the whole sequence, whichever frames a run renders
             source = _simulated(scene, self.frames if camera else _every_frame(scene))
         if camera is None:
-            source = list(source)
+            states = list(source)
             from bubble_render.render.camera import default_camera
 
-            camera = default_camera(scene, [bubbles for _, bubbles, _ in source])
+            camera = default_camera(scene, [bubbles for _, bubbles, _ in states])
+            source = states
             from bubble_render.render.water import check_water
 
             check_water(scene, camera)  # as `preflight` does a placed camera's: before writing
@@ -391,7 +400,7 @@ class Prepared:
         return _render(scene, source, camera, variant, todo)
 
 
-def _chain(*parts) -> Iterator:
+def _chain(*parts) -> Generator:
     """The items of `parts` in turn, as a generator: closing it closes the part it is in."""
     for part in parts:
         yield from part
@@ -434,13 +443,13 @@ def prepare(scene: Scene, frames: list[int], stage: str) -> Prepared:
 
 def run(
     scene: Scene, frames: list[int], stage: str, variant: str = "", overwrite: bool = False
-) -> Iterator[FrameDone]:
+) -> Generator[FrameDone]:
     """Run a stage over the requested frames: `prepare` it, then its frames as they are done
     (`Prepared.run`)."""
     return prepare(scene, frames, stage).run(variant, overwrite)
 
 
-def _simulation_stage(scene: Scene, source) -> Iterator[FrameDone]:
+def _simulation_stage(scene: Scene, source) -> Generator[FrameDone]:
     start = time.perf_counter()
     for frame, bubbles, _ in source:
         path = frame_paths(scene, frame)["sim"]
@@ -475,7 +484,7 @@ def _digest(settings: dict) -> str:
 
 def _render(
     scene: Scene, source, camera: Camera, variant: str, todo: set[int]
-) -> Iterator[FrameDone]:
+) -> Generator[FrameDone]:
     """Render the `todo` frames of `source`, three stages deep; the others of `source` are
     meshed for the USD stage only.
 
@@ -526,8 +535,9 @@ def _render(
             while (current := upcoming.result()) is not None:
                 frame, bubbles, motion, meshes, mesh_seconds = current
                 upcoming = mesher.submit(meshed, next(frames, None))
-                if frame not in todo:
-                    stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
+                if frame not in todo:  # only meshed, for the USD stage
+                    if stage is not None:
+                        stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
                     continue
                 render_start = time.perf_counter()
                 if renderer is None:
@@ -589,8 +599,7 @@ class RenderedFrame:
     #: the live bubbles
     count: int
     meshes: list
-    #: the renderer's `FrameRender`
-    result: object
+    result: FrameRender
     #: (h, w, 3) the plate as the camera sees it, in the working colour space
     plate: np.ndarray
     seed: int
@@ -626,9 +635,9 @@ def _write_frame(job: RenderedFrame) -> FrameDone:
             exr = staged[images["exr"]]
             write_element(exr, scene, frame, result, element, seed, variant, scene_hash(scene))
         if "png" in images:
-            colour, alpha = element[..., :3], element[..., 3]
-            if not output.png_alpha:
-                colour, alpha = over(element, plate), None
+            # the element with its unassociated alpha, or the composite
+            alpha = element[..., 3] if output.png_alpha else None
+            colour = element[..., :3] if output.png_alpha else over(element, plate)
             png = staged[images["png"]]
             write_png(png, colour, alpha, output.display, output.view, output.colorspace)
         timings = {**timings, "write": time.perf_counter() - start}
@@ -655,7 +664,7 @@ def _levels_of_detail(
     return [level_of_detail(d, scene.mesh.profile_points, scene.mesh.segments) for d in across]
 
 
-def _keyframes(scene: Scene, frames: list[int]) -> Iterator[FrameDone]:
+def _keyframes(scene: Scene, frames: list[int]) -> Generator[FrameDone]:
     start = time.perf_counter()
     path = Path(scene.output.directory) / "keyframes.png"
     count = _draw_keyframes(scene, frames, path)
@@ -672,7 +681,7 @@ def _draw_keyframes(scene: Scene, frames: list[int], path: Path) -> int:
     return len(contours[-1])
 
 
-def _preview(scene: Scene, frames: list[int]) -> Iterator[FrameDone]:
+def _preview(scene: Scene, frames: list[int]) -> Generator[FrameDone]:
     """The review of the rendered `frames` (those whose PNG is there): movie, contact sheet,
     key frames' contours and the page that shows them with the timings and EXR headers."""
     from bubble_render.render import preview
@@ -700,10 +709,13 @@ def _preview(scene: Scene, frames: list[int]) -> Iterator[FrameDone]:
     }
     name = scene.source.name if scene.source else "scene"
     title = f"bubble-render: {name}, frames {present[0]}-{present[-1]}"
+    named = {key: Path(relative).name for key, relative in PREVIEW.items()}
     preview.review_page(
         paths["page"],
         title,
-        *(Path(PREVIEW[name]).name for name in ("movie", "sheet", "keyframes")),
+        named["movie"],
+        named["sheet"],
+        named["keyframes"],
         seconds,
         headers,
     )

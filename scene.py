@@ -39,6 +39,7 @@ from pydantic import (
     model_validator,
 )
 from ruamel.yaml import YAML
+from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.constructor import ConstructorError, RoundTripConstructor
 from ruamel.yaml.error import MarkedYAMLError, StreamMark
 from ruamel.yaml.events import AliasEvent, CollectionEndEvent, CollectionStartEvent, ScalarEvent
@@ -222,12 +223,31 @@ MODE_DEFAULTS = {
 
 
 class _Model(BaseModel):
+    """A part of the scene file.
+
+    README's table of the file's keys is written from these models by
+    ``docs/make_scene_keys.py``: a field typed as a model is a heading, whose fields are rows;
+    any other field is a row, its meaning the field's ``description`` and its default the
+    field's default. Marks in ``json_schema_extra`` say what a field cannot:
+
+    - ``readme_default``: the default column's text;
+    - ``readme_mode_default``: the `ModeDefaults` field that a none stands for, in each mode;
+    - ``readme_also``: fields after it that its row names too, sharing its meaning;
+    - ``readme_field_rows``: fields of its model with rows of their own after its row, whose
+      meaning describes the others.
+    """
+
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
 class Frames(_Model):
-    count: Integer = Field(48, ge=1, le=100_000, description="frames in the sequence")
-    fps: Real = Field(24.0, ge=1e-3, le=1e6, description="frames per second")
+    count: Integer = Field(
+        48,
+        ge=1,
+        le=100_000,
+        description="frames in the sequence; frame 1 is the initial state",
+    )
+    fps: Real = Field(24.0, ge=1e-3, le=1e6, description="frame rate, written into the EXR header")
 
 
 class PlacedBubble(_Model):
@@ -299,10 +319,32 @@ class Source(_Model):
 
 
 class Bubbles(_Model):
-    placed: list[PlacedBubble] | None = Field(None, description="empty: the plate alone")
-    random: RandomBubbles | None = None
+    # no default shown for placed and random: a scene gives one of them, or sources
+    placed: list[PlacedBubble] | None = Field(
+        None,
+        description="a list of `{center: [x, y], radius: r}`",
+        json_schema_extra={"readme_default": ""},
+    )
+    random: RandomBubbles | None = Field(
+        None,
+        description="`{count, radius: [min, max], region: [[left, bottom], [right, top]]}`, "
+        "uniform; give `placed` or `random` (or neither, with sources)",
+        json_schema_extra={"readme_default": ""},
+    )
     sources: list[Source] = Field(
-        default_factory=list, max_length=64, description="emitters releasing bubbles over time"
+        default_factory=list,
+        max_length=64,
+        description="emitters that release bubbles as the sequence runs (an air stone, a leak, an "
+        "exhale), each `{name, shape, center, size, rate, burst, start, stop, radius}`: `name` "
+        "(letters, digits, `_.-`) seeds its own random stream, so adding a source changes no "
+        "other's births; `shape` `point` (default), `disc` (horizontal, `size: [r, r]`, spread "
+        "over x and the depth) or `box` (`size: [width, height]` in the plane); `rate` bubbles a "
+        "second (realistic mode) or a step (paper mode), released evenly from frame `start` "
+        "(default 1) to `stop` (default: the last), and `burst` more at once at `start`; `radius` "
+        "`{distribution: uniform, range: [min, max]}` or `{distribution: lognormal, mean: m, "
+        "spread: s}` (`s` the standard deviation of the log, default 0.3; kept within m/4 to 4m). "
+        "A bubble is born round, at rest, where it overlaps no other; one with no free place waits "
+        "for the next step (`sim/sources.py`). Combines with `placed` or `random`",
     )
 
     @model_validator(mode="after")
@@ -319,40 +361,71 @@ class Bubbles(_Model):
 
 class Simulation(_Model):
     mode: Literal["paper", "realistic"] = Field(
-        "paper", description="the paper's formulas, or real units (metres, seconds) and physics"
+        "paper",
+        description="`paper`: the paper's formulas in scene units per step; `realistic`: metres "
+        "and seconds, physics below",
     )
-    dimension: Literal[2, 3] = Field(3, description="hold areas and merge by (3), or volumes (4)")
-    contour_points: Integer = Field(90, ge=8, le=4096, description="control points per contour")
-    steps_per_frame: Integer = Field(1, ge=1, le=1000)
+    dimension: Literal[2, 3] = Field(
+        3,
+        description="`2`: hold each bubble's area, merge by (3) `r = (r1^2 + r2^2)^(1/2)`; `3`: "
+        "hold its volume of revolution, merge by (4) `r = (r1^3 + r2^3)^(1/3)`",
+    )
+    contour_points: Integer = Field(
+        90, ge=8, le=4096, description="control points per contour (8 or more)"
+    )
+    steps_per_frame: Integer = Field(
+        1, ge=1, le=1000, description="simulation steps between two frames"
+    )
     eta: Real = Field(
-        0.05, gt=0, le=MAX_COORDINATE, description="deformation speed of (6), paper mode"
+        0.05,
+        gt=0,
+        le=MAX_COORDINATE,
+        description="deformation speed of (6): the most a contour point moves towards the mean "
+        "distance per step (paper mode)",
     )
-    rise: Literal["constant", "variable"] = Field("constant", description="(10) or (14)")
-    rise_speed: Coordinate = Field(
-        0.1, description="upward distance per step, H/f of (10) and (14)"
+    rise: Literal["constant", "variable"] = Field(
+        "constant",
+        description="`constant`: (10) `v = H/f`; `variable`: (14) "
+        "`v = (H/f)(1 + zeta (1 - H_o/H))`",
     )
-    zeta: Real = Field(0.5, gt=0, le=1000, description="acceleration of (14)")
-    swing: Literal["bounded", "normal"] = Field("bounded", description="(13) or (11)")
+    rise_speed: Coordinate = Field(0.1, description="`H/f`, the rise per step")
+    zeta: Real = Field(0.5, gt=0, le=1000, description="zeta of (14)")
+    swing: Literal["bounded", "normal"] = Field(
+        "bounded",
+        description="`bounded`: (13) moves each bubble by `0.1 clip(N(0,1), -sigma, sigma)` in x; "
+        "`normal`: (11) by `N(0, sigma^2)` in x and y",
+    )
     swing_sigma: Extent = Field(0.8, description="sigma of (13) or (11)")
     surface: Coordinate = Field(
-        100.0, description="height of the water surface: bubbles burst there"
+        100.0,
+        description="height of the water surface: bubbles must start below it and burst when their "
+        "centre reaches it; `H_o` of (14) is measured to it",
     )
     bottom: Coordinate = Field(
-        -100.0, description="height of the bottom; H of (14) = surface - bottom"
+        -100.0,
+        description="height of the bottom; bubbles start above it; `H = surface - bottom` in (14)",
     )
     water: Literal["clean", "contaminated"] = Field(
-        "clean", description="realistic rise speed and shape"
+        "clean",
+        description="realistic mode: `clean` or `contaminated` water for the rise speed and the "
+        "shape (Wellek's two aspect-ratio curves)",
     )
-    strouhal: Real = Field(0.12, gt=0, le=1, description="path oscillation St = f d / U")
+    strouhal: Real = Field(
+        0.12,
+        gt=0,
+        le=1,
+        description="realistic mode: path oscillation frequency `f = St U / d`",
+    )
     spiral_after: Real = Field(
         4.0,
         ge=0,
         le=1e6,
-        description="zigzag periods before a path turns into a spiral (3D, realistic)",
+        description="realistic mode, 3D: zigzag periods before the path turns into a spiral",
     )
     contact_time: Annotated[float | Literal["auto"], PlainValidator(_seconds_or_auto)] = Field(
         0.0,
-        description="seconds two bubbles touch before they merge (realistic); auto: film drainage",
+        description="realistic mode: seconds two bubbles touch before they merge, or `auto` (film "
+        "drainage)",
     )
 
     @model_validator(mode="after")
@@ -363,10 +436,17 @@ class Simulation(_Model):
 
 
 class Mesh(_Model):
-    profile_points: Integer = Field(45, ge=3, le=1000, description="rings between the two poles")
-    segments: Integer = Field(36, ge=3, le=1000, description="steps around the axis")
+    profile_points: Integer = Field(
+        45, ge=3, le=1000, description="rings between the two poles of a revolved bubble"
+    )
+    segments: Integer = Field(
+        36,
+        ge=3,
+        le=1000,
+        description="vertices per ring; the defaults give the paper's 1622 vertices and 3240 faces",
+    )
     level_of_detail: bool = Field(
-        False, description="fewer triangles for bubbles small on screen (under 64 px across)"
+        False, description="fewer triangles for bubbles under 64 pixels across on screen"
     )
 
 
@@ -381,10 +461,17 @@ class Camera(_Model):
     position: Point3 = (0.0, 0.0, 14.0)
     target: Point3 = (0.0, 0.0, 0.0)
     aperture: Extent = Field(
-        0.0, description="lens radius in scene units (thin lens); 0: a pinhole, all sharp"
+        0.0,
+        description="depth of field: the radius of a thin lens, in scene units (`0`: a pinhole, "
+        "everything sharp). From an f-number N and a horizontal field of view on a 36 mm-wide "
+        "sensor, the lens radius in metres is `0.018 / tan(fov / 2) / (2 N)`: f/2.8 at a 40-degree "
+        "field of view is 8.8 mm. The plate stays as sharp as the footage it is; the bubbles, and "
+        "what they refract, blur",
     )
     focus_distance: Length | None = Field(
-        None, description="distance from the camera that is sharp; none: the target's"
+        None,
+        description="distance from the camera that is in focus, scene units",
+        json_schema_extra={"readme_default": "(the target's)"},
     )
 
     @model_validator(mode="after")
@@ -396,11 +483,14 @@ class Camera(_Model):
 class Environment(_Model):
     image: InputPath = Field(
         BUILTIN_BACKGROUND,
-        description="builtin:underwater, plate (light derived from the plate) or an "
-        "equirectangular image",
+        description="light for reflections and refraction: the built-in underwater sky (Snell's "
+        "window and a sun overhead), `plate` (light made from the plate itself: the plate behind "
+        "the bubbles, a gradient of its colours elsewhere, brightest overhead in Snell's window, "
+        "so swapping the plate alone relights the rims; laid out from the camera's view, so it "
+        "takes no `rotation`), or an equirectangular image",
     )
     rotation: Real = Field(0.0, ge=-360, le=360, description="degrees about the vertical axis")
-    intensity: Intensity = 1.0
+    intensity: Intensity = Field(1.0, description="multiplies the environment")
 
     @model_validator(mode="after")
     def _plate_follows_the_camera(self) -> Environment:
@@ -441,81 +531,203 @@ class Light(_Model):
 
 
 class Water(_Model):
-    absorption: bool = Field(False, description="absorb light in water (Pope and Fry)")
+    absorption: bool = Field(
+        False,
+        description="light is absorbed in the water around the bubbles (Pope and Fry: 0.34, "
+        "0.0325, 0.0114 per metre at 650, 510, 475 nm); the plate is emitted brighter by the "
+        "inverse of its own path's absorption, so that it still shows as itself",
+    )
     metres_per_unit: Annotated[Real, Field(ge=1e-6, le=1e3)] | None = Field(
         None,
-        description="scene scale for the absorption; none: the mode's (MODE_DEFAULTS)",
+        description="the scene's scale for the absorption; realistic mode is in metres already",
+        json_schema_extra={"readme_mode_default": "metres_per_unit"},
     )
 
 
 class MotionBlur(_Model):
     shutter: Fraction | None = Field(
-        None, description="open shutter as a fraction of the frame interval; none: the mode's"
+        None,
+        description="how long the shutter is open, as a fraction of the frame interval: `0.5` is a "
+        "180-degree shutter, `0` no motion blur. The shutter is centred on the frame. At 24 fps a "
+        "2 mm bubble rising at 29 cm/s travels six diameters a frame: real footage of it is "
+        "blurred",
+        json_schema_extra={"readme_mode_default": "shutter"},
     )
-    steps: Integer = Field(8, ge=1, le=64, description="sub-frame states across the shutter")
+    steps: Integer = Field(
+        8,
+        ge=1,
+        le=64,
+        description="sub-frame states across the shutter: each moves every bubble along its own "
+        "motion (to the previous frame before the centre, to the next after it, in a straight "
+        "line) and renders an equal share of the samples. A bubble drawn at `steps` places shows "
+        "as a row of copies when it travels more than its size while the shutter is open: give "
+        "about one step per two pixels of travel (millimetre bubbles filmed close at 24 fps travel "
+        "tens of pixels: `scenes/realistic-lake.yaml` takes 32). Each step adds a geometry update "
+        "and a kernel launch, about 5 % of a default frame",
+    )
 
 
 class BackgroundFraming(_Model):
     offset: tuple[Annotated[Real, Field(ge=-1, le=1)], Annotated[Real, Field(ge=-1, le=1)]] = Field(
-        (0.0, 0.0), description="where the cropped part sits: -1 left/bottom, 1 right/top"
+        (0.0, 0.0),
+        description="which part of a plate of another aspect ratio the view shows: where the crop "
+        "sits in the room the plate leaves it, across and up, from `-1` (left, bottom edge) "
+        "through `0` (centred) to `1` (right, top edge). A portrait plate in a landscape view: "
+        "`[0, 1]` keeps its top, `[0, -1]` its bottom",
     )
-    scale: Real = Field(1.0, ge=1, le=100, description="zoom into the plate; 1: the largest crop")
+    scale: Real = Field(
+        1.0,
+        ge=1,
+        le=100,
+        description="`1`: the largest crop of the view's aspect; `2` zooms in to half its width "
+        "and height (1 to 100)",
+    )
 
 
 class Render(_Model):
     resolution: tuple[
         Annotated[Integer, Field(ge=8, le=16384)], Annotated[Integer, Field(ge=8, le=16384)]
-    ] = (
-        640,
-        360,
+    ] = Field((640, 360), description="width and height in pixels")
+    spp: Integer = Field(
+        64,
+        ge=1,
+        le=1 << 20,
+        description="samples per pixel of a frame, shared between its sub-frame states "
+        "(`render.motion_blur`), in the pixels a bubble can reach (all others are the plate: see "
+        "\"Where the time goes\"); the scalar variant's sampler may round a state's share up "
+        "(`multijitter` to a product of two near-equal numbers): the EXR header's `spp` is what "
+        "was rendered",
     )
-    spp: Integer = Field(64, ge=1, le=1 << 20)
     noise: Real | None = Field(
         None,
         gt=0,
         le=1,
-        description="adaptive sampling: a pixel's target relative noise; spp is then the most",
+        description="adaptive sampling (JIT variants): each pixel's target noise, the standard "
+        "error of its mean luminance relative to the luminance (absolute under 0.05), e.g. `0.02`. "
+        "A pixel takes rounds of 32 stratified samples, at least 2, until the spread of its rounds "
+        "says it is there, or it has `render.spp` (which needs to be 64 or more). Deterministic: a "
+        "frame re-renders identically. On the default scene, whose noise is a few bright sun "
+        "glints, it does not beat the same mean spp spread evenly (`benchmarks/rendering.py`); it "
+        "pays where the noise is spread unevenly",
     )
-    max_depth: Integer = Field(17, ge=2, le=256, description="path length, emitter hit included")
-    variant: Literal[VARIANTS] = "auto"  # type: ignore[valid-type]
-    sampler: Literal["independent", "multijitter"] = "multijitter"
-    background: InputPath = BUILTIN_BACKGROUND
+    max_depth: Integer = Field(
+        17,
+        ge=2,
+        le=256,
+        description="longest light path, the emitter hit included (16 bounces); total internal "
+        "reflection needs depth",
+    )
+    variant: Literal[VARIANTS] = Field(  # type: ignore[valid-type]
+        "auto", description="`auto`, `scalar_rgb`, `llvm_ad_rgb` or `cuda_ad_rgb`"
+    )
+    sampler: Literal["independent", "multijitter"] = Field(
+        "multijitter",
+        description="`independent` or `multijitter` (correlated multi-jittered, Kensler 2013: "
+        "stratified in every dimension); each pixel's samples depend on the seed and the pixel "
+        "only. Measured on the default scene (`benchmarks/rendering.py`), `multijitter` reaches a "
+        "given noise in about a third of the time of `independent`",
+    )
+    background: InputPath = Field(
+        BUILTIN_BACKGROUND,
+        description="the plate: `builtin:underwater` (generated, the same pixels everywhere) or "
+        "any image OpenImageIO reads (PNG, JPEG, EXR, HDR; 8-bit files are taken as sRGB, float "
+        "files as linear); cropped to the render's aspect ratio as `render.background_framing` "
+        "says. Directly seen pixels are the plate itself",
+    )
     background_distance: Length | None = Field(
-        None, description="how far behind the camera target the plate stands; none: the mode's"
+        None,
+        description="how far behind the camera target the plate stands, scene units; refraction "
+        "shows it. Realistic mode is in metres: a tank's back wall half a metre behind the bubbles",
+        json_schema_extra={"readme_mode_default": "plate_distance"},
     )
     background_framing: BackgroundFraming = BackgroundFraming()
-    camera: Camera | None = Field(None, description="none: frame the simulated region")
+    camera: Camera | None = Field(
+        None,
+        description="`{fov, position, target, aperture, focus_distance}`: horizontal field of view "
+        "in degrees (default 40), camera position, the point it looks at (up is +y). Left out: the "
+        "camera looks along -z at the region the bubbles cover over the rendered frames, from as "
+        "far as it takes to show it all at the plate's aspect, with a tenth to spare on each side",
+        json_schema_extra={
+            "readme_default": "(framing)",
+            "readme_field_rows": ["aperture", "focus_distance"],
+        },
+    )
     environment: Environment = Environment()
-    lights: list[Light] = Field(default_factory=list)
+    lights: list[Light] = Field(
+        default_factory=list,
+        description="area lights, each `{type: disc | rectangle, position, target, size, color, "
+        "intensity}` (a soft disc above stands for the sun); `size` is the disc's radius or half "
+        "the rectangle's side. `point`, `directional` and `spot` are refused: a smooth dielectric "
+        "lit only by delta lights renders black in Mitsuba",
+    )
     exposure: Real = Field(
         0.0,
         ge=-MAX_EXPOSURE,
         le=MAX_EXPOSURE,
-        description="stops on the environment and the lights",
+        description="stops on the environment and the lights (not on the plate, which is footage)",
     )
-    roughness: Fraction = Field(0.0, description="bubble surface")
+    roughness: Fraction = Field(
+        0.0,
+        description="bubble surface roughness (GGX alpha); 0 is a smooth dielectric, air inside, "
+        "water outside",
+    )
     water: Water = Water()
     motion_blur: MotionBlur = MotionBlur()
-    denoise: bool = Field(False, description="Intel Open Image Denoise on the beauty")
+    denoise: bool = Field(
+        False,
+        description="Intel Open Image Denoise (pyoidn, CPU) on the beauty before compositing, for "
+        "quick low-spp looks; needs `.venv/bin/pip install '.[denoise]'` (`./setup.sh --dev` "
+        "installs it)",
+    )
 
 
 class Output(_Model):
     directory: Annotated[str, Field(min_length=1), AfterValidator(_output_directory)] = Field(
-        "renders", description="a leading ~ is expanded"
+        "renders", description="where the frames go (no control characters)"
     )
     name: Annotated[str, Field(min_length=1), AfterValidator(_output_name)] = Field(
-        "bubbles.####", description="a relative file name template, inside directory"
+        "bubbles.####",
+        description="file name template without extension, inside `output.directory`: `####` or "
+        "`%04d`; relative, without `..`, empty components, a leading `~` or control characters; "
+        "each component at most 255 bytes, a file name with its frame number and extension at most "
+        "200 bytes",
     )
-    formats: list[Literal["exr", "png"]] = Field(["exr", "png"], min_length=1)
-    meshes: bool = Field(True, description="write meshes/frame.####.ply")
-    compression: Literal["zip", "piz"] = Field("zip", description="EXR compression, lossless")
-    display: str | None = Field(None, description="OpenColorIO display for the PNG")
+    formats: list[Literal["exr", "png"]] = Field(
+        ["exr", "png"], min_length=1, description="which images to write"
+    )
+    meshes: bool = Field(True, description="also write `meshes/frame.####.ply`")
+    compression: Literal["zip", "piz"] = Field(
+        "zip", description="EXR compression: `zip` or `piz` (lossless)"
+    )
+    display: str | None = Field(
+        None,
+        description="an OpenColorIO display and view for the PNG (for example `sRGB - Display` and "
+        "`ACES 2.0 - SDR 100 nits (Rec.709)`), from the config `$OCIO` names, else OpenImageIO's "
+        "built-in one; the render is `Linear Rec.709 (sRGB)` (`ACEScg` with `output.colorspace: "
+        "acescg`). Without them: the plain sRGB curve",
+        json_schema_extra={"readme_also": ["view"]},
+    )
     view: str | None = Field(None, description="OpenColorIO view for the PNG")
-    png_alpha: bool = Field(False, description="write the coverage as unpremultiplied alpha")
-    colorspace: Literal["rec709", "acescg"] = Field(
-        "rec709", description="the working colour space: linear Rec.709, or ACEScg"
+    png_alpha: bool = Field(
+        False,
+        description="write the bubble element with unassociated alpha (the coverage) to the PNG "
+        "instead of the composite",
     )
-    usd: bool = Field(False, description="write the meshes as one USD stage per sequence")
+    colorspace: Literal["rec709", "acescg"] = Field(
+        "rec709",
+        description="the working colour space of the render and the EXR: `rec709` (linear Rec.709) "
+        "or `acescg` (ACEScg). With `acescg` the plate and the environment are converted into "
+        "ACEScg on the way in, through OpenColorIO with the config `$OCIO` names (it must name "
+        "`ACEScg` and a linear Rec.709 space, as the ACES and CG configs do), else OpenImageIO's "
+        "built-in one (OpenColorIO's CG config); the PNG is converted for display. Water "
+        "absorption (`render.water`) stays in the numbers given",
+    )
+    usd: bool = Field(
+        False,
+        description="also write `bubbles.usd`, one USD stage of the sequence's meshes (see "
+        "Outputs); needs `usd-core`: `.venv/bin/pip install 'bubble-render[usd]'` (the test set-up "
+        "installs it)",
+    )
 
     @model_validator(mode="after")
     def _display_and_view(self) -> Output:
@@ -525,14 +737,21 @@ class Output(_Model):
 
 
 class Scene(_Model):
-    version: Annotated[Literal[1], BeforeValidator(_not_boolean)]
-    seed: Integer = Field(0, ge=0, lt=2**63)
+    version: Annotated[Literal[1], BeforeValidator(_not_boolean)] = Field(description="`1`")
+    seed: Integer = Field(
+        0,
+        ge=0,
+        lt=2**63,
+        description="seed of the simulation's one random generator; render noise is seeded from it "
+        "and the frame number, so any frame re-renders identically",
+    )
     frames: Frames = Frames()
     bubbles: Bubbles
     simulation: Simulation = Simulation()
     mesh: Mesh = Mesh()
     render: Render = Render()
     output: Output = Output()
+    # set by load_scene, refused as a key of the file: no row in README's table
     source: Path | None = Field(None, exclude=True, description="the file it was read from")
 
     @property
@@ -601,6 +820,15 @@ def parse_scene(text: str, source: Path | None = None, seen: tuple[str, ...] = (
 
 #: how many scene files deep ``extends`` may go
 MAX_EXTENDS = 8
+#: README's meaning of ``extends``, which no field holds: `parse_scene` lays the file over its
+#: base before it validates it
+EXTENDS_DESCRIPTION = (
+    "another scene file (relative to this one's folder), itself a valid scene, that this file's "
+    "keys are laid over: mappings merge key by key, any other value (a list included) replaces "
+    "the base's; the base's own images are still found from its folder. A look swap is a few "
+    f"lines: `scenes/swap-*.yaml` extend `default.yaml`. At most {MAX_EXTENDS} files deep; a loop "
+    "is refused"
+)
 #: the keys that hold an input file, relative to the scene file that names them
 _INPUT_KEYS = (("render", "background"), ("render", "environment", "image"))
 
@@ -622,7 +850,7 @@ def _extended(document: Any, name: str, source: Path | None, seen: tuple[str, ..
     base = parse_scene(_read_scene_file(base_path), base_path, trail)
     base_data = base.model_dump(mode="json", exclude_unset=True, exclude={"source"})
     for keys in _INPUT_KEYS:  # the base's own relative inputs, seen from this file's folder
-        parent = base_data
+        parent: Any = base_data
         for key in keys[:-1]:
             parent = parent.get(key) if isinstance(parent, dict) else None
         value = parent.get(keys[-1]) if isinstance(parent, dict) else None
@@ -648,7 +876,7 @@ def with_overrides(scene: Scene, overrides: dict[str, Any]) -> Scene:
     """Apply dotted-key overrides (``{"render.spp": 16}``) from the command line, validated."""
     data = scene.model_dump()
     for dotted, value in overrides.items():
-        node = data
+        node: Any = data
         *parents, leaf = dotted.split(".")
         for part in parents:
             node = node.get(part) if isinstance(node, dict) else None
@@ -889,13 +1117,14 @@ def _position(document: Any, loc: tuple[Any, ...], key: bool = False) -> tuple[i
     """1-based line and column of the deepest node of `loc` that the document places (of the
     last part's key when `key`). A key brought in by a merge (``<<: *base``) has no place of
     its own in its mapping: the nearest place above it is given."""
-    node, line, col = document, (1 if document else 0), (1 if document else 0)
+    node: Any = document
+    line = col = 1 if document else 0
     for index, part in enumerate(loc):
         try:
-            if isinstance(node, dict):
+            if isinstance(node, CommentedMap):
                 on_key = node[part] is None or (key and index == len(loc) - 1)
                 place = node.lc.key(part) if on_key else node.lc.value(part)
-            elif isinstance(node, list) and isinstance(part, int):
+            elif isinstance(node, CommentedSeq) and isinstance(part, int):
                 place = node.lc.item(part)
             else:
                 break
@@ -936,7 +1165,7 @@ def _check_in_water(scene: Scene, document: Any, name: str) -> None:
     bottom, surface = scene.simulation.bottom, scene.simulation.surface
     water = f"(simulation.bottom {bottom} to simulation.surface {surface})"
     spec = scene.bubbles
-    outside = [
+    outside: list[tuple[tuple[str | int, ...], str]] = [
         (("bubbles", "placed", index, "center"), f"centre height {bubble.center[1]} is outside")
         for index, bubble in enumerate(spec.placed or [])
         if not bottom <= bubble.center[1] < surface
@@ -946,7 +1175,7 @@ def _check_in_water(scene: Scene, document: Any, name: str) -> None:
     ):
         outside.append((("bubbles", "random", "region"), "the region must lie inside"))
     for index, source in enumerate(spec.sources):
-        half = source.size[1] / 2 if source.shape == "box" else 0.0
+        half = source.size[1] / 2 if source.shape == "box" and source.size else 0.0
         if not bottom <= source.center[1] - half <= source.center[1] + half < surface:
             outside.append((("bubbles", "sources", index, "center"), "the source must lie inside"))
     if outside:
@@ -1016,7 +1245,7 @@ def _check_display(scene: Scene, document: Any, name: str) -> None:
         if value not in allowed:
             line, col = _position(document, ("output", key))
             listed = ", ".join(repr(choice) for choice in allowed)
-            message = f"{_quoted(value)} is not {what}, must be one of {listed}"
+            message = f"{_quoted(str(value))} is not {what}, must be one of {listed}"
             raise SceneError(message, name, line, col, f"output.{key}")
 
 

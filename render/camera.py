@@ -8,7 +8,7 @@ import numpy as np
 from bubble_render.scene import Camera, Scene
 from bubble_render.sim.bubbles import Bubbles
 
-__all__ = ["default_camera", "pixels_across", "up_vector"]
+__all__ = ["default_camera", "pixel_cosines", "pixels_across", "up_vector"]
 
 
 def up_vector(position, target) -> list[float]:
@@ -64,3 +64,11 @@ def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> Camera:
     return Camera.model_construct(
         fov=fov, position=(target[0], target[1], float(distance)), target=target
     )
+
+
+def pixel_cosines(tangent: float, width: int, height: int) -> np.ndarray:
+    """(h, w) cosine between each pixel centre's ray and the viewing direction of a pinhole whose
+    horizontal field of view is ``2 atan(tangent)``."""
+    x = ((np.arange(width) + 0.5) / width * 2 - 1) * tangent
+    y = ((np.arange(height) + 0.5) / height * 2 - 1) * tangent * height / width
+    return 1.0 / np.sqrt(1.0 + x[None, :] ** 2 + y[:, None] ** 2)

@@ -42,6 +42,7 @@ own samples only, so a frame re-renders identically.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -481,15 +482,24 @@ def _counted(slots, slot):
     return tuple(counted)
 
 
-def _backdrop_emitter(scene, shape_kinds) -> int:
-    """The registry id of the backdrop's (the plate's) emitter; 0 when it has none."""
+def registry_id(pointer) -> int:
+    """The registry id of one shape or emitter (a `mi.ShapePtr` or `mi.EmitterPtr` of width 1):
+    the number a JIT variant's rays carry for it."""
     import drjit as dr
     import mitsuba as mi
 
+    identity: Any = dr.reinterpret_array(mi.UInt32, pointer)  # typed as object in drjit's stubs
+    return int(identity[0])
+
+
+def _backdrop_emitter(scene, shape_kinds) -> int:
+    """The registry id of the backdrop's (the plate's) emitter; 0 when it has none."""
+    import mitsuba as mi
+
     for shape in scene.shapes():
-        key = int(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(shape))[0])
+        key = registry_id(mi.ShapePtr(shape))
         if shape_kinds[key] < 0 and shape.emitter() is not None:
-            return int(dr.reinterpret_array(mi.UInt32, mi.EmitterPtr(shape.emitter()))[0])
+            return registry_id(mi.EmitterPtr(shape.emitter()))
     return 0
 
 

@@ -85,7 +85,7 @@ class PixelSamples:
             raise ValueError(f"unknown sample kind {kind!r}; known: {', '.join(KINDS)}")
         key, stream = mi.sample_tea_32(pixels, seed)
         lanes = dr.width(pixels)
-        rng = mi.PCG32(lanes)
+        rng = mi.PCG32(lanes)  # type: ignore[operator]  # left out of mitsuba's stubs
         # seeded afterwards: the constructor would add each lane's position to the sequence
         rng.seed(mi.UInt64(key), mi.UInt64(stream))
         return cls(

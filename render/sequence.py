@@ -18,11 +18,8 @@ The plate is a black, emitting rectangle that exactly fills the view behind the 
 texel lookup and a box pixel filter), so directly seen pixels are the plate itself and refraction
 shows it. Bubble coverage (the EXR's alpha) cannot come from the film once the plate fills the
 view. Each state traces only the pixels its bubbles can reach (`footprint`); the others are the
-plate. In the JIT variants (llvm, cuda) the pixel tracer (`integrator`) gives radiance and the
-bubble layers together for a list of pixels; in scalar_rgb, where a Python integrator would run
-once per sample, each rectangle of the footprint is a film crop: Mitsuba's path tracer gives the
-beauty, a one-bounce pass with the plate swapped for white the coverage (same samples), and a
-one-sample AOV pass the depth, normals and ids.
+plate. How it traces them is the variant's strategy (`tracing`): the pixel tracer over a list of
+pixels in the JIT variants (llvm, cuda), film crops of Mitsuba's integrators in scalar_rgb.
 """
 
 from __future__ import annotations
@@ -35,15 +32,10 @@ from functools import cached_property
 import numpy as np
 
 from bubble_render.render import variant as variants
-from bubble_render.render.camera import up_vector
+from bubble_render.render.camera import pixel_cosines, up_vector
 from bubble_render.render.cryptomatte import ranked
-from bubble_render.render.footprint import (
-    Pinhole,
-    bubble_rectangles,
-    footprint_mask,
-    merged_rectangles,
-)
-from bubble_render.render.integrator import CHANNELS, SLOTS, PixelTracer, TracerView
+from bubble_render.render.footprint import Pinhole, bubble_rectangles
+from bubble_render.render.integrator import SLOTS, PixelTracer, TracerView, registry_id
 from bubble_render.render.lighting import mitsuba_lights
 from bubble_render.render.shutter import (
     mitsuba_scale,
@@ -51,6 +43,14 @@ from bubble_render.render.shutter import (
     state_offsets,
     state_seed,
     to_mitsuba,
+)
+from bubble_render.render.tracing import (
+    FRAME_CHANNELS,
+    LUMINANCE,
+    JitTracing,
+    ScalarTracing,
+    TracedState,
+    Tracing,
 )
 from bubble_render.render.vectors import motion_vectors
 from bubble_render.render.water import check_water, water_sigma
@@ -62,20 +62,6 @@ __all__ = ["FrameRender", "SequenceRenderer"]
 
 #: the radiance an all-black plate emits
 BLACK_PLATE = 1e-9
-#: a frame's channels: radiance; coverage; premultiplied by it, depth and normal; the light
-#: that does not come from the plate, the plate's weight and, times that weight's luminance, the
-#: plate coordinate reached (`integrator` tells how)
-FRAME_CHANNELS = (
-    *("R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z"),
-    *("reflect.R", "reflect.G", "reflect.B", "transmit.R", "transmit.G", "transmit.B"),
-    *("stmap.u", "stmap.v"),
-)
-#: Rec.709 luminance weights of linear R, G, B
-LUMINANCE = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
-#: crop sensors the scalar variant keeps at most
-CROP_SENSORS = 64
-#: one-sample AOV renders the scalar variant takes a pixel's depth, normal and bubbles from
-AOV_SAMPLES = 8
 
 
 class FrameRender:
@@ -245,6 +231,7 @@ class SequenceRenderer:
         variant: str,
     ):
         variants.set_variant(variant)
+        import drjit as dr
         import mitsuba as mi
 
         self._mi = mi
@@ -257,10 +244,33 @@ class SequenceRenderer:
         self.times = shutter_times(scene.shutter, settings.motion_blur.steps)
         #: samples per pixel of each sub-frame state: one count for all, so one kernel
         self.state_spp = math.ceil(settings.spp / len(self.times))
-        self._view = view = self._camera_view(scene, camera)
-        width, height = settings.resolution
+        self._view = self._camera_view(scene, camera)
         #: the camera as the footprint projects with it, Mitsuba units
-        self._pinhole = Pinhole(
+        self._pinhole = self._footprint_camera()
+        check_water(scene, camera)
+        sigma = water_sigma(scene)
+        self._take_plate(plate, sigma)
+        water = self._load(scene, sky, sigma)
+        self._shape_kinds = self._shape_lookup()
+        self._tracing = self._tracing_strategy(sigma, water)
+        #: where spare vertices wait, scene units: just behind the camera
+        self._park_point = self.origin + (self._view.position - 1e-3 * self._view.forward) / (
+            self.scale
+        )
+        #: vertices and faces the bubble mesh holds room for
+        self._capacity = (0, 0)
+        self._vertices = self._normals = np.zeros((0, 3))
+        #: each vertex's bubble (its row of the offsets), the spare ones the row past the last
+        self._vertex_owner = np.zeros(0, dtype=np.int64)
+        self._bubble_ids = np.zeros(0)
+        #: each bubble's bounding box, scene units: (N, 3) lows and highs
+        self._bounds = (np.zeros((0, 3)), np.zeros((0, 3)))
+        dr.eval()  # the set-up's pending work runs now, not fused into the first frame's kernel
+
+    def _footprint_camera(self) -> Pinhole:
+        view = self._view
+        width, height = self.settings.resolution
+        return Pinhole(
             position=view.position,
             forward=view.forward,
             up=view.up,
@@ -270,26 +280,26 @@ class SequenceRenderer:
             aperture=view.aperture,
             focus_distance=view.focus_distance,
         )
-        check_water(scene, camera)
-        sigma = water_sigma(scene)
+
+    def _take_plate(self, plate: np.ndarray, sigma: np.ndarray | None) -> None:
+        """The plate as the view sees it, and the texels the plate emits to show it so."""
+        width, height = self.settings.resolution
         #: what a pixel no bubble can reach shows: the plate as the view sees it
         self.seen_plate = np.ascontiguousarray(plate, dtype=np.float32)
         #: what the plate emits per unit seen: the direct view's water absorption taken back
         self._emission = np.ones_like(self.seen_plate)
         if sigma is not None:
-            self._emission = self._water_transmittance(sigma, view, width, height)
+            self._emission = self._water_transmittance(sigma, self._view, width, height)
         self._margin = self._lens_margin()
         self._plate = self._texture(self.seen_plate)
-        description = {
-            "type": "scene",
-            "sensor": self._sensor(),
-            "plate": self._plate_shape(),
-        }
-        water = None
-        if sigma is not None and not self.jit:
-            # the JIT tracer weighs its segments by the water's transmittance itself
-            water = self._water(description, sigma)
-        self._water_medium = water
+
+    def _load(self, scene: Scene, sky: np.ndarray, sigma: np.ndarray | None):
+        """Load the Mitsuba scene: the sensor, the plate, the water (scalar: the JIT tracer
+        weighs its segments by the water's transmittance itself), the lights and the bubbles'
+        mesh; its water medium, if any."""
+        mi = self._mi
+        description = {"type": "scene", "sensor": self._sensor(), "plate": self._plate_shape()}
+        water = self._water(description, sigma) if sigma is not None and not self.jit else None
         description.update(mitsuba_lights(scene, sky, self.origin, self.scale))
         description["bubbles"] = self._bubble_mesh(water)
         self.scene = mi.load_dict(description)
@@ -299,24 +309,7 @@ class SequenceRenderer:
         sampler = self.scene.sensors()[0].sampler().clone()
         sampler.set_sample_count(self.state_spp)
         self.state_spp = int(sampler.sample_count())
-        self._plate_key = "plate.emitter.radiance.data"
-        self._shape_kinds = self._shape_lookup()
-        if self.jit:
-            self._tracer = self._jit_tracer(sigma)
-        else:
-            self._scalar_passes(water)
-        self._pixel_cosine = _pixel_cosines(view.tangent, width, height)
-        #: where spare vertices wait, scene units: just behind the camera
-        self._park_point = self.origin + (view.position - 1e-3 * view.forward) / self.scale
-        #: vertices and faces the bubble mesh holds room for
-        self._capacity = (0, 0)
-        self._vertices = self._normals = self._vertex_owner = None
-        self._face_slots = self._bubble_ids = None
-        #: each bubble's bounding box, scene units: (N, 3) lows and highs
-        self._bounds = (np.zeros((0, 3)), np.zeros((0, 3)))
-        import drjit as dr
-
-        dr.eval()  # the set-up's pending work runs now, not fused into the first frame's kernel
+        return water
 
     def _texture(self, seen: np.ndarray) -> np.ndarray:
         """The plate's texels that show the (h, w, 3) image `seen` as the view sees it: times
@@ -331,53 +324,41 @@ class SequenceRenderer:
         # Bitmap rows run top-down, texture v bottom-up.
         return np.ascontiguousarray(texels[::-1], dtype=np.float32)
 
-    def _jit_tracer(self, sigma: np.ndarray | None) -> PixelTracer:
-        """The pixel tracer of the JIT variants, water and all."""
-        view = self._view
-        water = {}
+    def _tracing_strategy(self, sigma: np.ndarray | None, water) -> Tracing:
+        """How the states' pixels are traced: the pixel tracer (JIT variants, water and all),
+        else film crops of Mitsuba's integrators."""
+        view, settings = self._view, self.settings
+        if not self.jit:
+            return ScalarTracing(
+                self.scene,
+                self.params,
+                resolution=settings.resolution,
+                spp=self.state_spp,
+                max_depth=settings.max_depth,
+                sensor=self._sensor,
+                water=water,
+                texture=self._texture,
+                plate_texels=self._plate,
+                shape_kinds=self._shape_kinds,
+                tangent=view.tangent,
+            )
+        extent: dict = {}
         if sigma is not None:
             center, half = self._water_extent()
-            water = {"water_sigma": sigma / self.scale, "water_center": center, "water_half": half}
-        return PixelTracer(
+            extent = {"water_sigma": sigma / self.scale, "water_center": center, "water_half": half}
+        tracer = PixelTracer(
             self.scene,
             TracerView(
-                position=view.position,
-                forward=view.forward,
-                plate_margin=self._margin,
-                **water,
+                position=view.position, forward=view.forward, plate_margin=self._margin, **extent
             ),
             self._shape_kinds,
-            self.settings.max_depth,
+            settings.max_depth,
             self.state_spp,
-            self.settings.sampler,
+            settings.sampler,
             self.seen_plate @ LUMINANCE,
-            sample_emitters=self.settings.roughness > 0,
+            sample_emitters=settings.roughness > 0,
         )
-
-    def _scalar_passes(self, water) -> None:
-        """The integrators and plates of the scalar variant (see `_render_scalar`)."""
-        mi = self._mi
-        kind = "volpath" if water else "path"
-        self._beauty_integrator = mi.load_dict({"type": kind, "max_depth": self.settings.max_depth})
-        self._coverage_integrator = mi.load_dict({"type": "path", "max_depth": 1})
-        self._aov_integrator = mi.load_dict(
-            {"type": "aov", "aovs": "dd:depth,nn:sh_normal,id:shape_index,pi:prim_index"}
-        )
-        self._white = np.ones_like(self._plate)
-        width, height = self.settings.resolution
-        #: the seen plate coordinate of each pixel: STMap's u, v (v up)
-        self._coordinates = np.dstack(
-            np.meshgrid((np.arange(width) + 0.5) / width, 1.0 - (np.arange(height) + 0.5) / height)
-        ).astype(np.float32)
-        seen = np.ones((height, width, 3), dtype=np.float32)
-        #: plates the light is linear in: black (no plate light), white, and u, v, 1 in R, G, B
-        self._probe_plates = {
-            "black": self._texture(0.0 * seen),
-            "white": self._texture(seen),
-            "ramp": self._texture(np.dstack([self._coordinates, seen[..., :1]])),
-        }
-        #: crop sensors by rectangle: in scalar a new sensor compiles nothing
-        self._crop_sensors: dict[tuple, object] = {}
+        return JitTracing(tracer, self.seen_plate, settings.noise or 0.0)
 
     def _to_mitsuba(self, points) -> np.ndarray:
         return to_mitsuba(points, self.origin, self.scale)
@@ -534,7 +515,7 @@ class SequenceRenderer:
         """1 / transmittance of the water between the camera and each plate pixel: emitting the
         plate this much brighter keeps the directly seen plate equal to the plate. `sigma` is
         per scene unit."""
-        path = view.plate_distance / self.scale / _pixel_cosines(view.tangent, width, height)
+        path = view.plate_distance / self.scale / pixel_cosines(view.tangent, width, height)
         return np.exp(path[..., None] * sigma[None, None, :]).astype(np.float32)
 
     def _shape_lookup(self) -> np.ndarray:
@@ -543,11 +524,9 @@ class SequenceRenderer:
         variant's shape_index AOV numbers shapes (registry ids in the JIT variants, 1 + position
         in the scene's shape list in scalar)."""
         mi = self._mi
-        import drjit as dr
-
         shapes = self.scene.shapes()
         if self.jit:
-            keys = [int(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(s))[0]) for s in shapes]
+            keys = [registry_id(mi.ShapePtr(shape)) for shape in shapes]
         else:
             keys = list(range(1, len(shapes) + 1))
         table = np.zeros(max(keys) + 1)
@@ -576,11 +555,9 @@ class SequenceRenderer:
         starts = np.cumsum([0, *counts])
         used_vertices, used_faces = int(starts[-1]), sum(len(mesh.faces) for mesh in meshes)
         # sizes only ever grow, by powers of two: Mitsuba builds a kernel for each new size
-        self._capacity = tuple(
-            max(held, _power_of_two(used + 1))
-            for held, used in zip(self._capacity, (used_vertices, used_faces), strict=True)
-        )
-        vertex_room, face_room = self._capacity
+        vertex_room = max(self._capacity[0], _power_of_two(used_vertices + 1))
+        face_room = max(self._capacity[1], _power_of_two(used_faces + 1))
+        self._capacity = (vertex_room, face_room)
         spare_vertices, spare_faces = vertex_room - used_vertices, face_room - used_faces
         # spare room: vertices on a point behind the camera, faces of no area on the first one
         self._vertices = np.concatenate(
@@ -595,14 +572,12 @@ class SequenceRenderer:
                 np.full((spare_faces, 3), used_vertices),
             ]
         )
-        #: each vertex's bubble (its row of the offsets), the spare ones the row past the last
         self._vertex_owner = np.repeat(np.arange(len(meshes) + 1), [*counts, spare_vertices])
         face_counts = [len(mesh.faces) for mesh in meshes]
         slots = np.repeat(np.arange(1, len(meshes) + 1), face_counts)
         self._face_slots = np.concatenate([slots, np.zeros(spare_faces)]).astype(np.float32)
         self._assign("bubbles.faces", faces.astype(np.uint32))
-        if self.jit:
-            self._tracer.face_slots = self._mi.Float(self._face_slots)
+        self._tracing.set_face_slots(self._face_slots)
         self._bubble_ids = np.array([mesh.bubble_id for mesh in meshes], dtype=np.float64)
         self._bounds = (
             np.array([mesh.vertices.min(axis=0) for mesh in meshes]).reshape(-1, 3),
@@ -633,45 +608,17 @@ class SequenceRenderer:
         if motion is None and len(self.times) > 1 and meshes:
             raise ValueError("an open shutter needs the bubbles' motion")
         start = time.perf_counter()
-        width, height = self.settings.resolution
         states = []
         for index, moment in enumerate(self.times):
             offsets = None
-            if moment != 0 and meshes:
+            if moment != 0 and meshes and motion is not None:
                 offsets = state_offsets(moment, motion.backward, motion.forward)
             if index == 0:
                 self.set_bubbles(meshes, offsets)
             else:
                 self._move_bubbles(offsets)
-            states.append(self._traced_state(self.footprint(offsets), state_seed(seed, index)))
-        reached = np.unique(np.concatenate([pixels for pixels, *_ in states]))
-        count = len(self.times)
-        plate_rows = np.zeros((len(reached), len(FRAME_CHANNELS)))
-        plate_rows[:, :3] = self.seen_plate.reshape(-1, 3)[reached]
-        total = np.zeros(plate_rows.shape)
-        untraced = np.full(len(reached), count)
-        slots = np.zeros((len(reached), count * SLOTS), dtype=np.int64)
-        slot_coverage = np.zeros(slots.shape, dtype=np.float32)
-        samples = np.zeros(height * width, dtype=np.float32)
-        for index, (pixels, frame, state_slots, state_coverage, taken) in enumerate(states):
-            rows = np.searchsorted(reached, pixels)
-            total[rows] += frame
-            untraced[rows] -= 1
-            columns = slice(index * SLOTS, (index + 1) * SLOTS)
-            slots[rows, columns] = state_slots
-            slot_coverage[rows, columns] = state_coverage / count
-            samples[pixels] += taken
-        # a state that did not trace a pixel saw the plate there, exactly
-        total += untraced[:, None] * plate_rows
-        image = np.zeros((height * width, len(FRAME_CHANNELS)), dtype=np.float32)
-        image[:, :3] = self.seen_plate.reshape(-1, 3)
-        image[reached] = total / count
-        image = image.reshape(height, width, -1)
-        ranked_slots, ranked_coverage = ranked(slots, slot_coverage, SLOTS)
-        slots = np.zeros((height * width, SLOTS), dtype=np.int64)
-        slot_coverage = np.zeros(slots.shape, dtype=np.float32)
-        slots[reached], slot_coverage[reached] = ranked_slots, ranked_coverage
-        slots = slots.reshape(height, width, SLOTS)
+            states.append(self._tracing.trace(self.footprint(offsets), state_seed(seed, index)))
+        image, slots, slot_coverage, samples = _averaged(states, self.seen_plate)
         vectors = self._vectors(image, slots[..., 0], motion)
         image[..., FRAME_CHANNELS.index("Z")] /= self.scale  # depth back in scene units
         return FrameRender(
@@ -679,32 +626,12 @@ class SequenceRenderer:
             self._view.plate_distance / self.scale,
             self._bubble_ids,
             time.perf_counter() - start,
-            self.state_spp * count,
-            samples.reshape(height, width),
+            self.state_spp * len(states),
+            samples,
             slots,
-            slot_coverage.reshape(height, width, SLOTS),
+            slot_coverage,
             vectors,
         )
-
-    def _traced_state(self, rectangles: np.ndarray, seed: int):
-        """One state's pixels in the footprint of `rectangles`: (n,) their flat indices (each
-        once), (n, len(FRAME_CHANNELS)) their frame channels, (n, SLOTS) their slots and the
-        slots' coverage, (n,) the samples each took."""
-        width, height = self.settings.resolution
-        if self.jit:
-            pixels = np.flatnonzero(footprint_mask(rectangles, width, height))
-            return (pixels, *self._traced(pixels, seed))
-        pieces = [
-            (_rectangle_pixels(rectangle, width), *self._render_scalar(seed, tuple(rectangle)))
-            for rectangle in merged_rectangles(rectangles).tolist()
-        ]
-        if not pieces:
-            slots = np.zeros((0, SLOTS), np.int64)
-            return slots[:, 0], np.zeros((0, len(FRAME_CHANNELS))), slots, slots, 0.0
-        pixels, frame, slots, coverage = (
-            np.concatenate(part) for part in zip(*pieces, strict=True)
-        )
-        return pixels, frame, slots, coverage, float(self.state_spp)
 
     def _vectors(self, image: np.ndarray, slots: np.ndarray, motion: FrameMotion | None):
         """(h, w, 4) forward and backward motion vectors of the frame's bubble surface (depths
@@ -727,140 +654,44 @@ class SequenceRenderer:
             lows, highs = lows + offsets, highs + offsets
         return bubble_rectangles(self._to_mitsuba(lows), self._to_mitsuba(highs), self._pinhole)
 
-    def _traced(self, pixels: np.ndarray, seed: int):
-        """The flat `pixels` from the JIT tracer: (n, len(FRAME_CHANNELS)) their frame
-        channels, (n, SLOTS) their slots and the slots' coverage, and (n,) the samples each
-        took."""
-        traced = self._tracer.trace(pixels, seed, self.settings.noise or 0.0)
 
-        def channels(*names):
-            return traced[:, [CHANNELS.index(name) for name in names]]
-
-        plate = self.seen_plate.reshape(-1, 3)[pixels]
-        # samples that met no bubble saw the pixel's own plate texel
-        beauty = (
-            channels("plate.R", "plate.G", "plate.B")
-            + channels("reflect.R", "reflect.G", "reflect.B")
-            + channels("backdrop") * plate
-        )
-        frame = np.concatenate([beauty, channels(*FRAME_CHANNELS[3:])], axis=1)
-        slots = channels(*(f"slot{k}" for k in range(SLOTS)))
-        coverage = channels(*(f"coverage{k}" for k in range(SLOTS)))
-        return frame, np.rint(slots).astype(np.int64), coverage, channels("samples")[:, 0]
-
-    def _render_scalar(self, seed: int, crop: tuple[int, int, int, int]):
-        """The pixels in `crop`, row by row, from scalar passes: (n, len(FRAME_CHANNELS)) their
-        frame channels and (n, SLOTS) their slots and the slots' coverage.
-
-        Beauty; the same samples over a black, a white and a (u, v, 1) plate, which the light is
-        linear in (``reflect``; ``transmit``; the STMap, u weighted by the red channel's
-        weight, v by the green's); coverage with the plate white, one bounce; depth, normal and
-        slots from `AOV_SAMPLES` samples of one sample each."""
-        mi = self._mi
-        spp = self.state_spp
-        sensor = self._crop_sensor(crop)
-
-        def rendered(integrator, samples=spp, sample_seed=seed):
-            image = mi.render(
-                self.scene, integrator=integrator, sensor=sensor, spp=samples, seed=sample_seed
-            )
-            return np.array(image, dtype=np.float32)
-
-        def over(texels, integrator):
-            self._set_plate(texels)
-            try:
-                return rendered(integrator)[..., :3]
-            finally:
-                self._set_plate(self._plate)
-
-        beauty = rendered(self._beauty_integrator)[..., :3]
-        probes = {
-            name: over(texels, self._beauty_integrator)
-            for name, texels in self._probe_plates.items()
-        }
-        backdrop = over(self._white, self._coverage_integrator).mean(axis=2, keepdims=True)
-        coverage = np.clip(1.0 - backdrop[..., 0], 0.0, 1.0)
-        reflect = probes["black"]
-        transmit = np.maximum(probes["white"] - reflect - backdrop, 0.0)
-        own = self._coordinates[crop[1] : crop[3], crop[0] : crop[2]]
-        stmap = probes["ramp"][..., :2] - reflect[..., :2] - backdrop * own
-        stmap = stmap / np.where(transmit[..., :2] > 0, transmit[..., :2], 1.0)
-        stmap *= (transmit @ LUMINANCE)[..., None]
-        depth, normals, slots, slot_coverage = self._scalar_layers(rendered, seed, crop, coverage)
-        premultiplied = [depth, *normals.transpose(2, 0, 1)]
-        image = np.dstack(
-            [
-                beauty,
-                coverage,
-                *(layer * coverage for layer in premultiplied),
-                reflect,
-                transmit,
-                stmap,
-            ]
-        )
-        return (
-            image.reshape(-1, len(FRAME_CHANNELS)).astype(np.float32),
-            slots.reshape(-1, SLOTS),
-            slot_coverage.reshape(-1, SLOTS),
-        )
-
-    def _scalar_layers(self, rendered, seed, crop, coverage):
-        """Depth, unit normals and ranked slots with their coverage (`coverage` shared among
-        the slots met) in `crop`, from `AOV_SAMPLES` one-sample AOV renders."""
-        kinds = self._shape_kinds
-        met, depth, normals = [], 0.0, 0.0
-        for index in range(AOV_SAMPLES):
-            sample_seed = (seed + index) % (1 << 32)
-            layers = rendered(self._aov_integrator, 1, sample_seed)[..., -6:]
-            kind = kinds[np.clip(np.rint(layers[..., 4]).astype(int), 0, len(kinds) - 1)]
-            face = np.clip(np.rint(layers[..., 5]).astype(int), 0, len(self._face_slots) - 1)
-            slot = np.where(kind > 0, self._face_slots[face], 0.0).astype(np.int64)
-            hit = (slot > 0)[..., None]
-            depth = depth + np.where(hit[..., 0], layers[..., 0], 0.0)
-            normals = normals + np.where(hit, layers[..., 1:4], 0.0)
-            met.append(slot)
-        met = np.stack(met, axis=-1)
-        hits = (met > 0).sum(axis=-1)
-        cosine = self._pixel_cosine[crop[1] : crop[3], crop[0] : crop[2]]
-        depth = depth / np.maximum(hits, 1) * cosine
-        length = np.linalg.norm(normals, axis=-1, keepdims=True)
-        normals = normals / np.where(length > 0, length, 1.0)
-        share = (coverage / np.maximum(hits, 1))[..., None] * np.ones(met.shape)
-        slots, slot_coverage = ranked(
-            met.reshape(-1, AOV_SAMPLES), share.reshape(-1, AOV_SAMPLES), SLOTS
-        )
-        shape = (*coverage.shape, SLOTS)
-        return depth, normals, slots.reshape(shape), slot_coverage.reshape(shape)
-
-    def _crop_sensor(self, crop: tuple[int, int, int, int]):
-        """The scene's sensor with its film cropped to `crop`, made once per rectangle."""
-        if crop not in self._crop_sensors:
-            if len(self._crop_sensors) >= CROP_SENSORS:
-                self._crop_sensors.clear()
-            description = self._sensor(crop)
-            if self._water_medium is not None:
-                description["medium"] = self._water_medium
-            self._crop_sensors[crop] = self._mi.load_dict(description)
-        return self._crop_sensors[crop]
-
-    def _set_plate(self, texels: np.ndarray) -> None:
-        self.params[self._plate_key] = type(self.params[self._plate_key])(texels)
-        self.params.update()
-
-
-def _rectangle_pixels(rectangle: np.ndarray, width: int) -> np.ndarray:
-    """Flat indices of the pixels of a ``column_start, row_start, column_stop, row_stop``
-    rectangle, row by row."""
-    column_start, row_start, column_stop, row_stop = (int(v) for v in rectangle)
-    rows = np.arange(row_start, row_stop)[:, None]
-    return (rows * width + np.arange(column_start, column_stop)[None, :]).ravel()
-
-
-def _pixel_cosines(tangent: float, width: int, height: int) -> np.ndarray:
-    """(h, w) cosine between each pixel centre's ray and the viewing direction."""
-    x = ((np.arange(width) + 0.5) / width * 2 - 1) * tangent
-    y = ((np.arange(height) + 0.5) / height * 2 - 1) * tangent * height / width
-    return 1.0 / np.sqrt(1.0 + x[None, :] ** 2 + y[:, None] ** 2)
+def _averaged(states: list[TracedState], seen_plate: np.ndarray):
+    """The frame that is the average of its sub-frame `states`, a state that did not trace a
+    pixel having seen the (h, w, 3) `seen_plate` there, exactly: (h, w, len(FRAME_CHANNELS)) its
+    channels, (h, w, SLOTS) its ranked slots and their coverage, (h, w) the samples each pixel
+    took. The work runs on the pixels some state traced only, so its cost follows the bubbles."""
+    height, width = seen_plate.shape[:2]
+    plate = seen_plate.reshape(-1, 3)
+    reached = np.unique(np.concatenate([state.pixels for state in states]))
+    count = len(states)
+    plate_rows = np.zeros((len(reached), len(FRAME_CHANNELS)))
+    plate_rows[:, :3] = plate[reached]
+    total = np.zeros(plate_rows.shape)
+    untraced = np.full(len(reached), count)
+    state_slots = np.zeros((len(reached), count * SLOTS), dtype=np.int64)
+    state_coverage = np.zeros(state_slots.shape, dtype=np.float32)
+    samples = np.zeros(height * width, dtype=np.float32)
+    for index, state in enumerate(states):
+        rows = np.searchsorted(reached, state.pixels)
+        total[rows] += state.frame
+        untraced[rows] -= 1
+        columns = slice(index * SLOTS, (index + 1) * SLOTS)
+        state_slots[rows, columns] = state.slots
+        state_coverage[rows, columns] = state.coverage / count
+        samples[state.pixels] += state.samples
+    total += untraced[:, None] * plate_rows
+    image = np.zeros((height * width, len(FRAME_CHANNELS)), dtype=np.float32)
+    image[:, :3] = plate
+    image[reached] = total / count
+    slots = np.zeros((height * width, SLOTS), dtype=np.int64)
+    slot_coverage = np.zeros(slots.shape, dtype=np.float32)
+    slots[reached], slot_coverage[reached] = ranked(state_slots, state_coverage, SLOTS)
+    return (
+        image.reshape(height, width, -1),
+        slots.reshape(height, width, SLOTS),
+        slot_coverage.reshape(height, width, SLOTS),
+        samples.reshape(height, width),
+    )
 
 
 def _power_of_two(count: int) -> int:

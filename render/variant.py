@@ -205,7 +205,7 @@ def _has_cuda() -> bool:
     """Whether drjit finds a CUDA device (the wheels list the variant on every machine)."""
     import drjit as dr
 
-    return dr.has_backend(dr.JitBackend.CUDA)
+    return bool(dr.has_backend(dr.JitBackend.CUDA))
 
 
 def set_thread_count(count: int) -> None:

@@ -66,7 +66,7 @@ def touching_pairs(points: np.ndarray, pairs: np.ndarray) -> np.ndarray:
 
 def clusters(pairs: np.ndarray) -> list[list[int]]:
     """Connected groups of the touching pairs, each sorted, in order of their first member."""
-    root = {}
+    root: dict[int, int] = {}
 
     def find(i: int) -> int:
         root.setdefault(i, i)

@@ -335,7 +335,7 @@ def build_meshes(
     # mesh, which a fresh build would give bit for bit too, whichever frame a run starts at.
     shapes = _rounded(bubbles.control_points - centers[:, None, :])
     volumes = bubbles.volumes.astype(np.float32).astype(np.float64)
-    fresh = {} if cache is not None else None
+    fresh: dict[int, _Cached] = {}
     meshes = []
     for index, bubble_id in enumerate(bubbles.ids.tolist()):
         offsets = shapes[index]
@@ -350,8 +350,7 @@ def build_meshes(
                 curve = bspline.dense(offsets[None], PROFILE_OVERSAMPLE)[0]
                 built = _bubble_mesh(bubble_id, curve, *shape[1:])
             entry = _Cached(offsets, *shape[1:], *built)
-        if fresh is not None:
-            fresh[bubble_id] = entry
+        fresh[bubble_id] = entry
         position = np.array([*centers[index], bubbles.depths[index]])
         meshes.append(
             BubbleMesh(

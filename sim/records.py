@@ -49,6 +49,7 @@ from typing import Annotated, Any, Literal, NamedTuple
 import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
 from pydantic.types import FailFast
+from pydantic_core import ErrorDetails
 
 from bubble_render.errors import SceneError
 from bubble_render.files import write_bytes
@@ -341,7 +342,7 @@ def _validated(record: dict, name: str) -> _Frame:
     return frame
 
 
-def _message(error: dict) -> str:
+def _message(error: ErrorDetails) -> str:
     """A pydantic error's message, in the words of this file's rules."""
     if error["type"] == "missing":
         return "missing"

@@ -84,7 +84,10 @@ class Releases:
         """The bubbles released at `step` (ids from `first_id`, born `step`), placed where they
         overlap none of `bubbles` nor each other."""
         parameters = self.scene.simulation
-        centers, radii, depths, phases = [], [], [], []
+        centers: list[tuple[float, float]] = []
+        radii: list[float] = []
+        depths: list[float] = []
+        phases: list[np.ndarray] = []
         taken = None  # measured once a bubble is to be placed: most steps place none
         for index, (source, first, last, per_step, stream) in enumerate(self._sources):
             waiting = self._waiting[index]
@@ -106,13 +109,15 @@ class Releases:
                 depths.append(z)
                 phases.append(stream.uniform(0, 2 * np.pi, 2))
             self._waiting[index] = still
-        phases = np.array(phases).reshape(-1, 2).T
+        phase, wobble_phase = np.array(phases).reshape(-1, 2).T
+        realistic = parameters.mode == "realistic"
         born = Bubbles.circles(
             np.array(centers).reshape(-1, 2),
             np.array(radii),
             parameters.contour_points,
             parameters.dimension,
-            *(phases if parameters.mode == "realistic" else (None, None)),
+            phase if realistic else None,
+            wobble_phase if realistic else None,
             first_id=first_id,
             born=step,
         )

@@ -1,0 +1,334 @@
+"""How a sub-frame state's pixels are traced: one strategy per kind of Mitsuba variant.
+
+Both take the screen rectangles the state's bubbles can reach and give the same thing, a
+`TracedState`: those pixels' frame channels, the bubbles their camera rays first met and the
+samples each took. `SequenceRenderer` averages the states and never asks which strategy ran.
+
+- `JitTracing` (llvm, cuda): the pixel tracer (`integrator.PixelTracer`) over the flat indices
+  of the footprint's pixels, one kernel for any footprint.
+- `ScalarTracing` (scalar_rgb), where a Python integrator would run once per sample: each merged
+  rectangle of the footprint is a film crop (a new crop compiles nothing in scalar), rendered
+  by Mitsuba's own integrators in passes: the beauty; the same samples over a black, a white
+  and a (u, v, 1) plate, which the light is linear in; the coverage; the layers from one-sample
+  AOV renders.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from bubble_render.render.camera import pixel_cosines
+from bubble_render.render.cryptomatte import ranked
+from bubble_render.render.footprint import footprint_mask, merged_rectangles
+from bubble_render.render.integrator import CHANNELS, SLOTS, PixelTracer
+
+__all__ = [
+    "AOV_SAMPLES",
+    "CROP_SENSORS",
+    "FRAME_CHANNELS",
+    "LUMINANCE",
+    "JitTracing",
+    "ScalarTracing",
+    "TracedState",
+    "Tracing",
+]
+
+#: a frame's channels: radiance; coverage; premultiplied by it, depth and normal; the light
+#: that does not come from the plate, the plate's weight and, times that weight's luminance, the
+#: plate coordinate reached (`integrator` tells how)
+FRAME_CHANNELS = (
+    *("R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z"),
+    *("reflect.R", "reflect.G", "reflect.B", "transmit.R", "transmit.G", "transmit.B"),
+    *("stmap.u", "stmap.v"),
+)
+#: Rec.709 luminance weights of linear R, G, B
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
+#: crop sensors the scalar variant keeps at most
+CROP_SENSORS = 64
+#: one-sample AOV renders the scalar variant takes a pixel's depth, normal and bubbles from
+AOV_SAMPLES = 8
+
+Crop = tuple[int, int, int, int]
+
+
+class TracedState(NamedTuple):
+    """The pixels one sub-frame state traced.
+
+    pixels : (n,) int
+        Flat indices (row * width + column), each once.
+    frame : (n, len(FRAME_CHANNELS)) float
+        Their frame channels, averaged over each pixel's samples (depth in Mitsuba units).
+    slots : (n, SLOTS) int
+        The bubbles their camera rays first met, as slot + 1 (0: none), highest coverage first.
+    coverage : (n, SLOTS) float32
+        The share of the samples that met each slot.
+    samples : (n,) float32 or float
+        The samples each pixel took.
+    """
+
+    pixels: np.ndarray
+    frame: np.ndarray
+    slots: np.ndarray
+    coverage: np.ndarray
+    samples: np.ndarray | float
+
+
+class Tracing(Protocol):
+    """What `SequenceRenderer` asks of a strategy."""
+
+    def set_face_slots(self, face_slots: np.ndarray) -> None:
+        """(faces,) float32 each face's slot (0: spare room) for the frame's mesh."""
+
+    def trace(self, rectangles: np.ndarray, seed: int) -> TracedState:
+        """The pixels of the (N, 4) screen `rectangles`, traced with `seed`."""
+        ...
+
+
+class JitTracing:
+    """The JIT variants' strategy: the pixel tracer over the footprint's pixels.
+
+    Parameters
+    ----------
+    tracer : PixelTracer
+    seen_plate : (h, w, 3) float32
+        The plate as the view sees it: what a sample that met no bubble shows.
+    noise : float
+        Adaptive sampling's target (`render.noise`); 0 for a fixed count.
+    """
+
+    def __init__(self, tracer: PixelTracer, seen_plate: np.ndarray, noise: float):
+        self._tracer = tracer
+        self._plate = seen_plate.reshape(-1, 3)
+        self._size = seen_plate.shape[:2]
+        self._noise = noise
+
+    def set_face_slots(self, face_slots: np.ndarray) -> None:
+        import mitsuba as mi
+
+        self._tracer.face_slots = mi.Float(face_slots)
+
+    def trace(self, rectangles: np.ndarray, seed: int) -> TracedState:
+        height, width = self._size
+        pixels = np.flatnonzero(footprint_mask(rectangles, width, height))
+        traced = self._tracer.trace(pixels, seed, self._noise)
+
+        def channels(*names):
+            return traced[:, [CHANNELS.index(name) for name in names]]
+
+        # samples that met no bubble saw the pixel's own plate texel
+        beauty = (
+            channels("plate.R", "plate.G", "plate.B")
+            + channels("reflect.R", "reflect.G", "reflect.B")
+            + channels("backdrop") * self._plate[pixels]
+        )
+        frame = np.concatenate([beauty, channels(*FRAME_CHANNELS[3:])], axis=1)
+        slots = channels(*(f"slot{k}" for k in range(SLOTS)))
+        coverage = channels(*(f"coverage{k}" for k in range(SLOTS)))
+        return TracedState(
+            pixels, frame, np.rint(slots).astype(np.int64), coverage, channels("samples")[:, 0]
+        )
+
+
+class ScalarTracing:
+    """scalar_rgb's strategy: film crops of Mitsuba's integrators, in passes.
+
+    Parameters
+    ----------
+    scene : mitsuba.Scene
+        The sequence's scene; its plate emitter is swapped for the probe plates and back.
+    params : mitsuba.SceneParameters
+        The scene's parameters (``mi.traverse(scene)``), which the renderer updates too.
+    resolution : (int, int)
+        Width and height of the frame, pixels.
+    spp : int
+        Samples per pixel of a state.
+    max_depth : int
+    sensor : callable
+        ``sensor(crop)``: the description of the scene's sensor with its film cropped to
+        ``crop`` (column_start, row_start, column_stop, row_stop).
+    water : mitsuba.Medium, optional
+        The absorbing water, which the sensors sit in and the beauty is path traced through.
+    texture : callable
+        ``texture(seen)``: the plate's texels that show the (h, w, 3) image ``seen``.
+    plate_texels : (h', w', 3) float32
+        The plate's own texels, ``texture(seen_plate)``.
+    shape_kinds : (k,) float
+        What each shape index is (1 the bubbles, -1 the backdrop, 0 any other).
+    tangent : float
+        tan(fov / 2) of the horizontal field of view.
+    """
+
+    #: the plate emitter's texels among the scene's parameters
+    PLATE_KEY = "plate.emitter.radiance.data"
+
+    def __init__(
+        self,
+        scene,
+        params,
+        *,
+        resolution: tuple[int, int],
+        spp: int,
+        max_depth: int,
+        sensor: Callable[[Crop], dict],
+        water,
+        texture: Callable[[np.ndarray], np.ndarray],
+        plate_texels: np.ndarray,
+        shape_kinds: np.ndarray,
+        tangent: float,
+    ):
+        import mitsuba as mi
+
+        self._mi = mi
+        self._scene = scene
+        self._params = params
+        self._spp = spp
+        self._sensor = sensor
+        self._water = water
+        self._shape_kinds = shape_kinds
+        beauty = "volpath" if water is not None else "path"
+        self._beauty = mi.load_dict({"type": beauty, "max_depth": max_depth})
+        self._coverage = mi.load_dict({"type": "path", "max_depth": 1})
+        self._aovs = mi.load_dict(
+            {"type": "aov", "aovs": "dd:depth,nn:sh_normal,id:shape_index,pi:prim_index"}
+        )
+        width, height = resolution
+        self._width = width
+        self._pixel_cosine = pixel_cosines(tangent, width, height)
+        #: the seen plate coordinate of each pixel: STMap's u, v (v up)
+        self._coordinates = np.dstack(
+            np.meshgrid((np.arange(width) + 0.5) / width, 1.0 - (np.arange(height) + 0.5) / height)
+        ).astype(np.float32)
+        seen = np.ones((height, width, 3), dtype=np.float32)
+        self._plate = plate_texels
+        self._white = np.ones_like(plate_texels)
+        #: plates the light is linear in: black (no plate light), white, and u, v, 1 in R, G, B
+        self._probe_plates = {
+            "black": texture(0.0 * seen),
+            "white": texture(seen),
+            "ramp": texture(np.dstack([self._coordinates, seen[..., :1]])),
+        }
+        self._face_slots = np.zeros(1, dtype=np.float32)
+        #: crop sensors by rectangle: in scalar a new sensor compiles nothing
+        self._crop_sensors: dict[Crop, object] = {}
+
+    def set_face_slots(self, face_slots: np.ndarray) -> None:
+        self._face_slots = face_slots
+
+    def trace(self, rectangles: np.ndarray, seed: int) -> TracedState:
+        pieces = [
+            (_rectangle_pixels(rectangle, self._width), *self._crop(seed, tuple(rectangle)))
+            for rectangle in merged_rectangles(rectangles).tolist()
+        ]
+        if not pieces:
+            slots = np.zeros((0, SLOTS), np.int64)
+            return TracedState(slots[:, 0], np.zeros((0, len(FRAME_CHANNELS))), slots, slots, 0.0)
+        pixels, frame, slots, coverage = (
+            np.concatenate(part) for part in zip(*pieces, strict=True)
+        )
+        return TracedState(pixels, frame, slots, coverage, float(self._spp))
+
+    def _crop(self, seed: int, crop: Crop):
+        """The pixels in `crop`, row by row: (n, len(FRAME_CHANNELS)) their frame channels and
+        (n, SLOTS) their slots and the slots' coverage.
+
+        The STMap's u is weighted by the red channel's weight, v by the green's."""
+        mi = self._mi
+        sensor = self._crop_sensor(crop)
+
+        def rendered(integrator, samples=self._spp, sample_seed=seed):
+            image = mi.render(
+                self._scene, integrator=integrator, sensor=sensor, spp=samples, seed=sample_seed
+            )
+            return np.array(image, dtype=np.float32)
+
+        def over(texels, integrator):
+            self._set_plate(texels)
+            try:
+                return rendered(integrator)[..., :3]
+            finally:
+                self._set_plate(self._plate)
+
+        beauty = rendered(self._beauty)[..., :3]
+        probes = {name: over(texels, self._beauty) for name, texels in self._probe_plates.items()}
+        backdrop = over(self._white, self._coverage).mean(axis=2, keepdims=True)
+        coverage = np.clip(1.0 - backdrop[..., 0], 0.0, 1.0)
+        reflect = probes["black"]
+        transmit = np.maximum(probes["white"] - reflect - backdrop, 0.0)
+        own = self._coordinates[crop[1] : crop[3], crop[0] : crop[2]]
+        stmap = probes["ramp"][..., :2] - reflect[..., :2] - backdrop * own
+        stmap = stmap / np.where(transmit[..., :2] > 0, transmit[..., :2], 1.0)
+        stmap *= (transmit @ LUMINANCE)[..., None]
+        depth, normals, slots, slot_coverage = self._layers(rendered, seed, crop, coverage)
+        premultiplied = [depth, *normals.transpose(2, 0, 1)]
+        image = np.dstack(
+            [
+                beauty,
+                coverage,
+                *(layer * coverage for layer in premultiplied),
+                reflect,
+                transmit,
+                stmap,
+            ]
+        )
+        return (
+            image.reshape(-1, len(FRAME_CHANNELS)).astype(np.float32),
+            slots.reshape(-1, SLOTS),
+            slot_coverage.reshape(-1, SLOTS),
+        )
+
+    def _layers(self, rendered, seed: int, crop: Crop, coverage: np.ndarray):
+        """Depth, unit normals and ranked slots with their coverage (`coverage` shared among
+        the slots met) in `crop`, from `AOV_SAMPLES` one-sample AOV renders."""
+        kinds = self._shape_kinds
+        height, width = coverage.shape
+        met = []
+        depth = np.zeros((height, width))
+        normals = np.zeros((height, width, 3))
+        for index in range(AOV_SAMPLES):
+            sample_seed = (seed + index) % (1 << 32)
+            layers = rendered(self._aovs, 1, sample_seed)[..., -6:]
+            kind = kinds[np.clip(np.rint(layers[..., 4]).astype(int), 0, len(kinds) - 1)]
+            face = np.clip(np.rint(layers[..., 5]).astype(int), 0, len(self._face_slots) - 1)
+            slot = np.where(kind > 0, self._face_slots[face], 0.0).astype(np.int64)
+            hit = (slot > 0)[..., None]
+            depth = depth + np.where(hit[..., 0], layers[..., 0], 0.0)
+            normals = normals + np.where(hit, layers[..., 1:4], 0.0)
+            met.append(slot)
+        stacked = np.stack(met, axis=-1)
+        hits = (stacked > 0).sum(axis=-1)
+        cosine = self._pixel_cosine[crop[1] : crop[3], crop[0] : crop[2]]
+        depth = depth / np.maximum(hits, 1) * cosine
+        length = np.linalg.norm(normals, axis=-1, keepdims=True)
+        normals = normals / np.where(length > 0, length, 1.0)
+        share = (coverage / np.maximum(hits, 1))[..., None] * np.ones(stacked.shape)
+        slots, slot_coverage = ranked(
+            stacked.reshape(-1, AOV_SAMPLES), share.reshape(-1, AOV_SAMPLES), SLOTS
+        )
+        shape = (*coverage.shape, SLOTS)
+        return depth, normals, slots.reshape(shape), slot_coverage.reshape(shape)
+
+    def _crop_sensor(self, crop: Crop):
+        """The scene's sensor with its film cropped to `crop`, made once per rectangle."""
+        if crop not in self._crop_sensors:
+            if len(self._crop_sensors) >= CROP_SENSORS:
+                self._crop_sensors.clear()
+            description = self._sensor(crop)
+            if self._water is not None:
+                description["medium"] = self._water
+            self._crop_sensors[crop] = self._mi.load_dict(description)
+        return self._crop_sensors[crop]
+
+    def _set_plate(self, texels: np.ndarray) -> None:
+        self._params[self.PLATE_KEY] = type(self._params[self.PLATE_KEY])(texels)
+        self._params.update()
+
+
+def _rectangle_pixels(rectangle, width: int) -> np.ndarray:
+    """Flat indices of the pixels of a ``column_start, row_start, column_stop, row_stop``
+    rectangle, row by row."""
+    column_start, row_start, column_stop, row_stop = (int(v) for v in rectangle)
+    rows = np.arange(row_start, row_stop)[:, None]
+    return (rows * width + np.arange(column_start, column_stop)[None, :]).ravel()
