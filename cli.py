@@ -94,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--stage",
-        choices=STAGES,
+        choices=list(STAGES),
         default="all",
         help="all (default): simulate and render; sim: simulate only, writing "
         "sim/frame.####.json; render: render from those files; keyframes: draw the contours of "
@@ -398,17 +398,13 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
     if args.draft:
         scene = pipeline.draft_scene(scene)
 
-    default = (
-        pipeline.keyframe_frames(scene)
-        if args.stage == "keyframes"
-        else list(range(1, scene.frames.count + 1))
-    )
+    default = pipeline.STAGES[args.stage].default_frames(scene)
     # every check before Mitsuba is loaded: a refusal is quick and small
     prepared = pipeline.prepare(scene, _frames(args, scene, default), args.stage)
     frames = prepared.frames
     _check_stop(came)
     variant = ""
-    if args.stage in ("all", "render"):
+    if prepared.stage.renders:
         from bubble_render.render.variant import choose_variant
 
         choice = choose_variant(scene.render.variant)
@@ -429,7 +425,7 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
         f" -> {scene.output.directory}"
     )
     start = time.perf_counter()
-    one_file = args.stage in ("keyframes", "preview")
+    one_file = prepared.stage.whole_run
     reporter = Reporter(1 if one_file else len(frames), console, args.progress)
     finished = engine if engine is not None else prepared.run(variant, args.overwrite)
     try:

@@ -71,9 +71,9 @@ def cluster_frames(
     iterator is read.
     """
     scene = prepared.scene
-    if prepared.stage not in ("all", "render"):
+    if not prepared.stage.renders:
         raise SceneError(
-            f"--workers and --scheduler render frames: not --stage {prepared.stage}",
+            f"--workers and --scheduler render frames: not --stage {prepared.stage.name}",
             source="command line",
         )
     if scene.output.usd:
@@ -88,7 +88,7 @@ def cluster_frames(
 
 def _cluster_frames(prepared, variant, overwrite, workers, scheduler) -> Generator[FrameDone]:
     scene, frames = prepared.scene, prepared.frames
-    if prepared.stage == "all":  # the simulation files the workers render from
+    if prepared.stage.records:  # the simulation files the workers render from
         simulated = frames if scene.render.camera else list(range(1, scene.frames.count + 1))
         for _ in pipeline.run(scene, simulated, "sim"):
             pass

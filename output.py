@@ -17,7 +17,7 @@ from bubble_render import __version__
 from bubble_render.frames import expand_template
 from bubble_render.scene import Scene
 
-__all__ = ["PREVIEW", "frame_files", "frame_paths", "usd_path", "write_element"]
+__all__ = ["KEYFRAMES_FILE", "PREVIEW", "frame_files", "frame_paths", "usd_path", "write_element"]
 
 
 def frame_paths(scene: Scene, frame: int) -> dict[str, Path]:
@@ -97,6 +97,8 @@ def write_element(path, scene, frame, result, element, seed, variant, scene_hash
     )
 
 
+#: what ``--stage keyframes`` writes, under the output folder
+KEYFRAMES_FILE = "keyframes.png"
 #: what ``--stage preview`` writes, under the output folder
 PREVIEW = {
     "movie": "preview/movie.mp4",

@@ -19,7 +19,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Generator, Iterable, Iterator
+from collections.abc import Callable, Generator, Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -31,7 +31,14 @@ from bubble_render import __version__
 from bubble_render.errors import OutputError, RenderError, SceneError, SimulationError
 from bubble_render.files import remove_stale, staged_path
 from bubble_render.manifest import commit, done, read_manifest
-from bubble_render.output import PREVIEW, frame_files, frame_paths, usd_path, write_element
+from bubble_render.output import (
+    KEYFRAMES_FILE,
+    PREVIEW,
+    frame_files,
+    frame_paths,
+    usd_path,
+    write_element,
+)
 from bubble_render.scene import BUILTIN_BACKGROUND, PLATE_ENVIRONMENT, Camera, Scene
 from bubble_render.sim import records, trajectory
 from bubble_render.sim.bubbles import Bubbles
@@ -62,7 +69,38 @@ __all__ = [
     "simulation_hash",
 ]
 
-STAGES = ("all", "sim", "render", "keyframes", "preview")
+
+@dataclass(frozen=True)
+class Stage:
+    """What a stage of a run does: the one place that knows the stages (`STAGES`)."""
+
+    name: str
+    #: it renders frames: it needs a Mitsuba variant, writes the images, the manifest and the
+    #: USD stage, and skips the frames the manifest has whole
+    renders: bool = False
+    #: it writes the simulation files
+    records: bool = False
+    #: it renders from the simulation files instead of simulating
+    reads_records: bool = False
+    #: the files it writes for all its frames (relative to the output folder), if it writes
+    #: no files per frame, and what writes them from the scene and the frames
+    run_files: tuple[str, ...] = ()
+    writes_run: Callable[[Scene, list[int]], Generator[FrameDone]] | None = None
+    #: with no frames asked for, it takes the key frames rather than the whole sequence
+    keyframes_by_default: bool = False
+
+    @property
+    def whole_run(self) -> bool:
+        """Whether it writes one set of files for all its frames."""
+        return bool(self.run_files)
+
+    def default_frames(self, scene: Scene) -> list[int]:
+        """The frames it takes when none are asked for."""
+        if self.keyframes_by_default:
+            return keyframe_frames(scene)
+        return list(range(1, scene.frames.count + 1))
+
+
 #: key frames drawn when none are asked for, as in the paper's figures
 KEYFRAMES = 10
 
@@ -115,8 +153,9 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
     RenderError
         ``render.denoise`` or ``output.usd`` without its package.
     """
-    outputs = _outputs(scene, frames, stage)
-    inputs = _inputs(scene, frames, stage)
+    named = _named(stage)
+    outputs = _outputs(scene, frames, named)
+    inputs = _inputs(scene, frames, named)
     directory = Path(scene.output.directory)
     inside = os.path.realpath(directory)
     where = "command line" if scene.source is None else str(scene.source)
@@ -137,41 +176,41 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
                 source=where,
                 key="output",
             )
-    if stage in ("all", "render") and scene.render.camera is not None:
+    if named.renders and scene.render.camera is not None:
         from bubble_render.render.water import check_water
 
         check_water(scene, scene.render.camera)
-    if stage in ("all", "render") and scene.render.denoise:
+    if named.renders and scene.render.denoise:
         from bubble_render.render.images import check_denoiser
 
         check_denoiser()
-    if stage in ("all", "render") and scene.output.usd:
+    if named.renders and scene.output.usd:
         from bubble_render.sim.usd import check_usd
 
         try:
             check_usd()
         except ImportError as error:
             raise RenderError(str(error)) from None
-    _check_writable(directory, _frame_bytes(scene, stage))  # last: its probe touches the folder
+    _check_writable(directory, _frame_bytes(scene, named))  # last: its probe touches the folder
 
 
-def _outputs(scene: Scene, frames: list[int], stage: str) -> list[Path]:
-    if stage == "keyframes":
-        return [Path(scene.output.directory) / "keyframes.png"]
-    if stage == "preview":
-        return [Path(scene.output.directory) / relative for relative in PREVIEW.values()]
-    kinds = {"sim": ("sim",), "render": tuple(set(scene.output.formats) | {"mesh"})}
-    wanted = kinds.get(stage)
-    stage_file = [usd_path(scene)] if scene.output.usd and stage in ("all", "render") else []
-    return stage_file + [
+def _outputs(scene: Scene, frames: list[int], stage: Stage) -> list[Path]:
+    directory = Path(scene.output.directory)
+    if stage.whole_run:
+        return [directory / relative for relative in stage.run_files]
+    kinds = {"sim"} if stage.records else set()
+    if stage.renders:
+        kinds |= {*scene.output.formats, "mesh"}
+    usd_file = [usd_path(scene)] if scene.output.usd and stage.renders else []
+    return usd_file + [
         path
         for frame in frames
         for kind, path in frame_paths(scene, frame).items()
-        if wanted is None or kind in wanted
+        if kind in kinds
     ]
 
 
-def _inputs(scene: Scene, frames: list[int], stage: str) -> dict[str, str]:
+def _inputs(scene: Scene, frames: list[int], stage: Stage) -> dict[str, str]:
     """The run's input files, by their real path: what each is."""
     inputs = {}
     if scene.source is not None:
@@ -183,17 +222,17 @@ def _inputs(scene: Scene, frames: list[int], stage: str) -> dict[str, str]:
     for what, image in images.items():
         if not image.startswith("builtin:") and image != PLATE_ENVIRONMENT:
             inputs[os.path.realpath(scene.resolve_input(image))] = what
-    if stage == "render":
+    if stage.reads_records:
         for frame in frames:
             inputs[os.path.realpath(frame_paths(scene, frame)["sim"])] = "a simulation file"
     return inputs
 
 
-def _frame_bytes(scene: Scene, stage: str) -> int:
+def _frame_bytes(scene: Scene, stage: Stage) -> int:
     """An upper bound on one frame's files: uncompressed images (half RGBA and colour passes
     and float32 layers in the EXR, 8-bit RGBA PNG), no meshes (their size follows the
     bubbles)."""
-    if stage in ("sim", "keyframes", "preview"):
+    if not stage.renders:
         return 1 << 20
     width, height = scene.render.resolution
     return width * height * (10 * 2 + 20 * 4 + 4)
@@ -352,7 +391,7 @@ class Prepared:
 
     scene: Scene
     frames: list[int]
-    stage: str
+    stage: Stage
     #: the frames' bubbles and motion read from their files (``render`` stage), else None
     recorded: list[FrameState] | None
 
@@ -362,11 +401,9 @@ class Prepared:
         manifest has whole for this scene and variant (first, each a `FrameDone` with
         ``skipped``), unless `overwrite`."""
         scene, frames, stage = self.scene, self.frames, self.stage
-        if stage == "keyframes":
-            return _keyframes(scene, frames)
-        if stage == "preview":
-            return _preview(scene, frames)
-        if stage == "sim":
+        if stage.writes_run is not None:
+            return stage.writes_run(scene, frames)
+        if not stage.renders:  # the simulation files alone
             return _simulation_stage(scene, _recording(scene, _simulated(scene, frames)))
         remove_stale(scene.output.directory)
         skipped, todo = ([], frames) if overwrite else _up_to_date(scene, frames, variant)
@@ -379,7 +416,7 @@ class Prepared:
         scene, stage, wanted = self.scene, self.stage, set(self.frames)
         camera = scene.render.camera
         source: Iterable[FrameState]
-        if stage == "render":
+        if stage.reads_records:
             source = self.recorded or []
         else:  # the default camera frames the whole sequence, whichever frames a run renders
             source = _simulated(scene, self.frames if camera else _every_frame(scene))
@@ -393,7 +430,7 @@ class Prepared:
 
             check_water(scene, camera)  # as `preflight` does a placed camera's: before writing
         source = (item for item in source if item[0] in wanted)
-        if stage == "all":
+        if stage.records:
             source = _recording(scene, source)
         if not scene.output.usd:
             source = (item for item in source if item[0] in todo)
@@ -431,14 +468,20 @@ def _up_to_date(scene: Scene, frames: list[int], variant: str) -> tuple[list[Fra
 def prepare(scene: Scene, frames: list[int], stage: str) -> Prepared:
     """Check a run before anything is written: the frames (`check_frames`), every simulation
     file the ``render`` stage reads, then the outputs (`preflight`)."""
-    if stage not in STAGES:
-        raise ValueError(f"{stage!r} is not a valid option, must be one of {', '.join(STAGES)}")
+    named = _named(stage)
     frames = check_frames(scene, frames)
     recorded = None
-    if stage == "render":  # inputs first; the default camera frames the whole sequence
+    if named.reads_records:  # inputs first; the default camera frames the whole sequence
         recorded = _recorded(scene, frames if scene.render.camera else _every_frame(scene))
     preflight(scene, frames, stage)
-    return Prepared(scene, frames, stage, recorded)
+    return Prepared(scene, frames, named, recorded)
+
+
+def _named(stage: str) -> Stage:
+    """The stage of that name."""
+    if stage not in STAGES:
+        raise ValueError(f"{stage!r} is not a valid option, must be one of {', '.join(STAGES)}")
+    return STAGES[stage]
 
 
 def run(
@@ -502,11 +545,11 @@ def _render(
     plate = convert(plate, "rec709", working)
     frames = iter(source)
     renderer = None
-    stage = None
+    usd_stage = None
     if scene.output.usd:
         from bubble_render.sim.usd import UsdSequence
 
-        stage = UsdSequence(float(scene.frames.fps), scene.metres_per_unit)
+        usd_stage = UsdSequence(float(scene.frames.fps), scene.metres_per_unit)
     cache: dict = {}  # the mesher's own: unchanged bubbles keep their meshes
 
     def meshed(item):
@@ -536,16 +579,16 @@ def _render(
                 frame, bubbles, motion, meshes, mesh_seconds = current
                 upcoming = mesher.submit(meshed, next(frames, None))
                 if frame not in todo:  # only meshed, for the USD stage
-                    if stage is not None:
-                        stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
+                    if usd_stage is not None:
+                        usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
                     continue
                 render_start = time.perf_counter()
                 if renderer is None:
                     renderer = _renderer(scene, camera, plate, sky, variant)
                 seed = render_seed(scene, frame)
                 result = renderer.render(meshes, seed=seed, motion=motion)
-                if stage is not None:
-                    stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
+                if usd_stage is not None:
+                    usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
                 timings = {
                     "mesh": mesh_seconds,
                     "render": time.perf_counter() - render_start,
@@ -563,8 +606,8 @@ def _render(
                 yield replace(pending.result(), seconds=time.perf_counter() - start)
     finally:
         # the frames rendered so far, even when the run stops early
-        if stage is not None and stage.frames:
-            stage.save(usd_path(scene))
+        if usd_stage is not None and usd_stage.frames:
+            usd_stage.save(usd_path(scene))
 
 
 #: the process's one Mitsuba scene, kept from run to run (a Dask worker renders many chunks):
@@ -666,7 +709,7 @@ def _levels_of_detail(
 
 def _keyframes(scene: Scene, frames: list[int]) -> Generator[FrameDone]:
     start = time.perf_counter()
-    path = Path(scene.output.directory) / "keyframes.png"
+    path = Path(scene.output.directory) / KEYFRAMES_FILE
     count = _draw_keyframes(scene, frames, path)
     yield FrameDone(frames[-1], time.perf_counter() - start, count, (path,))
 
@@ -720,3 +763,21 @@ def _preview(scene: Scene, frames: list[int]) -> Generator[FrameDone]:
         headers,
     )
     yield FrameDone(present[-1], time.perf_counter() - start, 0, tuple(paths.values()))
+
+
+#: the stages by name (``--stage``)
+STAGES = {
+    stage.name: stage
+    for stage in (
+        Stage("all", renders=True, records=True),
+        Stage("sim", records=True),
+        Stage("render", renders=True, reads_records=True),
+        Stage(
+            "keyframes",
+            run_files=(KEYFRAMES_FILE,),
+            writes_run=_keyframes,
+            keyframes_by_default=True,
+        ),
+        Stage("preview", run_files=tuple(PREVIEW.values()), writes_run=_preview),
+    )
+}
