@@ -285,8 +285,8 @@ class ScalarTracing:
         kinds = self._shape_kinds
         height, width = coverage.shape
         met = []
-        depth = np.zeros((height, width))
-        normals = np.zeros((height, width, 3))
+        depth = np.zeros((height, width), dtype=np.float32)
+        normals = np.zeros((height, width, 3), dtype=np.float32)
         for index in range(AOV_SAMPLES):
             sample_seed = (seed + index) % (1 << 32)
             layers = rendered(self._aovs, 1, sample_seed)[..., -6:]
