@@ -302,13 +302,13 @@ class ScalarTracing:
         cosine = self._pixel_cosine[crop[1] : crop[3], crop[0] : crop[2]]
         depth = depth / np.maximum(hits, 1) * cosine
         length = np.linalg.norm(normals, axis=-1, keepdims=True)
-        normals = normals / np.where(length > 0, length, 1.0)
+        unit_normals = normals / np.where(length > 0, length, 1.0)
         share = (coverage / np.maximum(hits, 1))[..., None] * np.ones(stacked.shape)
         slots, slot_coverage = ranked(
             stacked.reshape(-1, AOV_SAMPLES), share.reshape(-1, AOV_SAMPLES), SLOTS
         )
         shape = (*coverage.shape, SLOTS)
-        return depth, normals, slots.reshape(shape), slot_coverage.reshape(shape)
+        return depth, unit_normals, slots.reshape(shape), slot_coverage.reshape(shape)
 
     def _crop_sensor(self, crop: Crop):
         """The scene's sensor with its film cropped to `crop`, made once per rectangle."""
