@@ -284,15 +284,14 @@ class PixelTracer:
         of the bubble its camera ray first meets (0: none)."""
         dr, mi = self._dr, self._mi
         first = self.scene.ray_intersect_preliminary(ray, coherent=True)
-        hit = first.compute_surface_interaction(ray, mi.RayFlags.All)
-        kind = self._kind(hit)
-        slot = dr.gather(mi.Float, self.face_slots, hit.prim_index, kind > 0)
-        bubble = hit.is_valid() & (slot > 0)
-        backdrop = ~hit.is_valid() | (kind < 0)
-        light = self._path(sampler, ray, first, ~backdrop)
+        kind = self._kind(first)
+        slot = dr.gather(mi.Float, self.face_slots, first.prim_index, kind > 0)
+        bubble = first.is_valid() & (slot > 0)
+        backdrop = ~first.is_valid() | (kind < 0)
+        # the first hit's shading normal comes from the path's own first vertex
+        light, normal = self._path(sampler, ray, first, ~backdrop)
         coverage = dr.select(bubble, 1.0, 0.0)
-        depth = dr.select(bubble, hit.t * dr.dot(ray.d, self._forward), 0.0)
-        normal = hit.sh_frame.n
+        depth = dr.select(bubble, first.t * dr.dot(ray.d, self._forward), 0.0)
         values = {
             "backdrop": dr.select(backdrop, 1.0, 0.0),
             "A": coverage,
@@ -324,14 +323,16 @@ class PixelTracer:
         """The light along the path of camera `ray`, whose preliminary first hit is `first`:
         ``plate`` (its emission reached), ``reflect`` (every other emitter's), ``transmit``
         (the plate's weight) and ``stmap`` (the plate coordinate times that weight's
-        luminance)."""
+        luminance); and the shading normal at the first hit (0 where the path is not
+        `active`)."""
         dr, mi = self._dr, self._mi
         scene = self.scene
         context = mi.BSDFContext()
 
         def body(sampler, ray, hit, lights, throughput, eta, depth, previous, state):
-            previous_pdf, previous_delta, in_water, active = state
+            previous_pdf, previous_delta, in_water, first_normal, active = state
             si = hit.compute_surface_interaction(ray, mi.RayFlags.All, active)
+            first_normal[active & (depth == 0)] = si.sh_frame.n
             if self._water:
                 segment = dr.select(si.is_valid(), si.t, self._water_distance(ray.o, ray.d))
                 throughput = self._absorbed(throughput, segment, in_water)
@@ -384,12 +385,18 @@ class PixelTracer:
             throughput[roulette] *= dr.rcp(survival)
             active = active_next & (~roulette | survives) & (largest != 0)
             hit = scene.ray_intersect_preliminary(ray, coherent=False, active=active)
-            state = (previous_pdf, previous_delta, in_water, active)
+            state = (previous_pdf, previous_delta, in_water, first_normal, active)
             return sampler, ray, hit, lights, throughput, eta, depth, previous, state
 
         camera = dr.zeros(mi.Interaction3f)  # as the previous vertex: a delta "BSDF"
         camera.p = ray.o
-        state = (mi.Float(1.0), mi.Bool(True), mi.Bool(self._water), mi.Bool(active))
+        state = (
+            mi.Float(1.0),
+            mi.Bool(True),
+            mi.Bool(self._water),
+            mi.Vector3f(0.0),
+            mi.Bool(active),
+        )
         lights = {
             "plate": mi.Spectrum(0.0),
             "reflect": mi.Spectrum(0.0),
@@ -414,7 +421,7 @@ class PixelTracer:
             label="bubble-render path",
             max_iterations=self.max_depth,
         )
-        return result[3]
+        return result[3], result[-1][3]
 
     def _emitter_sample(self, sampler, si, bsdf, throughput, lights, active):
         """Light reached by sampling an emitter from `si`, added to `lights` with its
