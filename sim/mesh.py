@@ -325,10 +325,16 @@ def build_meshes(
     Raises
     ------
     MeshError
-        When a mesh fails a check, naming the bubble and the check.
+        When a contour encloses no area or a mesh fails a check, naming the bubble and what
+        is wrong.
     """
     start = time.perf_counter()
     resolutions = resolutions or [(profile_points, segments)] * len(bubbles)
+    # no surface can close over a contour that encloses no area (and it has no centroid)
+    flat = ~(contour.circularity(bubbles.control_points) > FLAT_CIRCULARITY)
+    if flat.any():
+        bubble_id = int(bubbles.ids[np.argmax(flat)])
+        raise MeshError(f"bubble {bubble_id}: its contour encloses no area (flat or inside out)")
     centers = contour.centroid(bubbles.control_points)
     # A mesh is a function of its shape rounded (to 2^-24 of its size, far below the mesh's
     # own error): a bubble that only moved meets its shape again bit for bit and reuses its
@@ -373,6 +379,8 @@ UNIT_SPHERE_VOLUME = 4.0 / 3.0 * np.pi
 #: a contour is a circle when its points' distances from its centre agree to this share (a
 #: circle that only moves stays one to 1e-12; the shape's rounding adds 1e-7)
 ROUND_TOLERANCE = 1e-6
+#: circularity (``4 pi A / P^2``) at or under which a contour encloses no area worth a mesh
+FLAT_CIRCULARITY = 1e-6
 #: points of the circle the sphere templates are revolved from
 _TEMPLATE_POINTS = 256
 

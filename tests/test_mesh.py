@@ -1,5 +1,6 @@
 """Bubble meshes: the paper's sizes, and flawless on every frame, merges included."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -194,3 +195,18 @@ def test_the_renderer_takes_meshes_without_loading_the_mesher():
     code = "import sys, bubble_render.render.sequence; print('pymeshlab' in sys.modules)"
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert loaded.stdout.strip() == "False", loaded.stderr
+
+
+@pytest.mark.parametrize("flattened", ["flat", "inside out"])
+def test_a_contour_that_encloses_no_area_is_a_mesh_error(rng, flattened):
+    from bubble_render.errors import MeshError
+
+    merged = _frame("two_touching", 1, rng)
+    points = merged.control_points.copy()
+    if flattened == "flat":
+        points[0, :, 1] = points[0, :, 1].mean()  # every point on one horizontal line
+    else:
+        points[0] = points[0, ::-1]  # clockwise
+    broken = dataclasses.replace(merged, control_points=points)
+    with pytest.raises(MeshError, match=rf"bubble {merged.ids[0]}: its contour encloses no area"):
+        build_meshes(broken, 45, 36)
