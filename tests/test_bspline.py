@@ -45,4 +45,5 @@ def test_the_contour_helpers_examples_hold():
 
     from bubble_render.sim import contour
 
-    assert doctest.testmod(contour).failed == 0
+    results = doctest.testmod(contour)
+    assert results.attempted > 0 and results.failed == 0  # no examples would pass vacuously

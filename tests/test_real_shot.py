@@ -115,6 +115,36 @@ def _band_start(angle_degrees: float) -> float:
     return float(np.interp(np.radians(angle_degrees), deflection, b))
 
 
+def _traced_deflection(b: float, ratio: float = 0.75) -> float:
+    """Deflection (rad) of a ray at impact parameter `b` through a unit sphere of relative index
+    `ratio`, traced with the vector form of Snell's law at both surfaces."""
+
+    def refract(direction, normal, eta):  # eta: n before / n after; normal against direction
+        cosine = -normal @ direction
+        return eta * direction + (eta * cosine - np.sqrt(1 - eta**2 * (1 - cosine**2))) * normal
+
+    direction = np.array([0.0, -1.0])
+    entry = np.array([b, np.sqrt(1 - b * b)])
+    inside = refract(direction, entry, 1 / ratio)
+    exit_ = entry - 2 * (entry @ inside) * inside
+    out = refract(inside, -exit_, ratio)
+    return float(np.arccos(np.clip(out @ direction, -1, 1)))
+
+
+def test_the_deflection_formula_is_snells_law_and_gives_the_notes_figures():
+    """The expectation of the band test, checked on its own: ``2 (asin(b / 0.75) - asin b)`` is
+    the deflection a ray traced with Snell's law through a sphere of relative index 0.75 gets,
+    up to the total-internal-reflection limit at b = 0.75 (the critical angle, 48.6 degrees,
+    shared/notes/physics-and-optics.md), and a backlight of half-angle 33 degrees shows out to
+    b = 0.60 (shared/notes/measured-2.md)."""
+    for b in (0.1, 0.4, 0.7, 0.749):
+        formula = 2 * (np.arcsin(b / 0.75) - np.arcsin(b))
+        assert _traced_deflection(b) == pytest.approx(formula, rel=1e-9)
+    assert np.degrees(np.arcsin(0.75)) == pytest.approx(48.6, abs=0.05)
+    assert _band_start(33.0) == pytest.approx(0.60, abs=0.01)
+    assert _band_start(20.0) < _band_start(33.0) < 0.75
+
+
 # off the scene's origin, half a metre is 1000 bubble radii: the band must not care where it is
 @pytest.mark.parametrize(("angle", "offset"), [(20.0, 0.0), (33.0, 0.0), (20.0, 0.5)])
 def test_a_backlit_half_millimetre_bubble_darkens_where_the_deflection_says(

@@ -4,6 +4,12 @@ Expected values come from the published formulas, evaluated here on their own: W
 and Skelland's aspect ratios (1966, in Clift, Grace and Weber 1978), Tomiyama's drag for the
 terminal velocity, Lamb's mode-2 frequency ``sqrt(12 sigma / (rho R^3))``, and the exact solution
 of ``dU/dt = a (1 - U^2 / U_t^2)`` with the added mass of a sphere (``C_A = 1/2``).
+
+Of these, shared/notes/physics-and-optics.md gives Tomiyama's drag and Wellek's
+``1 / (1 + 0.163 Eo^0.757)``; the clean-water ``1 / (1 + 0.091 We^0.95)``, Lamb's frequency and
+the added mass are the package's cited literature (README, "How it works"), not in the notes.
+These tests check that the simulator follows the models it names; whether the models match
+measured bubbles is tests/test_published_physics.py's.
 """
 
 from functools import cache
@@ -109,8 +115,9 @@ def test_settled_aspect_ratio_follows_wellek(diameter_mm, water):
 
 
 def test_contaminated_anchors_and_a_round_millimetre_bubble():
-    """About 0.9 at 2 mm, 0.7 at 5 mm, under 0.5 at 10 mm; 1 mm is nearly round. (Wellek's
-    contaminated E at 1 mm is 0.966, so "round" here means E > 0.96.)"""
+    """The README's rounded values of Wellek's contaminated curve: about 0.9 at 2 mm, 0.7 at
+    5 mm, under 0.5 at 10 mm; 1 mm is nearly round (the notes: spherical below about 1.3 mm;
+    Wellek's contaminated E at 1 mm is 0.966, so "round" here means E > 0.96)."""
     means = {d: _history(d * 1e-3, "contaminated")[0].mean() for d in (1, 2, 5, 10)}
     assert means[2] == pytest.approx(0.9, abs=0.02)
     assert means[5] == pytest.approx(0.7, abs=0.02)
@@ -148,7 +155,8 @@ def test_measure_held_exactly_while_oblate(dimension):
 
 def test_wobble_at_lambs_mode_two_frequency():
     """The dominant frequency of E(t) of a 5 mm bubble (0.5 s, 19 periods, 0.5 ms steps) is
-    within 2% of sqrt(12 sigma / (rho R^3)) / (2 pi); its amplitude is 10-15% of 1 - E."""
+    within 2% of sqrt(12 sigma / (rho R^3)) / (2 pi); its amplitude is 10-15% of 1 - E (the
+    README's 12%, a chosen fraction: no published amplitude backs it)."""
     frames = _frames([2.5e-3], "contaminated", FPS, round(0.6 * FPS))
     aspect = _aspect(np.array([b.control_points[0] for b in frames]))[round(SETTLE * FPS) :]
     wave = aspect - aspect.mean()
@@ -172,7 +180,9 @@ PATH_FPS, PATH_FRAMES = 400.0, 600  # 1.5 s: about 39 zigzag periods of a 1.5 mm
 def test_path_near_the_zigzag_onset_is_continuous_and_recentres(diameter):
     """The path is one centre line plus A sin(phase), to 1 nm over dozens of periods (no drift,
     no jump); lateral steps never exceed A omega dt (omega = 2 pi St U_t / d, the fastest the
-    phase turns); A is at most the measured 0.5-1 d; the same out of the plane once it spirals."""
+    phase turns); A is at most the README's 0.75 d (full amplitude, inside the measured
+    0.5-1 d, which tests/test_published_physics.py checks); the same out of the plane once it
+    spirals."""
     frames = _frames([diameter / 2], "clean", PATH_FPS, PATH_FRAMES)
     x = np.array([b.centers[0, 0] for b in frames])
     z = np.array([b.depths[0] for b in frames])

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 import shapely
 from bubble_sets import BUBBLE_SETS
+from scipy.optimize import brentq
 
 from bubble_render.scene import Scene, Simulation
-from bubble_render.sim import coalescence, contour, physics, simulate
+from bubble_render.sim import coalescence, contour, simulate
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.revolution import revolved_volume
 from bubble_render.sim.simulate import Simulator
@@ -93,7 +94,10 @@ def test_touching_bubbles_become_one(name, after, rng):
     if after == 1 and len(bubbles) > 1:
         assert merged.parents == (tuple(int(i) for i in bubbles.ids),)
         assert merged.ids[0] > bubbles.ids.max()
-        np.testing.assert_allclose(merged.volumes, bubbles.volumes.sum(), rtol=1e-9)
+        # the paper's (4), dbar = (r1^3 + r2^3)^(1/3), summed over the cluster: from the radii
+        # the set was made of, not from the volumes the bubbles carry
+        radii = BUBBLE_SETS[name][1]
+        np.testing.assert_allclose(merged.volumes, 4 / 3 * np.pi * np.sum(radii**3), rtol=1e-9)
 
 
 @pytest.mark.parametrize("angle", np.radians([0, 30, 90, 135, 250]))
@@ -206,7 +210,28 @@ def _realistic(rng, **parameters):
     return Simulator(Simulation(mode="realistic", **parameters), 240.0, rng)
 
 
+# water at 20 C (shared/notes/physics-and-optics.md); the air density is the package's choice
+SIGMA, RHO, RHO_AIR, MU, G = 0.0728, 998.0, 1.2, 1.0e-3, 9.81
+
+
+def _tomiyama_clean(diameter: float) -> float:
+    """Tomiyama's terminal velocity (m/s) in clean water, as the notes write it, solved here:
+    ``U = sqrt(4 g d drho / (3 rho C_D))``, ``C_D = max(min(16/Re (1 + 0.15 Re^0.687), 48/Re),
+    (8/3) Eo / (Eo + 4))``."""
+    eotvos = (RHO - RHO_AIR) * G * diameter**2 / SIGMA
+
+    def excess(velocity):
+        reynolds = RHO * velocity * diameter / MU
+        viscous = min(16.0 / reynolds * (1.0 + 0.15 * reynolds**0.687), 48.0 / reynolds)
+        drag = max(viscous, 8.0 / 3.0 * eotvos / (eotvos + 4.0))
+        return velocity - np.sqrt(4 * G * diameter * (RHO - RHO_AIR) / (3 * RHO * drag))
+
+    return brentq(excess, 1e-6, 5.0, xtol=1e-14)
+
+
 def test_realistic_rise_follows_tomiyama(rng):
+    """Once at speed, each step rises by Tomiyama's U_t dt (the formula solved in this file):
+    a 1 mm bubble straight up, a 2 mm one, zigzagging, by the same height."""
     radii = np.array([0.5e-3, 1e-3])
     bubbles = Bubbles.circles(np.array([[0.0, 0.0], [0.01, 0.0]]), radii, 90, phases=np.zeros(2))
     simulator = _realistic(rng)
@@ -214,26 +239,35 @@ def test_realistic_rise_follows_tomiyama(rng):
         bubbles = simulator.step(bubbles)
     moved = simulator.step(bubbles)
     rise = (moved.centers - bubbles.centers)[:, 1]
-    expected = physics.terminal_velocity(2 * radii, "clean") / 240.0
-    np.testing.assert_allclose(rise[0], expected[0], rtol=1e-6)  # 1 mm: straight up
-    assert abs((moved.centers - bubbles.centers)[0, 0]) < 1e-12
+    expected = np.array([_tomiyama_clean(2 * r) for r in radii]) / 240.0
+    np.testing.assert_allclose(rise, expected, rtol=1e-6)
+    assert abs((moved.centers - bubbles.centers)[0, 0]) < 1e-12  # 1 mm: straight up
+    assert abs((moved.centers - bubbles.centers)[1, 0]) > 1e-6  # 2 mm: it zigzags
 
 
 def test_realistic_zigzag_above_one_and_a_half_millimetres(rng):
-    bubble = Bubbles.circles(np.zeros((1, 2)), np.array([1.5e-3]), 90, phases=np.zeros(1))
+    """A 3 mm bubble zigzags at the scene's Strouhal number (0.12, README) and the README's
+    amplitude of 0.75 d: both measured from its own path, the frequency against the rise speed
+    measured from its centre (not from the package's terminal velocity). Whether these lie in
+    the published ranges is tests/test_published_physics.py's."""
+    diameter, fps = 3e-3, 240.0
+    bubble = Bubbles.circles(np.zeros((1, 2)), np.array([diameter / 2]), 90, phases=np.zeros(1))
     simulator = _realistic(rng)
-    xs, depths = [], []
+    xs, ys, depths = [], [], []
     for _ in range(480):
         bubble = simulator.step(bubble)
         xs.append(bubble.centers[0, 0])
+        ys.append(bubble.centers[0, 1])
         depths.append(bubble.depths[0])
-    xs = np.array(xs)
-    velocity = physics.terminal_velocity(np.array([3e-3]), "clean")[0]
-    period = 3e-3 / (0.12 * velocity)  # St = f d / U
-    crossings = np.flatnonzero(np.diff(np.sign(xs - xs.mean())) != 0)
-    measured = 2 * np.mean(np.diff(crossings)) / 240.0
-    assert measured == pytest.approx(period, rel=0.1)
-    assert np.ptp(xs) == pytest.approx(2 * 0.75 * 3e-3, rel=0.1)
+    settled = round(0.25 * fps)  # at speed after ~40 ms
+    x, y = np.array(xs[settled:]), np.array(ys[settled:])
+    speed = (y[-1] - y[0]) * fps / (len(y) - 1)
+    crossings = np.flatnonzero(np.diff(np.sign(x - x.mean())) != 0)
+    period = 2 * (crossings[-1] - crossings[0]) / (len(crossings) - 1) / fps
+    assert len(crossings) > 20
+    # the crossings are whole steps: 1 step over 20+ half periods of ~12 steps is under 0.5%
+    assert diameter / (period * speed) == pytest.approx(0.12, rel=0.01)
+    assert np.ptp(xs) / 2 == pytest.approx(0.75 * diameter, rel=0.01)
     assert np.ptp(depths[:90]) == 0 and np.ptp(depths) > 0  # spirals after the zigzag
 
 
