@@ -10,12 +10,24 @@ on 2 cores).
    (each count in a process of its own); then the growth from 1 000 to 10 000.
 2. Stream: the kernels a 200-frame stream from a source launches while its count grows: the
    tracer's, all of them, and those compiled anew.
+3. Geometry: 1 000 random bubbles at 320x180 (the issue's setting), with and without level of
+   detail: frame 3's meshes (the mesher's cache holding frame 2's, as in a run) and its geometry
+   update (the renderer's `set_bubbles`: vertex, normal and face buffers and Embree's rebuild of
+   the one bubble mesh), each the median of 3, with the triangles updated.
+4. Instancing, the road not taken: one sphere template (45 x 36) in a Mitsuba shapegroup and 10,
+   100, 1 000 instances of it; seconds to move every instance (transforms and update) and of a
+   320x180, 4-spp render with Mitsuba's own path tracer after it, median of 3. The moves are
+   cheap; the render is not: each shape is a callable of the JIT's shape dispatch, traced anew for
+   every kernel, so its cost grows with the instances.
+
+Sections by name (``crowds stream geometry instancing``), all by default.
 """
 
 from __future__ import annotations
 
 import json
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -26,7 +38,7 @@ import numpy as np
 COUNTS = (10, 100, 1000, 10000)
 
 
-def _crowd(count: int, folder: str):
+def _crowd(count: int, folder: str, resolution=(640, 360), level_of_detail=True):
     from bubble_render.scene import Scene
 
     side = float(np.sqrt(count))
@@ -43,8 +55,8 @@ def _crowd(count: int, folder: str):
                 }
             },
             "simulation": {"contour_points": 48, "bottom": -side - 5, "surface": side + 50},
-            "mesh": {"level_of_detail": True},
-            "render": {"resolution": [640, 360], "spp": 16},
+            "mesh": {"level_of_detail": level_of_detail},
+            "render": {"resolution": list(resolution), "spp": 16},
             "output": {"directory": folder},
         }
     )
@@ -139,9 +151,123 @@ def stream() -> None:
     )
 
 
+def geometry() -> None:
+    from bubble_render.render.variant import choose_variant
+
+    variant = choose_variant("auto").variant
+    for level_of_detail in (True, False):
+        count, triangles, meshes, update = _geometry(level_of_detail, variant)
+        print(
+            f"geometry of {count} bubbles, 320x180, level of detail "
+            f"{'on' if level_of_detail else 'off'}: {triangles} triangles; meshes {meshes:.2f} s "
+            f"(target <= 1 s), geometry update {update:.2f} s (target <= 0.2 s)"
+        )
+
+
+def _geometry(level_of_detail: bool, variant: str):
+    """Frame 3 of 1 000 bubbles at 320x180: its bubbles and triangles, and the medians of its
+    meshes' and its geometry update's seconds."""
+    from bubble_render.pipeline import _levels_of_detail
+    from bubble_render.render.camera import default_camera
+    from bubble_render.render.lighting import environment_pixels
+    from bubble_render.render.plate import underwater_plate
+    from bubble_render.render.sequence import SequenceRenderer
+    from bubble_render.sim import simulate
+    from bubble_render.sim.mesh import build_meshes
+
+    with tempfile.TemporaryDirectory() as folder:
+        scene = _crowd(1000, folder, (320, 180), level_of_detail)
+    states = dict(simulate.frames(scene, np.random.default_rng(scene.seed)))
+    camera = default_camera(scene, list(states.values()))
+    plate = underwater_plate(320, 180)
+    sky = environment_pixels(scene, plate, camera)
+    renderer = SequenceRenderer(scene, camera, plate, sky, variant)
+
+    def meshed(frame, cache):
+        resolutions = _levels_of_detail(scene, camera, states[frame])
+        return build_meshes(states[frame], 45, 36, resolutions=resolutions, cache=cache)
+
+    mesh_seconds, update_seconds = [], []
+    for _ in range(3):
+        cache: dict = {}
+        renderer.set_bubbles(meshed(2, cache))
+        start = time.perf_counter()
+        meshes = meshed(3, cache)
+        mesh_seconds.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        renderer.set_bubbles(meshes)
+        update_seconds.append(time.perf_counter() - start)
+    triangles = sum(len(mesh.faces) for mesh in meshes)
+    return (
+        len(meshes),
+        triangles,
+        statistics.median(mesh_seconds),
+        statistics.median(update_seconds),
+    )
+
+
+def instancing() -> None:
+    from bubble_render.render.variant import choose_variant, set_variant
+    from bubble_render.sim.mesh import _unit_sphere
+
+    set_variant(choose_variant("auto").variant)
+    import drjit as dr
+    import mitsuba as mi
+
+    vertices, faces, normals = _unit_sphere(45, 36)
+    sphere = mi.Mesh("sphere", len(vertices), len(faces), has_vertex_normals=True)
+    buffers = mi.traverse(sphere)
+    buffers["vertex_positions"] = mi.Float(vertices.astype(np.float32).ravel())
+    buffers["vertex_normals"] = mi.Float(normals.astype(np.float32).ravel())
+    buffers["faces"] = mi.UInt32(faces.astype(np.uint32).ravel())
+    buffers.update()
+    rng = np.random.default_rng(0)
+    for count in (10, 100, 1000):
+        description = {
+            "type": "scene",
+            "integrator": {"type": "path", "max_depth": 8},
+            "sensor": {
+                "type": "perspective",
+                "fov": 40,
+                "to_world": mi.ScalarTransform4f().look_at([0, 0, 60], [0, 0, 0], [0, 1, 0]),
+                "film": {"type": "hdrfilm", "width": 320, "height": 180},
+            },
+            "sky": {"type": "constant"},
+            "template": {"type": "shapegroup", "sphere": sphere},
+        }
+        for index in range(count):
+            description[f"bubble{index}"] = {
+                "type": "instance",
+                "shape": {"type": "ref", "id": "template"},
+                "to_world": mi.ScalarTransform4f().translate(rng.uniform(-20, 20, 3).tolist()),
+            }
+        scene = mi.load_dict(description)
+        params = mi.traverse(scene)
+        names = params.keys()
+        keys = [name for name in names if name.startswith("bubble")]
+        dr.eval(mi.render(scene, spp=4))  # the kernel compiled once
+        moves, renders = [], []
+        for _ in range(3):
+            start = time.perf_counter()
+            for key in keys:
+                params[key] = mi.Transform4f().translate(rng.uniform(-20, 20, 3).tolist())
+            params.update()
+            moves.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            dr.eval(mi.render(scene, spp=4))
+            renders.append(time.perf_counter() - start)
+        print(
+            f"instancing, {count} instances of one {len(faces)}-triangle sphere: moving them "
+            f"{statistics.median(moves):.3f} s, a 320x180 4-spp render "
+            f"{statistics.median(renders):.3f} s"
+        )
+
+
+SECTIONS = {"crowds": crowds, "stream": stream, "geometry": geometry, "instancing": instancing}
+
 if __name__ == "__main__":
     if "--count" in sys.argv:
         print(json.dumps(measure(int(sys.argv[sys.argv.index("--count") + 1]))))
     else:
-        crowds()
-        stream()
+        for name in [arg for arg in sys.argv[1:] if arg in SECTIONS] or list(SECTIONS):
+            SECTIONS[name]()
