@@ -56,10 +56,13 @@ FrameState = tuple[int, Bubbles, FrameMotion]
 __all__ = [
     "STAGES",
     "FrameDone",
+    "FrameState",
     "Prepared",
+    "Stage",
     "check_frames",
     "draft_scene",
     "keyframe_frames",
+    "mesh_resolutions",
     "preflight",
     "prepare",
     "render_hash",
@@ -89,10 +92,16 @@ class Stage:
     #: with no frames asked for, it takes the key frames rather than the whole sequence
     keyframes_by_default: bool = False
 
+    def __post_init__(self):
+        if bool(self.run_files) != (self.writes_run is not None):
+            raise ValueError(f"stage {self.name!r}: run_files and writes_run go together")
+        if self.writes_run is None and not (self.renders or self.records):
+            raise ValueError(f"stage {self.name!r} writes nothing")
+
     @property
     def whole_run(self) -> bool:
         """Whether it writes one set of files for all its frames."""
-        return bool(self.run_files)
+        return self.writes_run is not None
 
     def default_frames(self, scene: Scene) -> list[int]:
         """The frames it takes when none are asked for."""
@@ -359,7 +368,7 @@ def _recording(scene: Scene, source) -> Iterator[FrameState]:
         yield frame, bubbles, motion
 
 
-def _recorded(scene: Scene, frames: list[int]) -> list[tuple[int, Bubbles, FrameMotion]]:
+def _recorded(scene: Scene, frames: list[int]) -> list[FrameState]:
     """The requested frames' bubbles and motion, read back from their ``sim`` files, all of
     them checked (against the scene file too) before the first frame renders."""
     digest = simulation_hash(scene)
@@ -397,13 +406,13 @@ class Prepared:
 
     def run(self, variant: str = "", overwrite: bool = False) -> Generator[FrameDone]:
         """The frames, each yielded when done; `variant` (a Mitsuba variant) is needed by the
-        stages that render, ``all`` and ``render``. Those skip the frames the output folder's
+        stages that render (`Stage.renders`). Those skip the frames the output folder's
         manifest has whole for this scene and variant (first, each a `FrameDone` with
         ``skipped``), unless `overwrite`."""
         scene, frames, stage = self.scene, self.frames, self.stage
         if stage.writes_run is not None:
             return stage.writes_run(scene, frames)
-        if not stage.renders:  # the simulation files alone
+        if not stage.renders:  # it records (`Stage` checks): the simulation files alone
             return _simulation_stage(scene, _recording(scene, _simulated(scene, frames)))
         remove_stale(scene.output.directory)
         skipped, todo = ([], frames) if overwrite else _up_to_date(scene, frames, variant)
@@ -417,7 +426,8 @@ class Prepared:
         camera = scene.render.camera
         source: Iterable[FrameState]
         if stage.reads_records:
-            source = self.recorded or []
+            assert self.recorded is not None, "prepare reads the simulation files"
+            source = self.recorded
         else:  # the default camera frames the whole sequence, whichever frames a run renders
             source = _simulated(scene, self.frames if camera else _every_frame(scene))
         if camera is None:
@@ -557,7 +567,7 @@ def _render(
             return None
         frame, bubbles, motion = item
         start = time.perf_counter()
-        resolutions = _levels_of_detail(scene, camera, bubbles)
+        resolutions = mesh_resolutions(scene, camera, bubbles)
         meshes = build_meshes(
             bubbles,
             scene.mesh.profile_points,
@@ -678,9 +688,11 @@ def _write_frame(job: RenderedFrame) -> FrameDone:
             exr = staged[images["exr"]]
             write_element(exr, scene, frame, result, element, seed, variant, scene_hash(scene))
         if "png" in images:
-            # the element with its unassociated alpha, or the composite
-            alpha = element[..., 3] if output.png_alpha else None
-            colour = element[..., :3] if output.png_alpha else over(element, plate)
+            alpha: np.ndarray | None = None
+            if output.png_alpha:  # the element with its unassociated alpha
+                colour, alpha = element[..., :3], element[..., 3]
+            else:  # the composite
+                colour = over(element, plate)
             png = staged[images["png"]]
             write_png(png, colour, alpha, output.display, output.view, output.colorspace)
         timings = {**timings, "write": time.perf_counter() - start}
@@ -692,7 +704,7 @@ def _write_frame(job: RenderedFrame) -> FrameDone:
     return FrameDone(frame, 0.0, job.count, tuple(images.values()), timings)
 
 
-def _levels_of_detail(
+def mesh_resolutions(
     scene: Scene, camera: Camera, bubbles: Bubbles
 ) -> list[tuple[int, int]] | None:
     """Per-bubble mesh resolutions from their size on screen, when the scene asks for them."""
@@ -752,13 +764,13 @@ def _preview(scene: Scene, frames: list[int]) -> Generator[FrameDone]:
     }
     name = scene.source.name if scene.source else "scene"
     title = f"bubble-render: {name}, frames {present[0]}-{present[-1]}"
-    named = {key: Path(relative).name for key, relative in PREVIEW.items()}
+    file_names = {key: Path(relative).name for key, relative in PREVIEW.items()}
     preview.review_page(
         paths["page"],
         title,
-        named["movie"],
-        named["sheet"],
-        named["keyframes"],
+        file_names["movie"],
+        file_names["sheet"],
+        file_names["keyframes"],
         seconds,
         headers,
     )

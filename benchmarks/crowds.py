@@ -167,7 +167,7 @@ def geometry() -> None:
 def _geometry(level_of_detail: bool, variant: str):
     """Frame 3 of 1 000 bubbles at 320x180: its bubbles and triangles, and the medians of its
     meshes' and its geometry update's seconds."""
-    from bubble_render.pipeline import _levels_of_detail
+    from bubble_render.pipeline import mesh_resolutions
     from bubble_render.render.camera import default_camera
     from bubble_render.render.lighting import environment_pixels
     from bubble_render.render.plate import underwater_plate
@@ -175,8 +175,7 @@ def _geometry(level_of_detail: bool, variant: str):
     from bubble_render.sim import simulate
     from bubble_render.sim.mesh import build_meshes
 
-    with tempfile.TemporaryDirectory() as folder:
-        scene = _crowd(1000, folder, (320, 180), level_of_detail)
+    scene = _crowd(1000, tempfile.gettempdir(), (320, 180), level_of_detail)  # writes nothing
     states = dict(simulate.frames(scene, np.random.default_rng(scene.seed)))
     camera = default_camera(scene, list(states.values()))
     plate = underwater_plate(320, 180)
@@ -184,8 +183,11 @@ def _geometry(level_of_detail: bool, variant: str):
     renderer = SequenceRenderer(scene, camera, plate, sky, variant)
 
     def meshed(frame, cache):
-        resolutions = _levels_of_detail(scene, camera, states[frame])
-        return build_meshes(states[frame], 45, 36, resolutions=resolutions, cache=cache)
+        resolutions = mesh_resolutions(scene, camera, states[frame])
+        mesh = scene.mesh
+        return build_meshes(
+            states[frame], mesh.profile_points, mesh.segments, resolutions=resolutions, cache=cache
+        )
 
     mesh_seconds, update_seconds = [], []
     for _ in range(3):
@@ -208,14 +210,19 @@ def _geometry(level_of_detail: bool, variant: str):
 
 def instancing() -> None:
     from bubble_render.render.variant import choose_variant, set_variant
-    from bubble_render.sim.mesh import _unit_sphere
+    from bubble_render.sim.bubbles import Bubbles
+    from bubble_render.sim.mesh import build_meshes
 
     set_variant(choose_variant("auto").variant)
     import drjit as dr
     import mitsuba as mi
 
-    vertices, faces, normals = _unit_sphere(45, 36)
-    sphere = mi.Mesh("sphere", len(vertices), len(faces), has_vertex_normals=True)
+    # a round bubble's mesh is the sphere template, scaled to its volume
+    (template,) = build_meshes(Bubbles.circles(np.zeros((1, 2)), np.ones(1), 90), 45, 36)
+    vertices, faces, normals = template.vertices, template.faces, template.normals
+    bubble = mi.Properties()  # the bubbles' own dielectric: air inside, water outside
+    bubble["bsdf"] = mi.load_dict({"type": "dielectric", "int_ior": "air", "ext_ior": "water"})
+    sphere = mi.Mesh("sphere", len(vertices), len(faces), props=bubble, has_vertex_normals=True)
     buffers = mi.traverse(sphere)
     buffers["vertex_positions"] = mi.Float(vertices.astype(np.float32).ravel())
     buffers["vertex_normals"] = mi.Float(normals.astype(np.float32).ravel())
@@ -269,5 +276,9 @@ if __name__ == "__main__":
     if "--count" in sys.argv:
         print(json.dumps(measure(int(sys.argv[sys.argv.index("--count") + 1]))))
     else:
-        for name in [arg for arg in sys.argv[1:] if arg in SECTIONS] or list(SECTIONS):
+        asked = sys.argv[1:] or list(SECTIONS)
+        for name in asked:
+            if name not in SECTIONS:
+                sys.exit(f"{name!r} is not a valid option, must be one of {', '.join(SECTIONS)}")
+        for name in asked:
             SECTIONS[name]()

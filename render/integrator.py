@@ -421,7 +421,8 @@ class PixelTracer:
             label="bubble-render path",
             max_iterations=self.max_depth,
         )
-        return result[3], result[-1][3]
+        _, _, _, lights, *_, (_, _, _, first_normal, _) = result
+        return lights, first_normal
 
     def _emitter_sample(self, sampler, si, bsdf, throughput, lights, active):
         """Light reached by sampling an emitter from `si`, added to `lights` with its

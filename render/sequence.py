@@ -47,6 +47,7 @@ from bubble_render.render.shutter import (
 from bubble_render.render.tracing import (
     FRAME_CHANNELS,
     LUMINANCE,
+    Crop,
     JitTracing,
     ScalarTracing,
     TracedState,
@@ -243,7 +244,7 @@ class SequenceRenderer:
         self.origin = np.array(camera.target, dtype=np.float64)
         self.times = shutter_times(scene.shutter, settings.motion_blur.steps)
         #: samples per pixel of each sub-frame state: one count for all, so one kernel
-        self.state_spp = math.ceil(settings.spp / len(self.times))
+        self.state_spp = math.ceil(settings.spp / len(self.times))  # `_load` rounds it
         self._view = self._camera_view(scene, camera)
         #: the camera as the footprint projects with it, Mitsuba units
         self._pinhole = self._footprint_camera()
@@ -294,9 +295,10 @@ class SequenceRenderer:
         self._plate = self._texture(self.seen_plate)
 
     def _load(self, scene: Scene, sky: np.ndarray, sigma: np.ndarray | None):
-        """Load the Mitsuba scene: the sensor, the plate, the water (scalar: the JIT tracer
-        weighs its segments by the water's transmittance itself), the lights and the bubbles'
-        mesh; its water medium, if any."""
+        """Load the Mitsuba scene (`scene`, `params`): the sensor, the plate, the water (scalar:
+        the JIT tracer weighs its segments by the water's transmittance itself), the lights and
+        the bubbles' mesh; round `state_spp` to what its sampler takes. Its water medium, if
+        any."""
         mi = self._mi
         description = {"type": "scene", "sensor": self._sensor(), "plate": self._plate_shape()}
         water = self._water(description, sigma) if sigma is not None and not self.jit else None
@@ -342,14 +344,21 @@ class SequenceRenderer:
                 shape_kinds=self._shape_kinds,
                 tangent=view.tangent,
             )
-        extent: dict = {}
+        water_view: dict = {}
         if sigma is not None:
             center, half = self._water_extent()
-            extent = {"water_sigma": sigma / self.scale, "water_center": center, "water_half": half}
+            water_view = {
+                "water_sigma": sigma / self.scale,
+                "water_center": center,
+                "water_half": half,
+            }
         tracer = PixelTracer(
             self.scene,
             TracerView(
-                position=view.position, forward=view.forward, plate_margin=self._margin, **extent
+                position=view.position,
+                forward=view.forward,
+                plate_margin=self._margin,
+                **water_view,
             ),
             self._shape_kinds,
             settings.max_depth,
@@ -384,7 +393,7 @@ class SequenceRenderer:
             origin=self._view.position.tolist(), target=[0.0, 0.0, 0.0], up=self._view.up.tolist()
         )
 
-    def _sensor(self, crop: tuple[int, int, int, int] | None = None) -> dict:
+    def _sensor(self, crop: Crop | None = None) -> dict:
         """A pinhole, or a thin lens when the camera has an aperture; its film cropped to the
         ``column_start, row_start, column_stop, row_stop`` rectangle `crop` if given."""
         width, height = self.settings.resolution
@@ -575,9 +584,9 @@ class SequenceRenderer:
         self._vertex_owner = np.repeat(np.arange(len(meshes) + 1), [*counts, spare_vertices])
         face_counts = [len(mesh.faces) for mesh in meshes]
         slots = np.repeat(np.arange(1, len(meshes) + 1), face_counts)
-        self._face_slots = np.concatenate([slots, np.zeros(spare_faces)]).astype(np.float32)
+        face_slots = np.concatenate([slots, np.zeros(spare_faces)]).astype(np.float32)
         self._assign("bubbles.faces", faces.astype(np.uint32))
-        self._tracing.set_face_slots(self._face_slots)
+        self._tracing.set_face_slots(face_slots)
         self._bubble_ids = np.array([mesh.bubble_id for mesh in meshes], dtype=np.float64)
         self._bounds = (
             np.array([mesh.vertices.min(axis=0) for mesh in meshes]).reshape(-1, 3),
@@ -655,7 +664,9 @@ class SequenceRenderer:
         return bubble_rectangles(self._to_mitsuba(lows), self._to_mitsuba(highs), self._pinhole)
 
 
-def _averaged(states: list[TracedState], seen_plate: np.ndarray):
+def _averaged(
+    states: list[TracedState], seen_plate: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The frame that is the average of its sub-frame `states`, a state that did not trace a
     pixel having seen the (h, w, 3) `seen_plate` there, exactly: (h, w, len(FRAME_CHANNELS)) its
     channels, (h, w, SLOTS) its ranked slots and their coverage, (h, w) the samples each pixel

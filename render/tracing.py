@@ -81,6 +81,7 @@ class Tracing(Protocol):
 
     def set_face_slots(self, face_slots: np.ndarray) -> None:
         """(faces,) float32 each face's slot (0: spare room) for the frame's mesh."""
+        ...
 
     def trace(self, rectangles: np.ndarray, seed: int) -> TracedState:
         """The pixels of the (N, 4) screen `rectangles`, traced with `seed`."""
@@ -101,7 +102,7 @@ class JitTracing:
 
     def __init__(self, tracer: PixelTracer, seen_plate: np.ndarray, noise: float):
         self._tracer = tracer
-        self._plate = seen_plate.reshape(-1, 3)
+        self._seen_plate = seen_plate.reshape(-1, 3)
         self._size = seen_plate.shape[:2]
         self._noise = noise
 
@@ -122,7 +123,7 @@ class JitTracing:
         beauty = (
             channels("plate.R", "plate.G", "plate.B")
             + channels("reflect.R", "reflect.G", "reflect.B")
-            + channels("backdrop") * self._plate[pixels]
+            + channels("backdrop") * self._seen_plate[pixels]
         )
         frame = np.concatenate([beauty, channels(*FRAME_CHANNELS[3:])], axis=1)
         slots = channels(*(f"slot{k}" for k in range(SLOTS)))
@@ -202,7 +203,7 @@ class ScalarTracing:
             np.meshgrid((np.arange(width) + 0.5) / width, 1.0 - (np.arange(height) + 0.5) / height)
         ).astype(np.float32)
         seen = np.ones((height, width, 3), dtype=np.float32)
-        self._plate = plate_texels
+        self._plate_texels = plate_texels
         self._white = np.ones_like(plate_texels)
         #: plates the light is linear in: black (no plate light), white, and u, v, 1 in R, G, B
         self._probe_plates = {
@@ -224,7 +225,10 @@ class ScalarTracing:
         ]
         if not pieces:
             slots = np.zeros((0, SLOTS), np.int64)
-            return TracedState(slots[:, 0], np.zeros((0, len(FRAME_CHANNELS))), slots, slots, 0.0)
+            coverage = np.zeros((0, SLOTS), np.float32)
+            return TracedState(
+                slots[:, 0], np.zeros((0, len(FRAME_CHANNELS))), slots, coverage, 0.0
+            )
         pixels, frame, slots, coverage = (
             np.concatenate(part) for part in zip(*pieces, strict=True)
         )
@@ -249,7 +253,7 @@ class ScalarTracing:
             try:
                 return rendered(integrator)[..., :3]
             finally:
-                self._set_plate(self._plate)
+                self._set_plate(self._plate_texels)
 
         beauty = rendered(self._beauty)[..., :3]
         probes = {name: over(texels, self._beauty) for name, texels in self._probe_plates.items()}

@@ -330,7 +330,8 @@ def build_meshes(
     """
     start = time.perf_counter()
     resolutions = resolutions or [(profile_points, segments)] * len(bubbles)
-    # no surface can close over a contour that encloses no area (and it has no centroid)
+    # no surface can close over a contour that encloses no area (and it has no centroid); the
+    # negated test also catches a contour shrunk to a point, whose circularity is NaN
     flat = ~(contour.circularity(bubbles.control_points) > FLAT_CIRCULARITY)
     if flat.any():
         bubble_id = int(bubbles.ids[np.argmax(flat)])

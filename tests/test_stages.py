@@ -167,3 +167,17 @@ def test_simulation_files_outlive_a_change_of_look_but_not_of_motion(write_scene
     capsys.readouterr()
     assert run([str(moved), "--stage", "render", "--frames", "2"]) == 2
     assert "simulated with other settings" in capsys.readouterr().err
+
+
+def test_a_stage_that_would_write_nothing_or_half_a_run_is_refused():
+    from bubble_render.pipeline import STAGES, Stage
+
+    with pytest.raises(ValueError, match="writes nothing"):
+        Stage("idle")
+    with pytest.raises(ValueError, match="run_files and writes_run go together"):
+        Stage("sheet", run_files=("sheet.png",))
+    # unasked, the key-frame drawing takes ten frames spread over the 48, the others all 48
+    scene = load_scene("scenes/default.yaml")
+    keyframes = STAGES["keyframes"].default_frames(scene)
+    assert len(keyframes) == 10 and keyframes[0] == 1 and keyframes[-1] == 48
+    assert all(STAGES[name].default_frames(scene) == list(range(1, 49)) for name in ("all", "sim"))
