@@ -198,15 +198,20 @@ def test_the_renderer_takes_meshes_without_loading_the_mesher():
 
 
 @pytest.mark.parametrize("flattened", ["flat", "inside out"])
-def test_a_contour_that_encloses_no_area_is_a_mesh_error(rng, flattened):
+def test_a_contour_that_encloses_no_area_is_a_mesh_error_naming_that_bubble(flattened):
     from bubble_render.errors import MeshError
 
-    merged = _frame("two_touching", 1, rng)
-    points = merged.control_points.copy()
+    # three bubbles with ids 7, 8, 9 (not their indices); only the middle one is broken, so
+    # naming the first bubble, or the broken one's index, gives the wrong id
+    centers, radii = BUBBLE_SETS["three_in_a_row"]
+    bubbles = Bubbles.circles(centers, radii, 90, first_id=7)
+    points = bubbles.control_points.copy()
     if flattened == "flat":
-        points[0, :, 1] = points[0, :, 1].mean()  # every point on one horizontal line
+        points[1, :, 1] = points[1, :, 1].mean()  # every point on one horizontal line
     else:
-        points[0] = points[0, ::-1]  # clockwise
-    broken = dataclasses.replace(merged, control_points=points)
-    with pytest.raises(MeshError, match=rf"bubble {merged.ids[0]}: its contour encloses no area"):
+        points[1] = points[1, ::-1]  # clockwise
+    broken = dataclasses.replace(bubbles, control_points=points)
+    named = rf"^bubble {bubbles.ids[1]}: its contour encloses no area"
+    with pytest.raises(MeshError, match=named) as raised:
         build_meshes(broken, 45, 36)
+    assert f"bubble {bubbles.ids[0]}" not in str(raised.value)

@@ -14,6 +14,7 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 from conftest import scene_file
+from published import N_AIR, N_WATER, refract
 
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
@@ -21,19 +22,8 @@ from bubble_render.render import plate, water
 from bubble_render.render.images import read_exr
 from bubble_render.scene import Scene, load_scene
 
-N_AIR, N_WATER = 1.00028, 1.3330
 #: Fresnel reflectance at normal incidence, air against water: about 2%
 NORMAL_REFLECTANCE = ((N_WATER - N_AIR) / (N_WATER + N_AIR)) ** 2
-
-
-def test_the_notes_figures_follow_from_the_indices():
-    """The derived figures the notes quote: relative index 0.75, critical angle 48.6 degrees,
-    about 2% reflected at normal incidence."""
-    relative = N_AIR / N_WATER
-    assert relative == pytest.approx(0.75, abs=0.001)
-    assert np.degrees(np.arcsin(relative)) == pytest.approx(48.6, abs=0.05)
-    reflectance = NORMAL_REFLECTANCE
-    assert reflectance == pytest.approx(0.02, abs=0.001)
 
 
 def test_the_snell_window_is_waters_critical_angle():
@@ -45,8 +35,7 @@ def test_the_snell_window_is_waters_critical_angle():
 
 def test_water_absorbs_what_pope_and_fry_measured():
     """0.34 / 0.0325 / 0.0114 per metre at 650 / 510 / 475 nm (Pope and Fry 1997), per scene
-    unit as many metres as a unit holds; negligible over a few centimetres (under 2% in red
-    over 5 cm)."""
+    unit as many metres as a unit holds."""
     assert water.POPE_FRY == (0.34, 0.0325, 0.0114)
     data = {
         "version": 1,
@@ -55,7 +44,6 @@ def test_water_absorbs_what_pope_and_fry_measured():
     }
     sigma = water.water_sigma(Scene.model_validate(data))
     np.testing.assert_allclose(sigma, 0.05 * np.array([0.34, 0.0325, 0.0114]), rtol=1e-12)
-    assert np.exp(-sigma[0]) > 0.98  # one unit, 5 cm, in red
 
 
 # ---------------------------------------------------------------- rendered
@@ -104,13 +92,6 @@ def _plate_x(theta: float, camera: float, behind: float) -> float:
     """Where on the plate plane (``behind`` the bubble's centre) a ray leaving the camera (at
     ``camera`` in front of it) at angle `theta` lands, through the sphere of RADIUS: Snell's law
     at both surfaces, in the plane of the ray and the axis."""
-
-    def refract(direction, normal, ratio):  # ratio: n before / n after
-        cosine = -normal @ direction
-        return ratio * direction + (ratio * cosine - np.sqrt(1 - ratio**2 * (1 - cosine**2))) * (
-            normal
-        )
-
     origin = np.array([0.0, camera])
     direction = np.array([np.sin(theta), -np.cos(theta)])
     along = -(origin @ direction) - np.sqrt((origin @ direction) ** 2 - origin @ origin + RADIUS**2)
@@ -119,6 +100,21 @@ def _plate_x(theta: float, camera: float, behind: float) -> float:
     exit_ = entry + (-2 * (entry @ inside)) * inside
     out = refract(inside, -exit_ / RADIUS, N_AIR / N_WATER)
     return float(exit_[0] + (-behind - exit_[1]) / out[1] * out[0])
+
+
+def test_reference_ray_trace_is_the_paraxial_ball_lens_near_the_axis():
+    """Checks this file's reference trace `_plate_x`, not the package: close to the axis it
+    lands where a thin lens at the bubble's centre puts the plate, of the ball lens's focal
+    length ``n R / (2 (n - 1))`` = -1.5 R for the relative index n = 0.75 (a ball lens's
+    principal planes pass through its centre). A ray a milliradian off the axis crosses the
+    bubble 0.006 R from it, where the spherical aberration is of order 0.006^2: 1e-4 bounds it."""
+    camera, behind, angle = 8.0, 6.0, 1e-3
+    relative = N_AIR / N_WATER
+    focal = relative * RADIUS / (2 * (relative - 1))
+    image = 1 / (1 / focal - 1 / behind)  # negative: a virtual image, on the plate's side
+    magnification = -image / behind
+    paraxial = (camera - image) / magnification * np.tan(angle)
+    assert _plate_x(angle, camera, behind) == pytest.approx(paraxial, rel=1e-4)
 
 
 def test_through_the_bubble_the_plate_shrinks_as_snells_law_says(tmp_path, variant):
@@ -145,6 +141,4 @@ def test_through_the_bubble_the_plate_shrinks_as_snells_law_says(tmp_path, varia
         np.polyfit(cols[central], seen, 1)[0],
         np.polyfit(cols[central], expected, 1)[0],
     )
-    direct = 1.0 / (SIZE - 1)  # the plate seen past the bubble: one texel a pixel
-    assert expected_slope / direct == pytest.approx(2.66, abs=0.01)
     assert slope == pytest.approx(expected_slope, rel=0.04)

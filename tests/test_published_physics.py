@@ -18,9 +18,9 @@ Sources, as the notes give them:
 - Shape and path: below about 1.3-1.5 mm bubbles stay spherical and rise straight; the path's
   Strouhal number ``St = f d / U`` is 0.1-0.15 for 2-3 mm bubbles and its lateral amplitude
   about 0.5-1 diameter (Ellingsen and Risso 2001, Wu and Gharib 2002).
-- The capillary time ``sqrt(rho R^3 / sigma)``, about 3.7 ms for R = 1 mm; Prince and Blanch's
-  film drainage ``t = sqrt(r^3 rho / (16 sigma)) ln(h0 / hf)``, h0 = 1e-4 m, hf = 1e-8 m,
-  "milliseconds for mm bubbles".
+- Prince and Blanch's film drainage before two touching bubbles merge,
+  ``t = sqrt(r^3 rho / (16 sigma)) ln(h0 / hf)``, h0 = 1e-4 m, hf = 1e-8 m, "milliseconds for
+  mm bubbles".
 """
 
 from __future__ import annotations
@@ -29,13 +29,11 @@ from functools import cache
 
 import numpy as np
 import pytest
+from published import RHO, SIGMA, G
 
 from bubble_render.scene import Simulation
-from bubble_render.sim import physics
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.simulate import Simulator
-
-SIGMA, RHO, G = 0.0728, 998.0, 9.81  # the notes' water at 20 C
 
 
 def _mendelson(diameter):
@@ -196,33 +194,51 @@ def test_two_to_three_millimetre_paths_oscillate_as_measured(diameter):
     assert 0.5 * diameter <= np.ptp(x) / 2 <= 1.0 * diameter
 
 
-# ---------------------------------------------------------------- time scales
+# ---------------------------------------------------------------- coalescence
 
 
-def test_the_capillary_time_of_a_millimetre_bubble_is_3_7_ms():
-    """sqrt(rho R^3 / sigma) is about 3.7 ms for R = 1 mm (the notes): the time on which the
-    simulator relaxes a contour (README, "Shapes"). 0.05 ms: the figure's last digit."""
-    assert float(physics.capillary_time(1e-3)) == pytest.approx(3.7e-3, abs=0.05e-3)
-
-
-def test_touching_bubbles_merge_after_prince_and_blanchs_drainage_time():
-    """With ``contact_time: auto`` two touching 2 mm bubbles merge once the film has drained:
-    ``sqrt(r^3 rho / (16 sigma)) ln(h0 / hf)`` with the notes' h0 = 1e-4 m, hf = 1e-8 m, a
-    matter of milliseconds.
-
-    The notes do not say which ``r``: here (as README and the package read Prince and Blanch
-    1990) the pair's equivalent radius ``(1/2) (1/r1 + 1/r2)^-1``, a quarter of the radius for
-    two equal bubbles. That reading is not backed by the notes."""
-    radius, fps = 1e-3, 48000.0  # steps of 0.02 ms
+def _merge_delay(radius: float, contact_time, fps: float = 96000.0) -> float:
+    """Simulated seconds until two overlapping bubbles of `radius` (m), side by side, merge.
+    Steps of 0.01 ms; equal bubbles released together rise, zigzag and wobble together, so they
+    touch from the first step until they merge."""
     pair = Bubbles.circles(
-        np.array([[0.0, 0.0], [1.9e-3, 0.0]]), np.array([radius, radius]), 90, phases=np.zeros(2)
+        np.array([[0.0, 0.0], [1.9 * radius, 0.0]]),
+        np.array([radius, radius]),
+        90,
+        phases=np.zeros(2),
+        first_id=4,
     )
-    simulator = _simulator("clean", fps, contact_time="auto")
+    simulator = _simulator("clean", fps, contact_time=contact_time)
     steps = 0
-    while len(pair) == 2 and steps < 10_000:
+    while len(pair) == 2 and steps < round(0.1 * fps):
         pair = simulator.step(pair)
         steps += 1
-    equivalent = 0.5 / (1 / radius + 1 / radius)
-    drainage = np.sqrt(equivalent**3 * RHO / (16 * SIGMA)) * np.log(1e-4 / 1e-8)
-    assert 1e-3 <= drainage < 1e-2  # milliseconds
-    assert abs(steps / fps - drainage) <= 1.0 / fps  # the contact is counted in whole steps
+    assert len(pair) == 1 and pair.parents[0] == (4, 5)  # merged: one bubble of both
+    return steps / fps
+
+
+#: the notes' "milliseconds for mm bubbles", as a band (s). The notes do not say which radius
+#: r is: for the 2 and 4 mm bubbles below, Prince and Blanch's time runs from 1.1 ms (r the
+#: pair's equivalent radius ``(1/2) (1/r1 + 1/r2)^-1``, a quarter of a bubble's, 0.25 mm) to
+#: 24 ms (r a bubble's own, 2 mm). The band leaves a factor of 2 on either side of those, and
+#: still rules out a merge on contact (one 0.01 ms step) or a contact held for tenths of a second
+MILLISECONDS = (0.5e-3, 50e-3)
+
+
+@pytest.mark.parametrize("radius", [1e-3, 2e-3])
+def test_touching_millimetre_bubbles_merge_after_milliseconds(radius):
+    """With ``contact_time: auto`` two touching 2 or 4 mm bubbles merge once the film between
+    them has drained, which takes milliseconds (Prince and Blanch, via the notes); with no
+    contact time they merge in the first step."""
+    assert _merge_delay(radius, 0.0) == pytest.approx(1 / 96000.0)
+    delay = _merge_delay(radius, "auto")
+    assert MILLISECONDS[0] <= delay <= MILLISECONDS[1], f"merged after {delay * 1e3:.2f} ms"
+
+
+def test_the_drainage_time_grows_as_the_bubbles_radius_to_the_three_halves():
+    """``t = sqrt(r^3 rho / (16 sigma)) ln(h0 / hf)``: a pair of bubbles twice the size waits
+    2^1.5 = 2.83 times as long, whichever radius of the pair r is (each scales with the pair).
+    2%: the delays are whole steps of 0.01 ms, one step in the 100 or more of each wait (1%)
+    either way."""
+    small, large = _merge_delay(1e-3, "auto"), _merge_delay(2e-3, "auto")
+    assert large / small == pytest.approx(2**1.5, rel=0.02)

@@ -8,6 +8,7 @@ import os
 import numpy as np
 import OpenImageIO as oiio
 import pytest
+from published import refract
 
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
@@ -118,11 +119,6 @@ def _band_start(angle_degrees: float) -> float:
 def _traced_deflection(b: float, ratio: float = 0.75) -> float:
     """Deflection (rad) of a ray at impact parameter `b` through a unit sphere of relative index
     `ratio`, traced with the vector form of Snell's law at both surfaces."""
-
-    def refract(direction, normal, eta):  # eta: n before / n after; normal against direction
-        cosine = -normal @ direction
-        return eta * direction + (eta * cosine - np.sqrt(1 - eta**2 * (1 - cosine**2))) * normal
-
     direction = np.array([0.0, -1.0])
     entry = np.array([b, np.sqrt(1 - b * b)])
     inside = refract(direction, entry, 1 / ratio)
@@ -131,18 +127,19 @@ def _traced_deflection(b: float, ratio: float = 0.75) -> float:
     return float(np.arccos(np.clip(out @ direction, -1, 1)))
 
 
-def test_the_deflection_formula_is_snells_law_and_gives_the_notes_figures():
-    """The expectation of the band test, checked on its own: ``2 (asin(b / 0.75) - asin b)`` is
-    the deflection a ray traced with Snell's law through a sphere of relative index 0.75 gets,
-    up to the total-internal-reflection limit at b = 0.75 (the critical angle, 48.6 degrees,
-    shared/notes/physics-and-optics.md), and a backlight of half-angle 33 degrees shows out to
-    b = 0.60 (shared/notes/measured-2.md)."""
+def test_reference_deflection_formula_is_snells_law_and_gives_the_measured_band():
+    """Checks the band test's reference, not the package: the closed form
+    ``2 (asin(b / 0.75) - asin b)`` that `_band_start` inverts is the deflection a ray traced
+    with Snell's law through a sphere of relative index 0.75 gets, up to the
+    total-internal-reflection limit at b = 0.75, and it puts the edge of the band a backlight
+    of half-angle 33 degrees shows at the b = 0.60 measured in shared/notes/measured-2.md. The
+    closed form and its inversion are easy to get subtly wrong (a sign, a factor of 2, the
+    ratio upside down), and the render test alone would only say that renderer and reference
+    disagree."""
     for b in (0.1, 0.4, 0.7, 0.749):
         formula = 2 * (np.arcsin(b / 0.75) - np.arcsin(b))
         assert _traced_deflection(b) == pytest.approx(formula, rel=1e-9)
-    assert np.degrees(np.arcsin(0.75)) == pytest.approx(48.6, abs=0.05)
     assert _band_start(33.0) == pytest.approx(0.60, abs=0.01)
-    assert _band_start(20.0) < _band_start(33.0) < 0.75
 
 
 # off the scene's origin, half a metre is 1000 bubble radii: the band must not care where it is

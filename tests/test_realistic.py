@@ -1,13 +1,16 @@
 """Realistic mode against published physics: oblate shapes, wobble, smooth paths, acceleration.
 
-Expected values come from the published formulas, evaluated here on their own: Wellek, Agrawal
-and Skelland's aspect ratios (1966, in Clift, Grace and Weber 1978), Tomiyama's drag for the
-terminal velocity, Lamb's mode-2 frequency ``sqrt(12 sigma / (rho R^3))``, and the exact solution
-of ``dU/dt = a (1 - U^2 / U_t^2)`` with the added mass of a sphere (``C_A = 1/2``).
+Expected values come from the published formulas, evaluated here (and in tests/published.py) on
+their own: Wellek, Agrawal and Skelland's aspect ratios (1966, in Clift, Grace and Weber 1978),
+Tomiyama's drag for the terminal velocity, Lamb's mode-2 frequency ``sqrt(12 sigma / (rho R^3))``,
+the exact solution of ``dU/dt = a (1 - U^2 / U_t^2)`` with the added mass of a sphere
+(``C_A = 1/2``), and Prince and Blanch's film drainage time.
 
-Of these, shared/notes/physics-and-optics.md gives Tomiyama's drag and Wellek's
-``1 / (1 + 0.163 Eo^0.757)``; the clean-water ``1 / (1 + 0.091 We^0.95)``, Lamb's frequency and
-the added mass are the package's cited literature (README, "How it works"), not in the notes.
+Of these, shared/notes/physics-and-optics.md gives Tomiyama's drag, Wellek's
+``1 / (1 + 0.163 Eo^0.757)`` and the drainage time (but not which radius it takes); the
+clean-water ``1 / (1 + 0.091 We^0.95)``, Lamb's frequency and the added mass are the package's
+cited literature (README, "How it works"), and the drainage time's equivalent radius its
+reading of Prince and Blanch (1990), none of them in the notes.
 These tests check that the simulator follows the models it names; whether the models match
 measured bubbles is tests/test_published_physics.py's.
 """
@@ -16,15 +19,13 @@ from functools import cache
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
+from published import RHO, RHO_AIR, SIGMA, G, eotvos, tomiyama
 
 from bubble_render.scene import parse_scene
 from bubble_render.sim import contour, simulate
 from bubble_render.sim.mesh import build_meshes
 from bubble_render.sim.revolution import revolved_volume
 
-# water and air at 20 C (shared/notes/physics-and-optics.md)
-SIGMA, RHO, RHO_AIR, MU, G = 0.0728, 998.0, 1.2, 1.0e-3, 9.81
 ACCELERATION = G * (RHO - RHO_AIR) / (RHO_AIR + 0.5 * RHO)  # buoyancy / (mass + added mass)
 STROUHAL = 0.12  # the scene default
 
@@ -39,45 +40,36 @@ simulation:
   mode: realistic
   water: {water}
   dimension: {dimension}
+  contact_time: {contact_time}
 """
 
 
-def _frames(radii, water="contaminated", fps=2000.0, count=400, dimension=3, gap=0.0):
+def _frames(
+    radii, water="contaminated", fps=2000.0, count=400, dimension=3, gap=0.0, contact_time=0.0
+):
     """The bubbles of every frame of a scene with bubbles of `radii` side by side, `gap` apart."""
     edges = np.concatenate([[0.0], np.cumsum(2 * np.asarray(radii) + gap)])
     placed = "\n".join(
         f"    - {{center: [{float(edge + radius)!r}, 0.0], radius: {float(radius)!r}}}"
         for edge, radius in zip(edges, radii, strict=False)
     )
-    text = SCENE.format(count=count, fps=fps, placed=placed, water=water, dimension=dimension)
+    text = SCENE.format(
+        count=count,
+        fps=fps,
+        placed=placed,
+        water=water,
+        dimension=dimension,
+        contact_time=contact_time,
+    )
     scene = parse_scene(text)
     return [bubbles for _, bubbles in simulate.frames(scene, np.random.default_rng(scene.seed))]
-
-
-def _eotvos(diameter):
-    return (RHO - RHO_AIR) * G * diameter**2 / SIGMA
-
-
-def _tomiyama(diameter, water):
-    """Tomiyama's terminal velocity (m/s), solved here with brentq."""
-    eotvos = _eotvos(diameter)
-
-    def excess(velocity):
-        reynolds = RHO * velocity * diameter / MU
-        viscous = 24.0 / reynolds * (1.0 + 0.15 * reynolds**0.687)
-        if water == "clean":
-            viscous = min(2.0 / 3.0 * viscous, 48.0 / reynolds)
-        drag = max(viscous, 8.0 / 3.0 * eotvos / (eotvos + 4.0))
-        return velocity - np.sqrt(4 * G * diameter * (RHO - RHO_AIR) / (3 * RHO * drag))
-
-    return brentq(excess, 1e-6, 5.0, xtol=1e-14)
 
 
 def _wellek(diameter, water):
     """Wellek et al.'s aspect ratio: Eo for contaminated water, We at Tomiyama's U for clean."""
     if water == "contaminated":
-        return 1.0 / (1.0 + 0.163 * _eotvos(diameter) ** 0.757)
-    weber = RHO * _tomiyama(diameter, water) ** 2 * diameter / SIGMA
+        return 1.0 / (1.0 + 0.163 * eotvos(diameter) ** 0.757)
+    weber = RHO * tomiyama(diameter, water) ** 2 * diameter / SIGMA
     return 1.0 / (1.0 + 0.091 * weber**0.95)
 
 
@@ -191,7 +183,7 @@ def test_path_near_the_zigzag_onset_is_continuous_and_recentres(diameter):
     (centre, amplitude), *_ = np.linalg.lstsq(design, x, rcond=None)
     assert np.abs(design @ [centre, amplitude] - x).max() < 1e-9
     assert 0.1 * diameter < amplitude <= 0.75 * diameter
-    omega = 2 * np.pi * STROUHAL * _tomiyama(diameter, "clean") / diameter
+    omega = 2 * np.pi * STROUHAL * tomiyama(diameter, "clean") / diameter
     largest = amplitude * omega / PATH_FPS
     assert np.abs(np.diff(x)).max() <= 1.0001 * largest
     # z = A s cos(phase), s ramped in over a period: at most 1 + 1.5 / (2 pi) times that
@@ -215,7 +207,7 @@ def test_released_from_rest_accelerates_to_tomiyama(diameter, water):
     speeds = np.array([b.speeds[0] for b in frames])
     heights = np.array([b.centers[0, 1] for b in frames])
     times = np.arange(len(frames)) / fps
-    terminal = _tomiyama(diameter, water)
+    terminal = tomiyama(diameter, water)
     assert speeds[0] == 0.0 and speeds[1] <= ACCELERATION / fps
     reach = np.arctanh(0.99) * terminal / ACCELERATION
     assert 0.01 < reach < 0.1
@@ -233,7 +225,7 @@ def test_released_from_rest_accelerates_to_tomiyama(diameter, water):
 def test_rise_stable_with_a_step_longer_than_the_acceleration(radius):
     """At 24 frames per second (a step of 42 ms) the speed jumps close to U_t, never past it."""
     speeds = np.array([b.speeds[0] for b in _frames([radius], "clean", 24.0, 5)])
-    terminal = _tomiyama(2 * radius, "clean")
+    terminal = tomiyama(2 * radius, "clean")
     assert np.isfinite(speeds).all()
     assert (speeds[1:] > 0.9 * terminal).all() and (speeds <= terminal * (1 + 1e-9)).all()
 
@@ -245,7 +237,26 @@ def test_merged_bubble_keeps_its_parents_momentum():
     fps = 1000.0
     frames = _frames(radii, "contaminated", fps, 2, gap=-1e-5)
     assert len(frames[0]) == 2 and len(frames[1]) == 1
-    parents = [_tomiyama(2 * r, "contaminated") for r in radii]
+    parents = [tomiyama(2 * r, "contaminated") for r in radii]
     after = np.array([u * np.tanh(ACCELERATION / fps / u) for u in parents])
     expected = np.average(after, weights=radii**3)
     assert frames[1].speeds[0] == pytest.approx(expected, rel=1e-9)
+
+
+def test_touching_bubbles_merge_after_prince_and_blanchs_drainage_time():
+    """With ``contact_time: auto`` two touching bubbles merge once they have touched for
+    ``sqrt(r^3 rho / (16 sigma)) ln(h0 / hf)``, h0 = 1e-4 m and hf = 1e-8 m (the notes), with r
+    the pair's equivalent radius ``(1/2) (1/r1 + 1/r2)^-1`` (Prince and Blanch 1990, as the
+    package reads them). Unequal radii, so that another reading of r (a bubble's own, or one
+    of the two) shows; released together from rest they rise alike (the same acceleration,
+    far below their terminal speeds) and stay in contact. To a step: the contact is counted
+    in whole steps."""
+    radii, fps = np.array([1e-3, 0.5e-3]), 48000.0  # steps of 0.02 ms
+    frames = _frames(radii, "contaminated", fps, 200, gap=-1e-4, contact_time="auto")
+    counts = np.array([len(bubbles) for bubbles in frames])
+    merged = int(np.argmax(counts == 1))  # frames[k] is the state after k steps
+    assert counts[merged] == 1 and (counts[:merged] == 2).all()
+    assert frames[merged].parents[0] == tuple(frames[0].ids.tolist())
+    equivalent = 0.5 / (1 / radii[0] + 1 / radii[1])
+    drainage = np.sqrt(equivalent**3 * RHO / (16 * SIGMA)) * np.log(1e-4 / 1e-8)
+    assert abs(merged / fps - drainage) <= 1.0 / fps

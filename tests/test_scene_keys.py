@@ -16,9 +16,25 @@ MAKER = runpy.run_path(str(ROOT / "docs" / "make_scene_keys.py"))
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 
 
+#: a Markdown code span: what the README writes between backticks
+CODE_SPAN = re.compile(r"`([^`]+)`")
+
+
+def names_as_code(meaning: str, name: str) -> bool:
+    """Whether a row's `meaning` names the key `name` as code: a code span of its own
+    (`` `rate` ``), or a key of a backticked ``{...}`` list (`` `{count, radius: [min, max]}` ``).
+    The word in plain prose, or as a value in a list (`` `{distribution: uniform}` `` names no
+    key ``uniform``), does not count."""
+    listed = re.compile(rf"[{{,]\s*{re.escape(name)}\s*[:,}}]")
+    return any(
+        span == name or (span.startswith("{") and listed.search(span))
+        for span in CODE_SPAN.findall(meaning)
+    )
+
+
 def unlisted_keys(scene_model: type[BaseModel]) -> list[str]:
-    """The keys of a scene file that neither have a row of their own nor are named in the row
-    of the key they lie under (``bubbles.sources``' row names ``rate``)."""
+    """The keys of a scene file that neither have a row of their own nor are named as code in
+    the row of the key they lie under (``bubbles.sources``' row names `` `rate` ``)."""
     meanings = {
         key: row.meaning for row in MAKER["scene_key_rows"](scene_model) for key in row.keys
     }
@@ -31,7 +47,7 @@ def unlisted_keys(scene_model: type[BaseModel]) -> list[str]:
             key = prefix + name
             if key in meanings:
                 meaning = meanings[key]
-            elif enclosing is not None and re.search(rf"\b{name}\b", enclosing):
+            elif enclosing is not None and names_as_code(enclosing, name):
                 meaning = enclosing
             elif enclosing is None and MAKER["is_model"](field.annotation):
                 meaning = None  # a heading: its fields have rows of their own
@@ -66,19 +82,46 @@ def test_every_key_of_a_scene_file_has_a_row_or_is_named_in_its_row():
     assert "source" not in keys
 
 
-def test_a_key_nested_in_a_row_must_be_named_there():
-    jittered = create_model("JitteredSource", __base__=Source, jitter=(float, 0.0))
+def _scene_with_a_source_field(name: str) -> type[Scene]:
+    """The scene model with one more field, `name`, on each of ``bubbles.sources``, whose row
+    in README stays as it is."""
+    grown_source = create_model("GrownSource", __base__=Source, **{name: (float, 0.0)})
     sources_field = Bubbles.model_fields["sources"]
     grown_bubbles = create_model(
         "GrownBubbles",
         __base__=Bubbles,
         sources=(
-            list[jittered],
+            list[grown_source],
             Field(default_factory=list, description=sources_field.description),
         ),
     )
-    grown = create_model("GrownScene", __base__=Scene, bubbles=(grown_bubbles, ...))
-    assert unlisted_keys(grown) == ["bubbles.sources.jitter"]
+    return create_model("GrownScene", __base__=Scene, bubbles=(grown_bubbles, ...))
+
+
+def test_a_key_nested_in_a_row_must_be_named_there():
+    assert unlisted_keys(_scene_with_a_source_field("jitter")) == ["bubbles.sources.jitter"]
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "default",  # the sources row says "(default 1)", in plain prose only
+        "lognormal",  # in `{distribution: lognormal, ...}`, but as a value, not a key
+    ],
+)
+def test_a_nested_key_named_only_in_prose_or_as_a_value_is_unlisted(name):
+    meaning = next(
+        row.meaning for row in MAKER["scene_key_rows"]() if row.keys == ("bubbles.sources",)
+    )
+    assert re.search(rf"\b{name}\b", meaning)  # the row has the word: a loose reading passes
+    assert unlisted_keys(_scene_with_a_source_field(name)) == [f"bubbles.sources.{name}"]
+
+
+def test_only_a_code_span_of_its_own_or_a_listed_key_names_a_key():
+    assert names_as_code("each `{name, shape: point}`", "shape")
+    assert names_as_code("`rate` bubbles a second", "rate")
+    assert not names_as_code("released at a steady rate", "rate")
+    assert not names_as_code("`rated` bubbles, `{rates: [1, 2]}`", "rate")
 
 
 def test_a_changed_description_leaves_the_readme_out_of_date():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import shapely
 from bubble_sets import BUBBLE_SETS
-from scipy.optimize import brentq
+from published import tomiyama
 
 from bubble_render.scene import Scene, Simulation
 from bubble_render.sim import coalescence, contour, simulate
@@ -210,27 +210,9 @@ def _realistic(rng, **parameters):
     return Simulator(Simulation(mode="realistic", **parameters), 240.0, rng)
 
 
-# water at 20 C (shared/notes/physics-and-optics.md); the air density is the package's choice
-SIGMA, RHO, RHO_AIR, MU, G = 0.0728, 998.0, 1.2, 1.0e-3, 9.81
-
-
-def _tomiyama_clean(diameter: float) -> float:
-    """Tomiyama's terminal velocity (m/s) in clean water, as the notes write it, solved here:
-    ``U = sqrt(4 g d drho / (3 rho C_D))``, ``C_D = max(min(16/Re (1 + 0.15 Re^0.687), 48/Re),
-    (8/3) Eo / (Eo + 4))``."""
-    eotvos = (RHO - RHO_AIR) * G * diameter**2 / SIGMA
-
-    def excess(velocity):
-        reynolds = RHO * velocity * diameter / MU
-        viscous = min(16.0 / reynolds * (1.0 + 0.15 * reynolds**0.687), 48.0 / reynolds)
-        drag = max(viscous, 8.0 / 3.0 * eotvos / (eotvos + 4.0))
-        return velocity - np.sqrt(4 * G * diameter * (RHO - RHO_AIR) / (3 * RHO * drag))
-
-    return brentq(excess, 1e-6, 5.0, xtol=1e-14)
-
-
 def test_realistic_rise_follows_tomiyama(rng):
-    """Once at speed, each step rises by Tomiyama's U_t dt (the formula solved in this file):
+    """Once at speed, each step rises by Tomiyama's U_t dt (the notes' formula, solved in
+    tests/published.py):
     a 1 mm bubble straight up, a 2 mm one, zigzagging, by the same height."""
     radii = np.array([0.5e-3, 1e-3])
     bubbles = Bubbles.circles(np.array([[0.0, 0.0], [0.01, 0.0]]), radii, 90, phases=np.zeros(2))
@@ -239,7 +221,7 @@ def test_realistic_rise_follows_tomiyama(rng):
         bubbles = simulator.step(bubbles)
     moved = simulator.step(bubbles)
     rise = (moved.centers - bubbles.centers)[:, 1]
-    expected = np.array([_tomiyama_clean(2 * r) for r in radii]) / 240.0
+    expected = np.array([tomiyama(2 * r, "clean") for r in radii]) / 240.0
     np.testing.assert_allclose(rise, expected, rtol=1e-6)
     assert abs((moved.centers - bubbles.centers)[0, 0]) < 1e-12  # 1 mm: straight up
     assert abs((moved.centers - bubbles.centers)[1, 0]) > 1e-6  # 2 mm: it zigzags

@@ -1,0 +1,47 @@
+"""Published values and closed forms the physics and optics tests check against, written out
+independently of the package; sources: /work/shared/notes/physics-and-optics.md."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+
+#: water at 20 C: surface tension (N/m), density (kg/m^3), viscosity (Pa s); gravity (m/s^2)
+SIGMA, RHO, MU, G = 0.0728, 998.0, 1.0e-3, 9.81
+#: air's density (kg/m^3) at 20 C: not in the notes, but a standard figure (and the package's);
+#: it moves the density difference in the Eotvos number and Tomiyama's speed by 0.12%
+RHO_AIR = 1.2
+#: refractive indices of air and water (Mitsuba's ``'air'`` and ``'water'``)
+N_AIR, N_WATER = 1.00028, 1.3330
+
+
+def eotvos(diameter):
+    """The Eotvos number ``(rho_w - rho_a) g d^2 / sigma`` of a bubble of `diameter` (m)."""
+    return (RHO - RHO_AIR) * G * diameter**2 / SIGMA
+
+
+def tomiyama(diameter: float, water: str) -> float:
+    """Tomiyama's terminal velocity (m/s) in "clean" or "contaminated" water, as the notes write
+    it, solved here with brentq: ``U = sqrt(4 g d drho / (3 rho C_D))`` with clean water's
+    ``C_D = max(min(16/Re (1 + 0.15 Re^0.687), 48/Re), (8/3) Eo / (Eo + 4))`` and contaminated
+    water's ``C_D = max(24/Re (1 + 0.15 Re^0.687), (8/3) Eo / (Eo + 4))``."""
+    shape_drag = 8.0 / 3.0 * eotvos(diameter) / (eotvos(diameter) + 4.0)
+
+    def excess(velocity):
+        reynolds = RHO * velocity * diameter / MU
+        if water == "clean":
+            viscous = min(16.0 / reynolds * (1.0 + 0.15 * reynolds**0.687), 48.0 / reynolds)
+        else:
+            viscous = 24.0 / reynolds * (1.0 + 0.15 * reynolds**0.687)
+        drag = max(viscous, shape_drag)
+        return velocity - np.sqrt(4 * G * diameter * (RHO - RHO_AIR) / (3 * RHO * drag))
+
+    return brentq(excess, 1e-6, 5.0, xtol=1e-14)
+
+
+def refract(direction: np.ndarray, normal: np.ndarray, ratio: float) -> np.ndarray:
+    """Snell's law in vector form: the unit `direction` of a ray after it crosses a surface of
+    unit `normal` (facing the incoming ray, against `direction`), `ratio` = n before / n after.
+    Only for rays that pass: past the critical angle the square root is of a negative number."""
+    cosine = -normal @ direction
+    return ratio * direction + (ratio * cosine - np.sqrt(1 - ratio**2 * (1 - cosine**2))) * normal
