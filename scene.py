@@ -25,7 +25,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args
 
 from pydantic import (
     AfterValidator,
@@ -65,7 +65,8 @@ __all__ = [
 BUILTIN_BACKGROUND = "builtin:underwater"
 #: `render.environment.image` that derives the light from the plate itself
 PLATE_ENVIRONMENT = "plate"
-VARIANTS = ("auto", "scalar_rgb", "llvm_ad_rgb", "cuda_ad_rgb")
+Variant = Literal["auto", "scalar_rgb", "llvm_ad_rgb", "cuda_ad_rgb"]
+VARIANTS: tuple[str, ...] = get_args(Variant)
 
 #: the largest scene file read (the shipped scenes are 2 KB; this holds 1500 placed bubbles)
 MAX_SCENE_BYTES = 64 * 1024
@@ -617,7 +618,7 @@ class Render(_Model):
         description="longest light path, the emitter hit included (16 bounces); total internal "
         "reflection needs depth",
     )
-    variant: Literal[VARIANTS] = Field(  # type: ignore[valid-type]
+    variant: Variant = Field(
         "auto", description="`auto`, `scalar_rgb`, `llvm_ad_rgb` or `cuda_ad_rgb`"
     )
     sampler: Literal["independent", "multijitter"] = Field(
