@@ -607,9 +607,9 @@ class Render(_Model):
         "error of its mean luminance relative to the luminance (absolute under 0.05), e.g. `0.02`. "
         "A pixel takes rounds of 32 stratified samples, at least 2, until the spread of its rounds "
         "says it is there, or it has `render.spp` (which needs to be 64 or more). Deterministic: a "
-        "frame re-renders identically. On the default scene, whose noise is a few bright sun "
-        "glints, it does not beat the same mean spp spread evenly (`benchmarks/rendering.py`); it "
-        "pays where the noise is spread unevenly",
+        "frame re-renders identically. The default scene sets `0.03` (at most 128): its pixels "
+        "take about 70 samples on average, more at the edges and glints where the noise is, and "
+        "reach less noise than 80 spp everywhere in less time (`benchmarks/rendering.py`)",
     )
     max_depth: Integer = Field(
         17,

@@ -69,7 +69,7 @@ Method
    during which they took more than 5 % of the CPUs (``/proc/stat`` against this process's
    own CPU time) is run again, up to 3 tries, and a time that never ran quiet is marked ``*``.
 5. Equal noise: the figure is bubble-render's measured time at 128 spp (the default scene's
-   setting) over Cycles' time at bubble-render's measured noise there, interpolated log-log
+   most, fixed) over Cycles' time at bubble-render's measured noise there, interpolated log-log
    between the two points of Cycles' ladder around it (Cycles' noise per spp is within 10 % of
    bubble-render's, so they are its 128 and 256 spp or so); also at 64 spp. Checked against
    fits: each renderer's noise fitted as c spp^-k (k free: both sample stratified, and their
@@ -110,7 +110,7 @@ QUICK_LADDER = (16, 64, 128, 256)
 AIR, WATER = 1.000277, 1.3330
 #: the bubble pixels: bubble-render's coverage above this
 COVERED = 0.99
-#: bubble-render's default spp, whose noise is the target; and a second target
+#: bubble-render's spp whose noise is the target (the default scene's most), and a second target
 TARGETS = (128, 64)
 CYCLES_SEEDS = (1, 2)
 #: bubble-render's second seed: far from `render_seed`'s, so no sample is shared
@@ -213,7 +213,7 @@ def _renderer(scene, spp: int):
     from bubble_render.render.sequence import SequenceRenderer
     from bubble_render.scene import with_overrides
 
-    scene = with_overrides(scene, {"render.spp": spp})
+    scene = with_overrides(scene, {"render.spp": spp, "render.noise": None})  # a fixed spp
     renderer = SequenceRenderer(scene, scene.render.camera, *_plate_and_sky(scene), "llvm_ad_rgb")
     dr.set_thread_count(2)  # as Cycles, whatever the machine has
     return renderer

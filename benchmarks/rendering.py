@@ -12,14 +12,15 @@ cores; ``--quick`` shortens the memory run and the reference).
    scene at 16, 64 and 256 spp.
 3. Samplers: the default scene's frame 26 with each sampler at 16, 64 and 256 spp, noise (RMSE
    over the bubbles) against a high-spp reference versus render seconds.
-4. Footprint: frames 1, 26 and 48 of the default scene at 64, 128 and 256 spp and adaptively: the
-   share of the pixels traced, seconds, noise against a 2048-spp reference (samples of its own),
-   and the same renderer made to trace every pixel.
+4. Footprint: frames 1, 26 and 48 of the default scene at 16 to 256 spp and adaptively (the
+   default scene's setting among them): the share of the pixels traced, seconds, noise against
+   a 2048-spp reference (samples of its own), and the same renderer made to trace every pixel.
 5. Counts: frame time against the pixels covered, for 1, 10 and 100 random bubbles.
 """
 
 from __future__ import annotations
 
+import hashlib
 import statistics
 import sys
 import tempfile
@@ -45,8 +46,11 @@ REFERENCE_SEED = 1000
 
 
 def _scene(folder: str, **overrides):
+    """The default scene, writing to `folder`, at a fixed spp (no `render.noise`) unless
+    `overrides` set one."""
     scene = load_scene(ROOT / "scenes" / "default.yaml")
-    return with_overrides(scene, {"output.directory": folder, **overrides})
+    fixed = {"output.directory": folder, "render.noise": None}
+    return with_overrides(scene, {**fixed, **overrides})
 
 
 def _frames(scene, wanted):
@@ -192,8 +196,17 @@ def _timed(renderer, meshes, seed, repeats: int = 3):
 
 
 def _reference(scene, meshes, variant, frame: int):
-    """The frame at `REFERENCE_SPP`, samples of its own (another seed), cached on disk."""
-    cache = Path(tempfile.gettempdir()) / f"bubble-render-reference-{frame}-{REFERENCE_SPP}.npz"
+    """The frame at `REFERENCE_SPP`, samples of its own (another seed), cached on disk for this
+    version of the renderer (its sources' digest: a reference of another tracer is no measure
+    of this one's noise)."""
+    digest = hashlib.sha256()
+    for source in sorted((ROOT / "render").glob("*.py")):
+        digest.update(source.read_bytes())
+    version = digest.hexdigest()[:12]
+    cache = (
+        Path(tempfile.gettempdir())
+        / f"bubble-render-reference-{frame}-{REFERENCE_SPP}-{version}.npz"
+    )
     if cache.exists():
         stored = np.load(cache)
         return FrameRenderView(stored["image"])
@@ -230,9 +243,15 @@ def footprint(variant: str) -> None:
         f"   {'frame':>5} {'setting':<18} {'traced':>7} {'seconds':>8} {'RMSE':>7}"
         f" {'full frame s':>13} {'speed-up':>9}"
     )
-    settings = [("64 spp", {"render.spp": 64}), ("128 spp", {"render.spp": 128})]
-    settings += [("256 spp", {"render.spp": 256})]
-    settings += [("1024, noise 0.02", {"render.spp": 1024, "render.noise": 0.02})]
+    settings = [(f"{spp} spp", {"render.spp": spp}) for spp in (16, 32, 64, 128, 256)]
+    default = load_scene(ROOT / "scenes" / "default.yaml").render
+    settings += [
+        (
+            f"{default.spp}, noise {default.noise} *",
+            {"render.spp": default.spp, "render.noise": default.noise},
+        ),
+        ("256, noise 0.03", {"render.spp": 256, "render.noise": 0.03}),
+    ]
     for frame in (1, 26, 48):
         scene, meshes, seed = _default_frame(frame)
         reference = _reference(scene, meshes, variant, frame)
@@ -248,6 +267,7 @@ def footprint(variant: str) -> None:
                 f"   {frame:>5} {name:<18} {rendered.traced:>7.1%} {seconds:>8.3f}"
                 f" {_rmse(rendered, reference, covered):>7.4f} {full}"
             )
+    print("   *: the default scene's setting")
 
 
 def bubble_counts(variant: str) -> None:

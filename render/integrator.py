@@ -6,17 +6,25 @@ is one pixel and loops over its own samples, keeping its sums in registers, so a
 never depends on the order threads finish in (no atomic adds) and memory follows the pixels, not
 the samples.
 
-The path tracer is Mitsuba's ``path`` (Russian roulette from depth 5; emitter sampling with
-multiple importance sampling where a rough bubble can use it, none for smooth bubbles, where no
-surface could) written out, so that the camera ray's first hit, which the path
-meets anyway, also gives the layers: whether it is a bubble (the coverage) and, weighted by it,
-the bubble's camera depth, its normal and its slot (looked up from the face it hit). A sample
-whose first hit is the backdrop (the plate, or nothing) is not path traced: it sees the
-pixel's own plate texel, which the caller adds from the plate itself (the plate fills the
-view texel for pixel, so the chief ray of any point of a pixel meets that pixel's texel: with a
-thin lens the plate stays as sharp as the footage it is). A path that meets the plate later
-(through a bubble) takes its emission and ends there: the plate only emits, so it samples no
-light and traces no shadow ray.
+The path tracer is Mitsuba's ``path`` (emitter sampling with multiple importance sampling where
+a rough bubble can use it, none for smooth bubbles, where no surface could) written out, with
+two changes. At a smooth bubble's surface the path splits: the reflection and the refraction are
+both traced, each with its Fresnel share; a branch that ends at once (in the environment or on
+the plate) is added there, and the path follows the other, choosing by chance only where both
+meet more surfaces. Leaving or entering a convex bubble one branch always ends, so a bubble's
+light carries no noise from the choice of branch; what noise is left is the pixel's own (its
+edges, the sun's glints: sharp features that the samples' positions resolve). Mitsuba chooses
+one branch by its share, so a glint of the sun seen through an internal reflection (a few per
+cent of paths) was speckle. And Russian roulette plays from the second vertex on paths whose
+weight has fallen under a tenth (`ROULETTE_WEIGHT`). It is written out so that the camera ray's
+first hit, which the path meets anyway, also gives the layers: whether it is a bubble (the
+coverage) and, weighted by it, the bubble's camera depth, its normal and its slot (looked up
+from the face it hit). A sample whose first hit is the backdrop (the plate, or nothing) is not
+path traced: it sees the pixel's own plate texel, which the caller adds from the plate itself
+(the plate fills the view texel for pixel, so the chief ray of any point of a pixel meets that
+pixel's texel: with a thin lens the plate stays as sharp as the footage it is). A path that
+meets the plate later (through a bubble) takes its emission and ends there: the plate only
+emits, so it samples no light and traces no shadow ray.
 
 The layers a compositor re-plates with come from the same paths: the light of a path that
 ends on the plate is that plate texel's emission times the path's weight, so the tracer keeps
@@ -79,8 +87,12 @@ _SUMMED = CHANNELS[: CHANNELS.index("slot0")]
 NOISE_FLOOR = 0.05
 #: adaptive sampling: samples of a round (one stratified set), and the fewest rounds a pixel takes
 ROUND, FEWEST_ROUNDS = 32, 2
-#: path depth from which Russian roulette may end a path (Mitsuba's default)
-RUSSIAN_ROULETTE_DEPTH = 5
+#: Russian roulette: the path depth from which it may end a path, and the weight under which it
+#: does. Where a bubble's surface splits a path in two, the path follows its internal
+#: reflections, whose weights fall by the Fresnel reflectance (a few per cent) each: ending most
+#: of them after the first costs little light and saves most of the depth (measured on the
+#: default scene: 1.7x faster than Mitsuba's depth 5 and weight 1 at the same noise)
+RUSSIAN_ROULETTE_DEPTH, ROULETTE_WEIGHT = 2, 0.1
 
 
 @dataclass(frozen=True)
@@ -319,6 +331,90 @@ class PixelTracer:
         lights["stmap"] += mi.luminance(weight) * coordinate
         return lights
 
+    def _arrive(self, lights, ray, hit, throughput, in_water, active, previous=None):
+        """A path's arrival along `ray` at its preliminary `hit`: the surface interaction there
+        and its kind, the `throughput` the water leaves over the segment, and `lights` with the
+        light of an emitter there (the environment where it hit nothing) and, on the plate, its
+        weight and coordinate. `previous` (the last vertex, the pdf of the direction it took and
+        whether that was ideal) weighs the light against emitter sampling's chance of it."""
+        dr, mi = self._dr, self._mi
+        scene = self.scene
+        si = hit.compute_surface_interaction(ray, mi.RayFlags.All, active)
+        if self._water:
+            segment = dr.select(si.is_valid(), si.t, self._water_distance(ray.o, ray.d))
+            throughput = self._absorbed(throughput, segment, in_water)
+        kind = self._kind(si, active)
+        on_plate = active & (kind < 0)
+        weight = throughput
+        if previous is not None:
+            vertex, pdf, delta = previous
+            emitted = mi.DirectionSample3f(scene, si, vertex)
+            emitter_pdf = scene.pdf_emitter_direction(vertex, emitted, active & ~delta)
+            weight = throughput * dr.select(delta, 1.0, _power_heuristic(pdf, emitter_pdf))
+        light = weight * si.emitter(scene).eval(si, active)
+        lights["plate"] += dr.select(on_plate, light, 0.0)
+        lights["reflect"] += dr.select(on_plate, 0.0, light)
+        lights = self._reached_plate(
+            lights, weight, si.uv, on_plate, dr.norm(si.p - self._position)
+        )
+        return si, kind, throughput, lights
+
+    def _scatter(self, sampler, si, bsdf, crossing, active):
+        """The path's next step from `si`: the ray it follows, its preliminary hit, the BSDF
+        sample and its weight; and the other branch to end now (its ray, hit and weight, and
+        where there is one).
+
+        At an ideal dielectric (a smooth bubble's surface) both branches are traced, the
+        reflection and the refraction, each weighted by its own Fresnel share, instead of
+        choosing one by chance: a branch that ends at once (on the plate, or in the
+        environment) is added where it ends, and the path follows the other. Leaving a convex
+        bubble or entering one, one branch always ends, so the choice of branch, the noise of
+        the sun's glints seen through internal reflections, goes; the path chooses by chance
+        only where both branches meet more surfaces. At any other surface the BSDF samples one
+        direction as usual. `crossing` is where a transmission crosses the water's boundary."""
+        dr, mi = self._dr, self._mi
+        context = mi.BSDFContext()
+        choice, direction = sampler.next_1d(), sampler.next_2d()
+        flags = bsdf.flags()
+        split = active & mi.has_flag(flags, mi.BSDFFlags.DeltaReflection)
+        split &= mi.has_flag(flags, mi.BSDFFlags.DeltaTransmission)
+        # the dielectric reflects for a sample at or under its Fresnel reflectance, and refracts
+        # above it (unless the reflection is total: then there is no second branch)
+        one, one_weight = bsdf.sample(context, si, dr.select(split, 0.0, choice), direction, active)
+        other, other_weight = bsdf.sample(context, si, 1.0, direction, split)
+        split &= mi.has_flag(other.sampled_type, mi.BSDFFlags.Transmission)
+        one_weight = dr.select(split, one_weight * one.pdf, one_weight)
+        other_weight = dr.select(split, other_weight * other.pdf, 0.0)
+        one_ray = si.spawn_ray(si.to_world(one.wo))
+        other_ray = si.spawn_ray(si.to_world(other.wo))
+        one_hit = self.scene.ray_intersect_preliminary(one_ray, coherent=False, active=active)
+        other_hit = self.scene.ray_intersect_preliminary(other_ray, coherent=False, active=split)
+        one_ends = ~one_hit.is_valid() | (self._kind(one_hit, active) < 0)
+        other_ends = ~other_hit.is_valid() | (self._kind(other_hit, split) < 0)
+        # where both branches go on, one is followed, by chance in proportion to its weight
+        both_go_on = split & ~one_ends & ~other_ends
+        total = dr.max(one_weight) + dr.max(other_weight)
+        chance = dr.select(both_go_on & (total > 0), dr.max(one_weight) / total, 1.0)
+        follow_other = split & ((one_ends & ~other_ends) | (both_go_on & (choice >= chance)))
+        # a branch is chosen only with a chance above 0 (choice is under 1)
+        followed_chance = dr.select(both_go_on & follow_other, 1.0 - chance, chance)
+        one_crosses = crossing & mi.has_flag(one.sampled_type, mi.BSDFFlags.Transmission)
+        followed = (
+            dr.select(follow_other, other_ray, one_ray),
+            dr.select(follow_other, other_hit, one_hit),
+            dr.select(follow_other, other, one),
+            dr.select(follow_other, other_weight, one_weight) / followed_chance,
+            dr.select(follow_other, crossing, one_crosses),
+        )
+        ended = (
+            dr.select(follow_other, one_ray, other_ray),
+            dr.select(follow_other, one_hit, other_hit),
+            dr.select(follow_other, one_weight, other_weight),
+            dr.select(follow_other, one_crosses, crossing),
+            split & dr.select(follow_other, one_ends, other_ends),
+        )
+        return followed, ended
+
     def _path(self, sampler, ray, first, active):
         """The light along the path of camera `ray`, whose preliminary first hit is `first`:
         ``plate`` (its emission reached), ``reflect`` (every other emitter's), ``transmit``
@@ -326,65 +422,43 @@ class PixelTracer:
         luminance); and the shading normal at the first hit (0 where the path is not
         `active`)."""
         dr, mi = self._dr, self._mi
-        scene = self.scene
-        context = mi.BSDFContext()
 
         def body(sampler, ray, hit, lights, throughput, eta, depth, previous, state):
             previous_pdf, previous_delta, in_water, first_normal, active = state
-            si = hit.compute_surface_interaction(ray, mi.RayFlags.All, active)
-            first_normal[active & (depth == 0)] = si.sh_frame.n
-            if self._water:
-                segment = dr.select(si.is_valid(), si.t, self._water_distance(ray.o, ray.d))
-                throughput = self._absorbed(throughput, segment, in_water)
-            # light reached by the path itself, weighed against emitter sampling's chance of it
-            emitter = si.emitter(scene)
-            kind = self._kind(si, active)
-            on_plate = active & (kind < 0)
-            weight = throughput
-            if self.sample_emitters:
-                emitted = mi.DirectionSample3f(scene, si, previous)
-                emitter_pdf = scene.pdf_emitter_direction(
-                    previous, emitted, active & ~previous_delta
-                )
-                weight = throughput * dr.select(
-                    previous_delta, 1.0, _power_heuristic(previous_pdf, emitter_pdf)
-                )
-            light = weight * emitter.eval(si, active)
-            lights["plate"] += dr.select(on_plate, light, 0.0)
-            lights["reflect"] += dr.select(on_plate, 0.0, light)
-            lights = self._reached_plate(
-                lights, weight, si.uv, on_plate, dr.norm(si.p - self._position)
+            last = (previous, previous_pdf, previous_delta) if self.sample_emitters else None
+            si, kind, throughput, lights = self._arrive(
+                lights, ray, hit, throughput, in_water, active, last
             )
+            first_normal[active & (depth == 0)] = si.sh_frame.n
             # the backdrop only emits: a path ends on it
             active_next = active & si.is_valid() & (kind >= 0) & (depth + 1 < self.max_depth)
             bsdf = si.bsdf(ray)
             if self.sample_emitters:
-                lights, scattered, scattered_weight = self._emitter_sample(
-                    sampler, si, bsdf, throughput, lights, active_next
-                )
-            else:
-                scattered, scattered_weight = bsdf.sample(
-                    context, si, sampler.next_1d(), sampler.next_2d(), active_next
-                )
+                lights = self._emitter_sample(sampler, si, bsdf, throughput, lights, active_next)
+            crossing = active_next & (kind > 0)
+            followed, ended = self._scatter(sampler, si, bsdf, crossing, active_next)
+            end_ray, end_hit, end_weight, end_crosses, ends = ended
+            lights = self._arrive(
+                lights, end_ray, end_hit, throughput * end_weight, in_water ^ end_crosses, ends
+            )[3]
             # the next vertex
-            ray = si.spawn_ray(si.to_world(scattered.wo))
+            ray, hit, scattered, scattered_weight, crosses = followed
             throughput *= scattered_weight
             eta *= scattered.eta
-            crossed = active_next & (kind > 0)
-            crossed &= mi.has_flag(scattered.sampled_type, mi.BSDFFlags.Transmission)
-            in_water = in_water ^ crossed
+            in_water = in_water ^ crosses
             previous = mi.Interaction3f(si)
             previous_pdf = scattered.pdf
             previous_delta = mi.has_flag(scattered.sampled_type, mi.BSDFFlags.Delta)
             depth[si.is_valid()] += 1
-            # Russian roulette, as Mitsuba's path tracer plays it
+            # Russian roulette: a path whose weight has fallen under ROULETTE_WEIGHT goes on with
+            # the chance of its weight's share of it (as radiance, across the interfaces it
+            # crossed), and that weight after
             largest = dr.max(throughput)
-            survival = dr.minimum(largest * eta * eta, 0.95)
+            survival = dr.minimum(largest * eta * eta / ROULETTE_WEIGHT, 1.0)
             roulette = depth >= RUSSIAN_ROULETTE_DEPTH
             survives = sampler.next_1d() < survival
             throughput[roulette] *= dr.rcp(survival)
             active = active_next & (~roulette | survives) & (largest != 0)
-            hit = scene.ray_intersect_preliminary(ray, coherent=False, active=active)
             state = (previous_pdf, previous_delta, in_water, first_normal, active)
             return sampler, ray, hit, lights, throughput, eta, depth, previous, state
 
@@ -425,8 +499,8 @@ class PixelTracer:
         return lights, first_normal
 
     def _emitter_sample(self, sampler, si, bsdf, throughput, lights, active):
-        """Light reached by sampling an emitter from `si`, added to `lights` with its
-        multiple importance weight; and the BSDF's own sample, the path's next direction."""
+        """`lights` with the light reached by sampling an emitter from `si`, with its multiple
+        importance weight against the BSDF's sampling of it."""
         dr, mi = self._dr, self._mi
         scene = self.scene
         sample = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
@@ -435,14 +509,7 @@ class PixelTracer:
         reach = direction.dist
         if self._water:
             reach = dr.minimum(reach, self._water_distance(si.p, direction.d))
-        value, bsdf_pdf, scattered, scattered_weight = bsdf.eval_pdf_sample(
-            mi.BSDFContext(),
-            si,
-            si.to_local(direction.d),
-            sampler.next_1d(),
-            sampler.next_2d(),
-            active,
-        )
+        value, bsdf_pdf = bsdf.eval_pdf(mi.BSDFContext(), si, si.to_local(direction.d), active)
         mis = dr.select(direction.delta, 1.0, _power_heuristic(direction.pdf, bsdf_pdf))
         weight = self._absorbed(throughput * value * mis, reach, mi.Bool(True))
         weight = dr.select(sample, weight, 0.0)
@@ -451,14 +518,13 @@ class PixelTracer:
         light = weight * light
         lights["plate"] += dr.select(on_plate, light, 0.0)
         lights["reflect"] += dr.select(on_plate, 0.0, light)
-        lights = self._reached_plate(
+        return self._reached_plate(
             lights,
             weight * dr.rcp(dr.maximum(direction.pdf, 1e-30)),
             direction.uv,
             on_plate,
             dr.norm(direction.p - self._position),
         )
-        return lights, scattered, scattered_weight
 
 
 #: bytes the pixel list is aligned to: drjit reads a numpy array in place, and bakes whether

@@ -26,6 +26,7 @@ mesh:
 render:
   resolution: [640, 360]
   spp: 128
+  noise: 0.03
   max_depth: 17
   variant: auto
   sampler: multijitter

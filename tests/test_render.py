@@ -137,11 +137,12 @@ def test_with_no_bubbles_the_composite_is_the_plate(write_scene, tmp_path, varia
     assert (channels["A"] == 0).all() and (channels["R"] == 0).all()
 
 
-def _one_big_bubble(write_scene, tmp_path, variant, plate):
+def _one_big_bubble(write_scene, tmp_path, variant, plate, seed=5):
     """Render one bubble of radius 1.4 at the centre of a 96 x 96 view over `plate`, lit by
     nothing but the plate; return its scene."""
     _write_plate(tmp_path / "plate.exr", plate)
     changes = {
+        "seed": seed,
         "render.resolution": [96, 96],
         "render.spp": 16,
         "render.background": "plate.exr",
@@ -182,6 +183,34 @@ def test_total_internal_reflection_darkens_the_rim(write_scene, tmp_path, varian
     centre = luminance[covered & (distance < 0.5)].mean()
     ring = luminance[covered & (distance > 0.8) & (distance < 0.97)].mean()
     assert ring < 0.5 * centre
+
+
+def test_a_smooth_bubble_has_no_noise_from_choosing_reflection_or_refraction(
+    write_scene, tmp_path, variant
+):
+    """Over a uniform plate, with no other light, a camera ray through a bubble's middle half
+    meets surfaces whose reflectance (about 2%) barely changes across a pixel. A path tracer that
+    chooses each surface's reflection or refraction by chance (Mitsuba's, in scalar_rgb) ends
+    about 4% of its samples in the dark instead of on the plate: 0.8 sqrt(0.04) / 4 = 0.04 of
+    noise per pixel at 16 samples, 0.05 between two seeds. The JIT tracer follows both branches
+    where one ends at once: two seeds agree there to the pixels' own variation and the
+    roulette of the dim internal reflections (under 0.005)."""
+    plate = np.full((96, 96, 3), 0.8)
+    seen = []
+    for seed in (1, 2):
+        scene = _one_big_bubble(write_scene, tmp_path, variant, plate, seed=seed)
+        seen.append(read_exr(frame_paths(scene, 1)["exr"])[1])
+    rows, cols = np.indices((96, 96))
+    covered = seen[0]["A"] > 0.99
+    radius = np.sqrt(covered.sum() / np.pi)
+    distance = np.hypot(rows - rows[covered].mean(), cols - cols[covered].mean()) / radius
+    middle = covered & (distance < 0.5)
+    difference = np.stack([seen[0][c] - seen[1][c] for c in "RGB"])[:, middle]
+    spread = float(np.sqrt(np.mean(difference**2)))
+    if variant == "scalar_rgb":
+        assert spread > 0.02  # the measure sees the choice's noise
+    else:
+        assert spread < 0.005
 
 
 def test_delta_lights_are_refused_with_what_to_use_instead():
