@@ -11,20 +11,20 @@ a rough bubble can use it, none for smooth bubbles, where no surface could) writ
 two changes. At a smooth bubble's surface the path splits: the reflection and the refraction are
 both traced, each with its Fresnel share; a branch that ends at once (in the environment or on
 the plate) is added there, and the path follows the other, choosing by chance only where both
-meet more surfaces. Leaving or entering a convex bubble one branch always ends, so a bubble's
-light carries no noise from the choice of branch; what noise is left is the pixel's own (its
-edges, the sun's glints: sharp features that the samples' positions resolve). Mitsuba chooses
-one branch by its share, so a glint of the sun seen through an internal reflection (a few per
-cent of paths) was speckle. And Russian roulette plays from the second vertex on paths whose
-weight has fallen under a tenth (`ROULETTE_WEIGHT`). It is written out so that the camera ray's
-first hit, which the path meets anyway, also gives the layers: whether it is a bubble (the
-coverage) and, weighted by it, the bubble's camera depth, its normal and its slot (looked up
-from the face it hit). A sample whose first hit is the backdrop (the plate, or nothing) is not
-path traced: it sees the pixel's own plate texel, which the caller adds from the plate itself
-(the plate fills the view texel for pixel, so the chief ray of any point of a pixel meets that
-pixel's texel: with a thin lens the plate stays as sharp as the footage it is). A path that
-meets the plate later (through a bubble) takes its emission and ends there: the plate only
-emits, so it samples no light and traces no shadow ray.
+meet more surfaces (another bubble, an area light). Entering or leaving a lone convex bubble one
+branch always ends, so its light carries no noise from the choice of branch; the noise left is
+mostly the pixel's own (its edges, the sun's glints: sharp features that the samples' positions
+resolve). Mitsuba chooses one branch by its share, so a glint of the sun seen through an
+internal reflection (a few per cent of paths) was speckle. And Russian roulette plays from the
+second vertex on paths whose weight has fallen under a tenth (`ROULETTE_WEIGHT`). It is written
+out so that the camera ray's first hit, which the path meets anyway, also gives the layers:
+whether it is a bubble (the coverage) and, weighted by it, the bubble's camera depth, its normal
+and its slot (looked up from the face it hit). A sample whose first hit is the backdrop (the
+plate, or nothing) is not path traced: it sees the pixel's own plate texel, which the caller
+adds from the plate itself (the plate fills the view texel for pixel, so the chief ray of any
+point of a pixel meets that pixel's texel: with a thin lens the plate stays as sharp as the
+footage it is). A path that meets the plate later (through a bubble) takes its emission and ends
+there: the plate only emits, so it samples no light and traces no shadow ray.
 
 The layers a compositor re-plates with come from the same paths: the light of a path that
 ends on the plate is that plate texel's emission times the path's weight, so the tracer keeps
@@ -351,7 +351,8 @@ class PixelTracer:
             emitted = mi.DirectionSample3f(scene, si, vertex)
             emitter_pdf = scene.pdf_emitter_direction(vertex, emitted, active & ~delta)
             weight = throughput * dr.select(delta, 1.0, _power_heuristic(pdf, emitter_pdf))
-        light = weight * si.emitter(scene).eval(si, active)
+        # selected, not multiplied: a lane that did not arrive may hold any weight
+        light = dr.select(active, weight * si.emitter(scene).eval(si, active), 0.0)
         lights["plate"] += dr.select(on_plate, light, 0.0)
         lights["reflect"] += dr.select(on_plate, 0.0, light)
         lights = self._reached_plate(
@@ -360,21 +361,35 @@ class PixelTracer:
         return si, kind, throughput, lights
 
     def _scatter(self, sampler, si, bsdf, crossing, active):
-        """The path's next step from `si`: the ray it follows, its preliminary hit, the BSDF
-        sample and its weight; and the other branch to end now (its ray, hit and weight, and
-        where there is one).
+        """The path's next step from `si`, and the branch that ends there.
 
-        At an ideal dielectric (a smooth bubble's surface) both branches are traced, the
-        reflection and the refraction, each weighted by its own Fresnel share, instead of
-        choosing one by chance: a branch that ends at once (on the plate, or in the
-        environment) is added where it ends, and the path follows the other. Leaving a convex
-        bubble or entering one, one branch always ends, so the choice of branch, the noise of
-        the sun's glints seen through internal reflections, goes; the path chooses by chance
-        only where both branches meet more surfaces. At any other surface the BSDF samples one
-        direction as usual. `crossing` is where a transmission crosses the water's boundary."""
+        Returns
+        -------
+        followed : (ray, hit, sample, weight, crosses)
+            The ray the path follows, its preliminary hit, the BSDF sample and its weight, and
+            where it crosses the water's boundary (a transmission where `crossing`).
+        ended : (ray, hit, weight, crosses, ends) or None
+            The other branch, to be added now where `ends`; None where no surface can split
+            (rough bubbles).
+
+        At an ideal dielectric (a smooth bubble's surface) both branches are traced instead of
+        one chosen by chance: the reflection with its Fresnel reflectance, the refraction with
+        its transmittance (times eta squared: radiance crossing an interface). A branch that
+        ends at once (on the plate, or in the environment) is added where it ends and the path
+        follows the other; where both meet more surfaces (another bubble, an area light, a
+        concave neck) the path takes one, by chance in proportion to its weight. Entering or
+        leaving a lone convex bubble one branch always ends. At any other surface the BSDF
+        samples one direction as usual."""
         dr, mi = self._dr, self._mi
         context = mi.BSDFContext()
         choice, direction = sampler.next_1d(), sampler.next_2d()
+        if self.sample_emitters:
+            # rough bubbles: no surface of the scene is an ideal dielectric
+            sample, weight = bsdf.sample(context, si, choice, direction, active)
+            ray = si.spawn_ray(si.to_world(sample.wo))
+            hit = self.scene.ray_intersect_preliminary(ray, coherent=False, active=active)
+            crosses = crossing & mi.has_flag(sample.sampled_type, mi.BSDFFlags.Transmission)
+            return (ray, hit, sample, weight, crosses), None
         flags = bsdf.flags()
         split = active & mi.has_flag(flags, mi.BSDFFlags.DeltaReflection)
         split &= mi.has_flag(flags, mi.BSDFFlags.DeltaTransmission)
@@ -391,12 +406,11 @@ class PixelTracer:
         other_hit = self.scene.ray_intersect_preliminary(other_ray, coherent=False, active=split)
         one_ends = ~one_hit.is_valid() | (self._kind(one_hit, active) < 0)
         other_ends = ~other_hit.is_valid() | (self._kind(other_hit, split) < 0)
-        # where both branches go on, one is followed, by chance in proportion to its weight
         both_go_on = split & ~one_ends & ~other_ends
         total = dr.max(one_weight) + dr.max(other_weight)
         chance = dr.select(both_go_on & (total > 0), dr.max(one_weight) / total, 1.0)
         follow_other = split & ((one_ends & ~other_ends) | (both_go_on & (choice >= chance)))
-        # a branch is chosen only with a chance above 0 (choice is under 1)
+        # the sampler's numbers are under 1, so a branch is followed only with a chance above 0
         followed_chance = dr.select(both_go_on & follow_other, 1.0 - chance, chance)
         one_crosses = crossing & mi.has_flag(one.sampled_type, mi.BSDFFlags.Transmission)
         followed = (
@@ -437,10 +451,11 @@ class PixelTracer:
                 lights = self._emitter_sample(sampler, si, bsdf, throughput, lights, active_next)
             crossing = active_next & (kind > 0)
             followed, ended = self._scatter(sampler, si, bsdf, crossing, active_next)
-            end_ray, end_hit, end_weight, end_crosses, ends = ended
-            lights = self._arrive(
-                lights, end_ray, end_hit, throughput * end_weight, in_water ^ end_crosses, ends
-            )[3]
+            if ended is not None:
+                end_ray, end_hit, end_weight, end_crosses, ends = ended
+                lights = self._arrive(
+                    lights, end_ray, end_hit, throughput * end_weight, in_water ^ end_crosses, ends
+                )[3]
             # the next vertex
             ray, hit, scattered, scattered_weight, crosses = followed
             throughput *= scattered_weight
@@ -450,9 +465,9 @@ class PixelTracer:
             previous_pdf = scattered.pdf
             previous_delta = mi.has_flag(scattered.sampled_type, mi.BSDFFlags.Delta)
             depth[si.is_valid()] += 1
-            # Russian roulette: a path whose weight has fallen under ROULETTE_WEIGHT goes on with
-            # the chance of its weight's share of it (as radiance, across the interfaces it
-            # crossed), and that weight after
+            # Russian roulette: a path whose weight (undoing eta squared: radiance that went in
+            # through a bubble's surface comes out again) has fallen under ROULETTE_WEIGHT goes
+            # on with the chance of its share of it, and ROULETTE_WEIGHT after
             largest = dr.max(throughput)
             survival = dr.minimum(largest * eta * eta / ROULETTE_WEIGHT, 1.0)
             roulette = depth >= RUSSIAN_ROULETTE_DEPTH

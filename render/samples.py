@@ -31,6 +31,9 @@ KINDS = ("independent", "multijitter")
 _COLUMN_MIX, _ROW_MIX = 0x51633E2D, 0x68BC21EB
 #: mixes a round (a further stratified set of samples) into a key: the golden ratio's bits
 _ROUND_MIX = 0x9E3779B9
+#: the largest float32 under 1: a stratum's jitter near 1 rounds up to exactly 1 in float32,
+#: which a sample must never be (a test ``u < p`` with p = 1 would fail)
+BELOW_ONE = 1.0 - 2.0**-24
 
 
 def grid(count: int) -> tuple[int, int]:
@@ -106,6 +109,7 @@ class PixelSamples:
         self.dimension = dr.zeros(mi.UInt32, dr.width(self.dimension))
 
     def next_1d(self, active=True):
+        import drjit as dr
         import mitsuba as mi
 
         jitter = self.rng.next_float32(active)
@@ -114,9 +118,10 @@ class PixelSamples:
             return jitter
         key = self._dimension_key()
         stratum = mi.permute_kensler(self.index % self.count, self.count, key, active)
-        return (mi.Float(stratum) + jitter) / self.count
+        return dr.minimum((mi.Float(stratum) + jitter) / self.count, BELOW_ONE)
 
     def next_2d(self, active=True):
+        import drjit as dr
         import mitsuba as mi
 
         jitter = mi.Point2f(self.rng.next_float32(active), self.rng.next_float32(active))
@@ -135,7 +140,7 @@ class PixelSamples:
         up = mi.permute_kensler(column, columns, key * _COLUMN_MIX, active)
         x = (mi.Float(column * rows + across) + jitter.x) / self.count
         y = (mi.Float(row * columns + up) + jitter.y) / self.count
-        return mi.Point2f(x, y)
+        return mi.Point2f(dr.minimum(x, BELOW_ONE), dr.minimum(y, BELOW_ONE))
 
     def _dimension_key(self):
         """The permutation key of the next dimension, in this round of `count` samples."""
