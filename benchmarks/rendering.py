@@ -271,19 +271,30 @@ def footprint(variant: str) -> None:
 
 
 def bubble_counts(variant: str) -> None:
-    """Frame time against the pixels the bubbles cover, for 1, 10 and 100 random bubbles."""
+    """Frame time against the pixels the bubbles cover, for 1, 10 and 100 random bubbles, and
+    the noise over the covered pixels (from two seeds: RMSE(a - b) / sqrt 2)."""
     print("5. time against covered pixels (random bubbles of radius 0.2-0.4, 64 spp, frame 1)")
-    print(f"   {'bubbles':>7} {'covered':>8} {'traced':>7} {'seconds':>8} {'s per 1% covered':>17}")
+    print(
+        f"   {'bubbles':>7} {'covered':>8} {'traced':>7} {'seconds':>8} {'s per 1% covered':>17}"
+        f" {'noise':>7}"
+    )
     for count in (1, 10, 100):
         random = {"count": count, "radius": [0.2, 0.4], "region": [[-5, -3], [5, 3]]}
-        scene = _scene(tempfile.gettempdir(), **{"bubbles.placed": None, "bubbles.random": random})
+        scene = _scene(
+            tempfile.gettempdir(),
+            **{"bubbles.placed": None, "bubbles.random": random, "render.spp": 64},
+        )
         bubbles = _frames(scene, {1})[1]
         meshes = build_meshes(bubbles, 45, 36)
-        rendered, seconds = _timed(_renderer(scene, variant), meshes, 1)
+        renderer = _renderer(scene, variant)
+        rendered, seconds = _timed(renderer, meshes, 1)
+        other = renderer.render(meshes, seed=2)
+        mask = rendered.coverage > 0.01
+        noise = np.sqrt(np.mean((rendered.image[..., :3] - other.image[..., :3])[mask] ** 2) / 2)
         covered = float((rendered.coverage > 0).mean())
         print(
             f"   {count:>7} {covered:>8.2%} {rendered.traced:>7.1%} {seconds:>8.3f}"
-            f" {seconds / max(covered * 100, 1e-9):>17.3f}"
+            f" {seconds / max(covered * 100, 1e-9):>17.3f} {noise:>7.4f}"
         )
 
 
