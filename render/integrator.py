@@ -215,7 +215,7 @@ class PixelTracer:
             dr.opaque(mi.Float, noise if adaptive else 0.0),
         )
         dr.eval(*outputs.values())
-        return np.stack([np.asarray(outputs[name]) for name in CHANNELS], axis=1).astype(np.float32)
+        return np.stack([np.asarray(outputs[name], dtype=np.float32) for name in CHANNELS], axis=1)
 
     def _pixels(self, sampler, indices, fewest, most, noise):
         """Each lane: one pixel's loop over its samples, in rounds of stratified sets (the

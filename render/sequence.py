@@ -673,7 +673,12 @@ def _averaged(
     took. The work runs on the pixels some state traced only, so its cost follows the bubbles."""
     height, width = seen_plate.shape[:2]
     plate = seen_plate.reshape(-1, 3)
-    reached = np.unique(np.concatenate([state.pixels for state in states]))
+    # each pixel's row among those some state traced (-1: none did)
+    row_of = np.full(height * width, -1, dtype=np.int64)
+    for state in states:
+        row_of[state.pixels] = 0
+    reached = np.flatnonzero(row_of >= 0)
+    row_of[reached] = np.arange(len(reached))
     count = len(states)
     plate_rows = np.zeros((len(reached), len(FRAME_CHANNELS)))
     plate_rows[:, :3] = plate[reached]
@@ -683,7 +688,7 @@ def _averaged(
     state_coverage = np.zeros(state_slots.shape, dtype=np.float32)
     samples = np.zeros(height * width, dtype=np.float32)
     for index, state in enumerate(states):
-        rows = np.searchsorted(reached, state.pixels)
+        rows = row_of[state.pixels]
         total[rows] += state.frame
         untraced[rows] -= 1
         columns = slice(index * SLOTS, (index + 1) * SLOTS)
@@ -696,7 +701,11 @@ def _averaged(
     image[reached] = total / count
     slots = np.zeros((height * width, SLOTS), dtype=np.int64)
     slot_coverage = np.zeros(slots.shape, dtype=np.float32)
-    slots[reached], slot_coverage[reached] = ranked(state_slots, state_coverage, SLOTS)
+    # a pixel whose samples met no bubble keeps no slot: ranking it would give zeros
+    met = (state_slots > 0).any(axis=1)
+    slots[reached[met]], slot_coverage[reached[met]] = ranked(
+        state_slots[met], state_coverage[met], SLOTS
+    )
     return (
         image.reshape(height, width, -1),
         slots.reshape(height, width, SLOTS),
