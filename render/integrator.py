@@ -9,22 +9,23 @@ the samples.
 The path tracer is Mitsuba's ``path`` (emitter sampling with multiple importance sampling where
 a rough bubble can use it, none for smooth bubbles, where no surface could) written out, with
 two changes. At a smooth bubble's surface the path splits: the reflection and the refraction are
-both traced, each with its Fresnel share; a branch that ends at once (in the environment or on
-the plate) is added there, and the path follows the other, choosing by chance only where both
-meet more surfaces (another bubble, an area light). Entering or leaving a lone convex bubble one
-branch always ends, so its light carries no noise from the choice of branch; the noise left is
-mostly the pixel's own (its edges, the sun's glints: sharp features that the samples' positions
-resolve). Mitsuba chooses one branch by its share, so a glint of the sun seen through an
-internal reflection (a few per cent of paths) was speckle. And Russian roulette plays from the
-second vertex on paths whose weight has fallen under a tenth (`ROULETTE_WEIGHT`). It is written
-out so that the camera ray's first hit, which the path meets anyway, also gives the layers:
-whether it is a bubble (the coverage) and, weighted by it, the bubble's camera depth, its normal
-and its slot (looked up from the face it hit). A sample whose first hit is the backdrop (the
-plate, or nothing) is not path traced: it sees the pixel's own plate texel, which the caller
-adds from the plate itself (the plate fills the view texel for pixel, so the chief ray of any
-point of a pixel meets that pixel's texel: with a thin lens the plate stays as sharp as the
-footage it is). A path that meets the plate later (through a bubble) takes its emission and ends
-there: the plate only emits, so it samples no light and traces no shadow ray.
+both traced, each with its Fresnel share; a branch that ends at once (in the environment, on the
+plate or on a light) is added there, and the path follows the other, choosing by chance only
+where both meet more surfaces (another bubble, or past a merged bubble's neck). Entering or
+leaving a lone convex bubble one branch always ends, so its light carries no noise from the
+choice of branch; the noise left is mostly the pixel's own (its edges, the sun's glints: sharp
+features that the samples' positions resolve). Mitsuba chooses one branch by its share, so a
+glint of the sun seen through an internal reflection (a few per cent of paths) was speckle. And
+Russian roulette plays from the second vertex on paths whose weight has fallen under a tenth
+(`ROULETTE_WEIGHT`). It is written out so that the camera ray's first hit, which the path meets
+anyway, also gives the layers: whether it is a bubble (the coverage) and, weighted by it, the
+bubble's camera depth, its normal and its slot (looked up from the face it hit). A sample whose
+first hit is the backdrop (the plate, or nothing) is not path traced: it sees the pixel's own
+plate texel, which the caller adds from the plate itself (the plate fills the view texel for
+pixel, so the chief ray of any point of a pixel meets that pixel's texel: with a thin lens the
+plate stays as sharp as the footage it is). A path that meets the plate later (through a bubble)
+takes its emission and ends there: the plate only emits, so it samples no light and traces no
+shadow ray.
 
 The layers a compositor re-plates with come from the same paths: the light of a path that
 ends on the plate is that plate texel's emission times the path's weight, so the tracer keeps
@@ -375,9 +376,9 @@ class PixelTracer:
         At an ideal dielectric (a smooth bubble's surface) both branches are traced instead of
         one chosen by chance: the reflection with its Fresnel reflectance, the refraction with
         its transmittance (times eta squared: radiance crossing an interface). A branch that
-        ends at once (on the plate, or in the environment) is added where it ends and the path
-        follows the other; where both meet more surfaces (another bubble, an area light, a
-        concave neck) the path takes one, by chance in proportion to its weight. Entering or
+        ends at once (in the environment, on the plate or on a light) is added where it ends and
+        the path follows the other; where both meet more surfaces (another bubble, or past a
+        merged bubble's neck) the path takes one, by chance in proportion to its weight. Entering or
         leaving a lone convex bubble one branch always ends. At any other surface the BSDF
         samples one direction as usual."""
         dr, mi = self._dr, self._mi
@@ -404,8 +405,9 @@ class PixelTracer:
         other_ray = si.spawn_ray(si.to_world(other.wo))
         one_hit = self.scene.ray_intersect_preliminary(one_ray, coherent=False, active=active)
         other_hit = self.scene.ray_intersect_preliminary(other_ray, coherent=False, active=split)
-        one_ends = ~one_hit.is_valid() | (self._kind(one_hit, active) < 0)
-        other_ends = ~other_hit.is_valid() | (self._kind(other_hit, split) < 0)
+        # every surface but a bubble's only emits (the plate, the lights' black mirrors)
+        one_ends = ~one_hit.is_valid() | (self._kind(one_hit, active) <= 0)
+        other_ends = ~other_hit.is_valid() | (self._kind(other_hit, split) <= 0)
         both_go_on = split & ~one_ends & ~other_ends
         total = dr.max(one_weight) + dr.max(other_weight)
         chance = dr.select(both_go_on & (total > 0), dr.max(one_weight) / total, 1.0)

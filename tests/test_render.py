@@ -137,16 +137,18 @@ def test_with_no_bubbles_the_composite_is_the_plate(write_scene, tmp_path, varia
     assert (channels["A"] == 0).all() and (channels["R"] == 0).all()
 
 
-def _one_big_bubble(write_scene, tmp_path, variant, plate, seed=5):
+def _one_big_bubble(write_scene, tmp_path, variant, plate, seed=5, lights=(), max_depth=12):
     """Render one bubble of radius 1.4 at the centre of a 96 x 96 view over `plate`, lit by
-    nothing but the plate; return its scene."""
+    nothing but the plate and `lights`; return its scene."""
     _write_plate(tmp_path / "plate.exr", plate)
     changes = {
         "seed": seed,
         "render.resolution": [96, 96],
         "render.spp": 16,
+        "render.max_depth": max_depth,
         "render.background": "plate.exr",
         "render.environment": {"intensity": 0},
+        "render.lights": list(lights),
         "bubbles.placed": [{"center": [0.0, 0.0], "radius": 1.4}],
     }
     scene = load_scene(write_scene(changes=changes))
@@ -185,8 +187,17 @@ def test_total_internal_reflection_darkens_the_rim(write_scene, tmp_path, varian
     assert ring < 0.5 * centre
 
 
+#: a square light behind the camera, facing the bubble: what the bubble's front reflects
+_BEHIND_THE_CAMERA = {"type": "rectangle", "position": [0, 0, 9], "size": 60, "intensity": 10}
+
+
+@pytest.mark.parametrize(
+    ("plate_value", "lights", "max_depth", "choice_noise"),
+    [(0.8, (), 12, 0.02), (0.0, (_BEHIND_THE_CAMERA,), 3, 0.1)],
+    ids=["plate", "light"],
+)
 def test_a_smooth_bubble_has_no_noise_from_choosing_reflection_or_refraction(
-    write_scene, tmp_path, variant
+    write_scene, tmp_path, variant, plate_value, lights, max_depth, choice_noise
 ):
     """Over a uniform plate, with no other light, a camera ray through a bubble's middle half
     meets surfaces whose reflectance (about 2%) barely changes across a pixel. A path tracer that
@@ -194,21 +205,28 @@ def test_a_smooth_bubble_has_no_noise_from_choosing_reflection_or_refraction(
     about 4% of its samples in the dark instead of on the plate: 0.8 sqrt(0.04) / 4 = 0.04 of
     noise per pixel at 16 samples, 0.05 between two seeds. The JIT tracer follows both branches
     where one ends at once: two seeds agree there to the pixels' own variation and the
-    roulette of the dim internal reflections (under 0.005)."""
-    plate = np.full((96, 96, 3), 0.8)
+    roulette of the dim internal reflections (under 0.005).
+
+    Over a black plate, with a light (10) behind the camera that the front reflects, the
+    choice puts the light in about 2% of the samples: 10 sqrt(0.02) / 4 = 0.35. Paths end at
+    the third vertex (`max_depth` 3): what is measured is the choice at the two surfaces a
+    camera ray crosses, not the roulette of internal reflections that would take the light's
+    whole brightness on in a few of their paths."""
+    plate = np.full((96, 96, 3), plate_value)
     seen = []
     for seed in (1, 2):
-        scene = _one_big_bubble(write_scene, tmp_path, variant, plate, seed=seed)
+        scene = _one_big_bubble(write_scene, tmp_path, variant, plate, seed, lights, max_depth)
         seen.append(read_exr(frame_paths(scene, 1)["exr"])[1])
     rows, cols = np.indices((96, 96))
     covered = seen[0]["A"] > 0.99
     radius = np.sqrt(covered.sum() / np.pi)
     distance = np.hypot(rows - rows[covered].mean(), cols - cols[covered].mean()) / radius
     middle = covered & (distance < 0.5)
+    assert np.mean([seen[0][c][middle].mean() for c in "RGB"]) > 0.1  # lit, not black
     difference = np.stack([seen[0][c] - seen[1][c] for c in "RGB"])[:, middle]
     spread = float(np.sqrt(np.mean(difference**2)))
     if variant == "scalar_rgb":
-        assert spread > 0.02  # the measure sees the choice's noise
+        assert spread > choice_noise  # the measure sees the choice's noise
     else:
         assert spread < 0.005
 
