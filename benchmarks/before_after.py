@@ -19,7 +19,9 @@ over the bubble pixels against this commit's 2048-spp reference (samples of its 
 figures: the earlier renderer at 64 and 256 spp; this one at 16, 24, 32, 64 spp and at the
 default scene's own setting; the time this one takes to the earlier one's 64-spp noise,
 interpolated log-log between the two spp around it (the 16-spp time where even 16 spp is
-less noisy), and the speed-up that gives.
+less noisy: the speed-up is then a lower bound; none where even 64 spp is noisier), and the
+speed-up that gives. The earlier commit's ``benchmarks/rendering.py`` must have ``_renderer``
+and import ``load_scene``.
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ from bubble_render.scene import with_overrides
 from bubble_render.sim.mesh import BubbleMesh
 from bubble_render.render.variant import choose_variant
 job = json.loads(sys.argv[2])
-variant = choose_variant("auto").variant
+variant = choose_variant("llvm_ad_rgb").variant
 results = {}
 for frame in job["frames"]:
     stored = np.load(job["meshes"][str(frame)])
@@ -99,7 +101,7 @@ def _references(frames, folder: Path) -> dict[str, str]:
 
     from bubble_render.render.variant import choose_variant
 
-    variant = choose_variant("auto").variant
+    variant = choose_variant("llvm_ad_rgb").variant
     paths = {}
     for frame in frames:
         scene, meshes, _ = rendering._default_frame(frame)
@@ -116,13 +118,18 @@ def _measure(package_root: Path, job: dict) -> dict[str, tuple[float, float]]:
     with tempfile.TemporaryDirectory() as parent:
         link = Path(parent) / "bubble_render"
         link.symlink_to(package_root)
+        # run from `parent`: the repository root on the path would put its modules (scene.py,
+        # render/) beside the package's
+        paths = (parent, os.environ.get("PYTHONPATH", ""))
         done = subprocess.run(
             [sys.executable, "-c", MEASURE, str(package_root / "benchmarks"), json.dumps(job)],
-            env={**os.environ, "PYTHONPATH": parent},
+            env={**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, paths))},
+            cwd=parent,
             capture_output=True,
             text=True,
-            check=True,
         )
+    if done.returncode:
+        raise SystemExit(f"measuring {package_root} failed:\n{done.stderr}")
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -163,7 +170,7 @@ def main() -> None:
             "folder": str(folder / "out"),
         }
         worktree = folder / "before"
-        subprocess.run(
+        added = subprocess.run(
             [
                 "git",
                 "-C",
@@ -174,9 +181,11 @@ def main() -> None:
                 str(worktree),
                 arguments.commit,
             ],
-            check=True,
             capture_output=True,
+            text=True,
         )
+        if added.returncode:
+            raise SystemExit(f"no worktree of {arguments.commit}:\n{added.stderr}")
         try:
             # its own default scene: the earlier one knows no `render.noise`
             fixed = [(f"{spp}", {"render.spp": spp}) for spp in BEFORE]

@@ -68,10 +68,13 @@ Method
    The two renderers run one after the other. Other processes share this machine: a render
    during which they took more than 5 % of the CPUs (``/proc/stat`` against this process's
    own CPU time) is run again, up to 3 tries, and a time that never ran quiet is marked ``*``.
-5. Equal noise: the figure is bubble-render's measured time at 128 spp (the default scene's
-   most, fixed) over Cycles' time at bubble-render's measured noise there, interpolated log-log
-   between the two points of Cycles' ladder around it (Cycles' noise per spp is within 10 % of
-   bubble-render's, so they are its 128 and 256 spp or so); also at 64 spp. Checked against
+5. Equal noise: the figure is bubble-render's measured time at 64 spp and at 128 spp (the
+   default scene's most, fixed) over Cycles' time at bubble-render's measured noise there,
+   interpolated log-log between the two points of Cycles' ladder around it. Cycles' noise per
+   spp is 2.1-2.8 times bubble-render's, so bubble-render's 64-spp noise falls between Cycles'
+   256 and 512 spp, and its 128-spp noise past Cycles' 512: there Cycles' time is carried on
+   from its 512 spp as noise^(-1/k), with its fitted k (below), and the fits are the better
+   figure. Checked against
    fits: each renderer's noise fitted as c spp^-k (k free: both sample stratified, and their
    noise falls faster than 1 / sqrt(spp) over these ladders, k 0.56-0.65) and its time as
    a + b spp, least squares over its ladder; bubble-render's fitted time at 128 spp over
@@ -399,14 +402,14 @@ def _fit(ladder: dict, mask) -> dict:
         return spp, a + b * spp
 
     def interpolated(target: float) -> float:
-        # past the ladder's ends, time grows as noise^-2
+        # past the ladder's ends, time grows as spp, which grows as noise^(-1/k)
         order = np.argsort(noise)
         log_noise, log_time = np.log(noise[order]), np.log(seconds[order])
         x = math.log(target)
         if x < log_noise[0]:
-            return float(np.exp(log_time[0] - 2 * (x - log_noise[0])))
+            return float(np.exp(log_time[0] - (x - log_noise[0]) / k))
         if x > log_noise[-1]:
-            return float(np.exp(log_time[-1] - 2 * (x - log_noise[-1])))
+            return float(np.exp(log_time[-1] - (x - log_noise[-1]) / k))
         return float(np.exp(np.interp(x, log_noise, log_time)))
 
     return {

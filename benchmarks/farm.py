@@ -26,9 +26,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "scenes" / "default.yaml"
-LOW = ["--resolution", "320x180", "--spp", "32"]
+#: a fixed spp (the default scene samples adaptively)
+FIXED = ["--set", "render.noise=null"]
+LOW = ["--resolution", "320x180", "--spp", "32", *FIXED]
 #: the render killed: low resolution, with samples enough that its frames take a while
-KILLED = ["--resolution", "320x180", "--spp", "128"]
+KILLED = ["--resolution", "320x180", "--spp", "128", *FIXED]
 KILLS = 20
 
 
@@ -91,9 +93,9 @@ def throughput(folder: Path) -> None:
         Client(cluster).close()
     startup = time.perf_counter() - start
     seconds = {
-        "one process": _timed(folder / "one"),
-        "--workers 1": _timed(folder / "workers1", "--workers", "1"),
-        "--workers 2": _timed(folder / "workers2", "--workers", "2"),
+        "one process": _timed(folder / "one", *FIXED),
+        "--workers 1": _timed(folder / "workers1", "--workers", "1", *FIXED),
+        "--workers 2": _timed(folder / "workers2", "--workers", "2", *FIXED),
     }
     for name, wall in seconds.items():
         print(f"throughput: {name}: {wall:.1f} s, {48 * 60 / wall:.0f} frames per minute")
@@ -114,6 +116,7 @@ def skip(folder: Path) -> None:
     out = folder / "skip"
     subprocess.run(_command(out, *LOW), check=True, capture_output=True)
     overrides = {"output.directory": str(out), "render.resolution": [320, 180], "render.spp": 32}
+    overrides["render.noise"] = None
     scene = with_overrides(load_scene(SCENE), overrides)
     frames = list(range(1, 49))
     start = time.perf_counter()

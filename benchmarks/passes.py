@@ -53,7 +53,9 @@ def cost(variant: str) -> None:
         # a folder for each run: a rerun into one would skip the frames it has whole
         def scene(name):
             default = load_scene(ROOT / "scenes" / "default.yaml")
-            return with_overrides(default, {"output.directory": str(Path(folder) / name)})
+            # its 128 spp, fixed (the scene samples adaptively)
+            fixed = {"output.directory": str(Path(folder) / name), "render.noise": None}
+            return with_overrides(default, fixed)
 
         list(run(scene("warm"), [1], "all", variant))  # kernels compiled and cached
         for done in run(scene("frames"), FRAMES, "all", variant):

@@ -180,6 +180,9 @@ def _blurred_default(folder: str, steps: int, **overrides):
             "output.meshes": False,
             "render.motion_blur.shutter": 0.5,
             "render.motion_blur.steps": steps,
+            # 64 spp in all, fixed: adaptive sampling would stop at 64 only with one state
+            "render.spp": 64,
+            "render.noise": None,
             **overrides,
         },
     )

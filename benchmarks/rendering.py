@@ -2,8 +2,8 @@
 what tracing only the bubbles' footprint saves.
 
 Run by hand from the repository root: ``.venv/bin/python benchmarks/rendering.py [SECTION ...]``
-(sections ``kernels overhead samplers footprint counts``, all by default: about ten minutes on 2
-cores; ``--quick`` shortens the memory run and the reference).
+(sections ``kernels overhead samplers footprint counts``, all by default: about twenty minutes on
+2 cores; ``--quick`` shortens the memory run and the reference).
 
 1. Kernel compiles: kernels the JIT had to build (not found in its in-memory cache) per frame of
    a sequence, and resident memory after frame 10 and after frame 500 of a small sequence.
@@ -15,7 +15,8 @@ cores; ``--quick`` shortens the memory run and the reference).
 4. Footprint: frames 1, 26 and 48 of the default scene at 16 to 256 spp and adaptively (the
    default scene's setting among them): the share of the pixels traced, seconds, noise against
    a 2048-spp reference (samples of its own), and the same renderer made to trace every pixel.
-5. Counts: frame time against the pixels covered, for 1, 10 and 100 random bubbles.
+5. Counts: frame time against the pixels covered, for 1, 10 and 100 random bubbles, and their
+   noise from two seeds (RMSE(a - b) / sqrt 2: no reference needed).
 """
 
 from __future__ import annotations
@@ -197,11 +198,15 @@ def _timed(renderer, meshes, seed, repeats: int = 3):
 
 def _reference(scene, meshes, variant, frame: int):
     """The frame at `REFERENCE_SPP`, samples of its own (another seed), cached on disk for this
-    version of the renderer (its sources' digest: a reference of another tracer is no measure
-    of this one's noise)."""
+    renderer, scene and meshes (a digest of the renderer's sources, the scene's settings and
+    the meshes: a reference of another tracer or other geometry is no measure of this noise)."""
     digest = hashlib.sha256()
     for source in sorted((ROOT / "render").glob("*.py")):
         digest.update(source.read_bytes())
+    digest.update(scene.model_dump_json(exclude={"source"}).encode())
+    for mesh in meshes:
+        digest.update(np.ascontiguousarray(mesh.vertices).tobytes())
+        digest.update(np.ascontiguousarray(mesh.faces).tobytes())
     version = digest.hexdigest()[:12]
     cache = (
         Path(tempfile.gettempdir())

@@ -446,12 +446,12 @@ class PixelTracer:
                 lights, ray, hit, throughput, in_water, active, last
             )
             first_normal[active & (depth == 0)] = si.sh_frame.n
-            # the backdrop only emits: a path ends on it
-            active_next = active & si.is_valid() & (kind >= 0) & (depth + 1 < self.max_depth)
+            # only a bubble scatters: the plate and the lights only emit, so a path ends on them
+            active_next = active & si.is_valid() & (kind > 0) & (depth + 1 < self.max_depth)
             bsdf = si.bsdf(ray)
             if self.sample_emitters:
                 lights = self._emitter_sample(sampler, si, bsdf, throughput, lights, active_next)
-            crossing = active_next & (kind > 0)
+            crossing = active_next  # at a bubble's surface, whose transmission crosses the water
             followed, ended = self._scatter(sampler, si, bsdf, crossing, active_next)
             if ended is not None:
                 end_ray, end_hit, end_weight, end_crosses, ends = ended
