@@ -411,6 +411,9 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
         if choice.warning:
             print(choice.warning, file=sys.stderr, flush=True)
         variant = choice.variant
+        unused = pipeline.adaptive_sampling_warning(scene, variant)
+        if unused:
+            print(unused, file=sys.stderr, flush=True)
     engine = None
     if args.workers or args.scheduler:  # its own checks, before the run is announced
         from bubble_render.cluster import cluster_frames

@@ -59,6 +59,7 @@ __all__ = [
     "FrameState",
     "Prepared",
     "Stage",
+    "adaptive_sampling_warning",
     "check_frames",
     "draft_scene",
     "keyframe_frames",
@@ -702,6 +703,35 @@ def _write_frame(job: RenderedFrame) -> FrameDone:
         for temporary in staged.values():
             temporary.unlink(missing_ok=True)
     return FrameDone(frame, 0.0, job.count, tuple(images.values()), timings)
+
+
+def adaptive_sampling_warning(scene: Scene, variant: str) -> str | None:
+    """Why `scene`'s ``render.noise`` does not apply in the JIT `variant`: a sub-frame state has
+    fewer samples than adaptive sampling's fewest rounds, so it takes a fixed count. None where
+    it applies, where the scene asks for a fixed count, and in scalar_rgb (where it never
+    applies, as the scene key says)."""
+    from bubble_render.render.integrator import FEWEST_ROUNDS, ROUND
+    from bubble_render.render.shutter import shutter_times
+
+    settings = scene.render
+    if settings.noise is None or variant.startswith("scalar"):
+        return None
+    fewest = FEWEST_ROUNDS * ROUND
+    states = len(shutter_times(scene.shutter, settings.motion_blur.steps))
+    share = -(-settings.spp // states)  # as the renderer shares them, rounding up
+    if share >= fewest:
+        return None
+    if states == 1:
+        short = f"needs {fewest} or more samples a pixel, and render.spp is {settings.spp}"
+    else:
+        short = (
+            f"needs {fewest} or more samples a pixel in each motion blur state, and render.spp "
+            f"{settings.spp} over {states} states gives {share}"
+        )
+    return (
+        f"render.noise is not used: adaptive sampling {short}; every pixel takes {share} "
+        "(raise render.spp, or set render.noise to null)"
+    )
 
 
 def mesh_resolutions(

@@ -138,6 +138,28 @@ def test_without_a_usable_llvm_it_falls_back_to_scalar_with_one_line(write_scene
     assert "scalar_rgb" in result.stdout and (tmp_path / "out" / "bubbles.0001.exr").is_file()
 
 
+@pytest.mark.parametrize(
+    ("spp", "steps", "unused"), [(32, 1, True), (64, 1, False), (128, 4, True)]
+)
+def test_adaptive_sampling_that_cannot_apply_says_so(
+    write_scene, capsys, jit_variant, spp, steps, unused
+):
+    """render.noise needs two rounds of 32 samples a pixel in each sub-frame state: with fewer
+    the pixels take a fixed count, and the run says so in one line, naming what it got."""
+    changes = {
+        "render.variant": jit_variant,
+        "render.spp": spp,
+        "render.noise": 0.05,
+        "render.motion_blur": {"shutter": 0.5 if steps > 1 else 0.0, "steps": steps},
+    }
+    assert run([str(write_scene(changes=changes)), "--frames", "1"]) == 0
+    said = [line for line in capsys.readouterr().err.splitlines() if "render.noise" in line]
+    if unused:
+        assert len(said) == 1 and "every pixel takes 32" in said[0]
+    else:
+        assert said == []
+
+
 def test_a_draft_is_a_quick_look_beside_the_final_frames(write_scene, tmp_path):
     from bubble_render.render.images import read_exr
 
