@@ -677,6 +677,20 @@ def _cycles_image(folder: Path, name: str):
     return image
 
 
+def _image_shader(tree, texture_type: str, shader_type: str, output_type: str):
+    """`tree` (a material's or a world's nodes) emptied, then an image texture of `texture_type`
+    feeding a shader of `shader_type` (an emission or a background, strength 1) into the output
+    of `output_type`; the texture node, for its image and settings."""
+    tree.nodes.clear()
+    texture = tree.nodes.new(texture_type)
+    shader = tree.nodes.new(shader_type)
+    shader.inputs["Strength"].default_value = 1.0
+    output = tree.nodes.new(output_type)
+    tree.links.new(texture.outputs["Color"], shader.inputs["Color"])
+    tree.links.new(shader.outputs[0], output.inputs["Surface"])
+    return texture
+
+
 def _cycles_plate(scene, folder: Path, job) -> None:
     import bpy
 
@@ -689,16 +703,11 @@ def _cycles_plate(scene, folder: Path, job) -> None:
     material.use_nodes = True
     # nothing can sample it (perfect dielectrics only): a light tree entry would only cost
     material.cycles.emission_sampling = "NONE"
-    tree = material.node_tree
-    tree.nodes.clear()
-    texture = tree.nodes.new("ShaderNodeTexImage")
+    texture = _image_shader(
+        material.node_tree, "ShaderNodeTexImage", "ShaderNodeEmission", "ShaderNodeOutputMaterial"
+    )
     texture.image = _cycles_image(folder, "plate.exr")
     texture.interpolation, texture.extension = "Closest", "EXTEND"
-    emission = tree.nodes.new("ShaderNodeEmission")
-    emission.inputs["Strength"].default_value = 1.0
-    output = tree.nodes.new("ShaderNodeOutputMaterial")
-    tree.links.new(texture.outputs["Color"], emission.inputs["Color"])
-    tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
     mesh.materials.append(material)
     scene.collection.objects.link(bpy.data.objects.new("plate", mesh))
 
@@ -709,16 +718,11 @@ def _cycles_world(scene, folder: Path) -> None:
     world = bpy.data.worlds.new("sky")
     world.use_nodes = True
     world.cycles.sampling_method = "NONE"  # as the plate: nothing can sample it
-    tree = world.node_tree
-    tree.nodes.clear()
-    texture = tree.nodes.new("ShaderNodeTexEnvironment")
+    texture = _image_shader(
+        world.node_tree, "ShaderNodeTexEnvironment", "ShaderNodeBackground", "ShaderNodeOutputWorld"
+    )
     texture.image = _cycles_image(folder, "sky.exr")
     texture.interpolation, texture.projection = "Linear", "EQUIRECTANGULAR"
-    background = tree.nodes.new("ShaderNodeBackground")
-    background.inputs["Strength"].default_value = 1.0
-    output = tree.nodes.new("ShaderNodeOutputWorld")
-    tree.links.new(texture.outputs["Color"], background.inputs["Color"])
-    tree.links.new(background.outputs["Background"], output.inputs["Surface"])
     scene.world = world
 
 
