@@ -33,7 +33,7 @@ the light of every other emitter (``reflect``), the weight of the plate (``trans
 water, the share the direct view's absorption leaves, so that it multiplies the plate as seen)
 and, weighted by the weight's luminance, the plate coordinate the path reached (``stmap``).
 The bubbles a pixel's camera rays first meet are counted per slot, up to `SLOTS` distinct
-bubbles a pixel (Cryptomatte's ranks).
+bubbles a pixel, and ranked by their counts in the kernel (Cryptomatte's ranks).
 
 Water absorbs along every path segment outside the bubbles: the tracer weights each segment
 by its transmittance ``exp(-sigma t)`` (no free-flight sampling, so no extra noise), up to the
@@ -266,7 +266,7 @@ class PixelTracer:
         )
         samples = mi.Float(rounds * round_size)
         outputs = {name: total / samples for name, total in sums.items()}
-        for k, (slot, count) in enumerate(slots):
+        for k, (slot, count) in enumerate(_by_coverage(slots)):
             outputs[f"slot{k}"] = slot
             outputs[f"coverage{k}"] = count / samples
         outputs["samples"] = samples
@@ -557,6 +557,24 @@ def _aligned(values: np.ndarray) -> np.ndarray:
     aligned = buffer[start : start + len(values)]
     aligned[:] = values
     return aligned
+
+
+def _by_coverage(slots):
+    """`slots` ((slot + 1, count) pairs) most counted first, equal counts by slot, empty pairs
+    last: the order of `cryptomatte.ranked`, by exchanging neighbours (a sorting network)."""
+    import drjit as dr
+
+    ordered = list(slots)
+    for end in range(len(ordered) - 1, 0, -1):
+        for k in range(end):
+            (slot, count), (next_slot, next_count) = ordered[k], ordered[k + 1]
+            ahead = (next_count > count) | ((next_count == count) & (next_slot < slot))
+            ordered[k] = (dr.select(ahead, next_slot, slot), dr.select(ahead, next_count, count))
+            ordered[k + 1] = (
+                dr.select(ahead, slot, next_slot),
+                dr.select(ahead, count, next_count),
+            )
+    return ordered
 
 
 def _counted(slots, slot):

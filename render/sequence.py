@@ -37,6 +37,7 @@ from bubble_render.render.cryptomatte import ranked
 from bubble_render.render.footprint import Pinhole, bubble_rectangles
 from bubble_render.render.integrator import SLOTS, PixelTracer, TracerView, registry_id
 from bubble_render.render.lighting import mitsuba_lights
+from bubble_render.render.memory import keep_freed_memory
 from bubble_render.render.shutter import (
     mitsuba_scale,
     shutter_times,
@@ -235,6 +236,7 @@ class SequenceRenderer:
         import drjit as dr
         import mitsuba as mi
 
+        keep_freed_memory()  # each frame's arrays reuse the last one's pages
         self._mi = mi
         self.variant = variant
         self.settings = settings = scene.render
@@ -680,9 +682,7 @@ def _averaged(
     reached = np.flatnonzero(row_of >= 0)
     row_of[reached] = np.arange(len(reached))
     count = len(states)
-    plate_rows = np.zeros((len(reached), len(FRAME_CHANNELS)))
-    plate_rows[:, :3] = plate[reached]
-    total = np.zeros(plate_rows.shape)
+    total = np.zeros((len(reached), len(FRAME_CHANNELS)), dtype=np.float32)
     untraced = np.full(len(reached), count)
     state_slots = np.zeros((len(reached), count * SLOTS), dtype=np.int64)
     state_coverage = np.zeros(state_slots.shape, dtype=np.float32)
@@ -695,17 +695,22 @@ def _averaged(
         state_slots[rows, columns] = state.slots
         state_coverage[rows, columns] = state.coverage / count
         samples[state.pixels] += state.samples
-    total += untraced[:, None] * plate_rows
+    missed = np.flatnonzero(untraced)
+    total[missed, :3] += untraced[missed, None] * plate[reached[missed]]
     image = np.zeros((height * width, len(FRAME_CHANNELS)), dtype=np.float32)
     image[:, :3] = plate
     image[reached] = total / count
     slots = np.zeros((height * width, SLOTS), dtype=np.int64)
     slot_coverage = np.zeros(slots.shape, dtype=np.float32)
-    # a pixel whose samples met no bubble keeps no slot: ranking it would give zeros
-    met = (state_slots > 0).any(axis=1)
-    slots[reached[met]], slot_coverage[reached[met]] = ranked(
-        state_slots[met], state_coverage[met], SLOTS
-    )
+    if count == 1:
+        # a state's slots are ranked already
+        slots[reached], slot_coverage[reached] = state_slots, state_coverage
+    else:
+        # a pixel whose samples met no bubble keeps no slot: ranking it would give zeros
+        met = np.count_nonzero(state_slots, axis=1) > 0
+        slots[reached[met]], slot_coverage[reached[met]] = ranked(
+            state_slots[met], state_coverage[met], SLOTS
+        )
     return (
         image.reshape(height, width, -1),
         slots.reshape(height, width, SLOTS),
