@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from bubble_render.scene import Scene
 
-__all__ = ["Estimate", "Part", "estimate", "physical_memory", "size_text"]
+__all__ = ["Estimate", "Part", "estimate", "physical_memory", "size_text", "slow_geometry"]
 
 #: Python, numpy, Mitsuba and LLVM loaded: the default scene at 320x180 peaks at 318 MB
 RUNTIME_BYTES = 300_000_000
@@ -35,6 +35,12 @@ POINT_BYTES = 290
 TRIANGLE_BYTES = 320
 #: `mesh.level_of_detail` keeps at least these rings and segments (`sim.mesh.level_of_detail`)
 FEWEST_RINGS, FEWEST_SEGMENTS = 6, 8
+#: seconds a triangle of the bubbles takes Mitsuba to rebuild its ray-tracing structure, which
+#: it does whole, at Embree's high quality, whenever the bubbles move: 957 bubbles of 3240
+#: triangles (3.1 million) take 1.81 s a frame (`benchmarks/crowds.py geometry`, 2 cores)
+REBUILD_SECONDS_PER_TRIANGLE = 1.81 / 3_100_680
+#: a frame's rebuild worth a word before the run
+SLOW_REBUILD_SECONDS = 0.5
 
 
 @dataclass(frozen=True)
@@ -116,6 +122,26 @@ def estimate(scene: Scene) -> Estimate:
     )
     samples = width * height * math.ceil(scene.render.spp / calls)
     return Estimate(parts, samples, calls)
+
+
+def slow_geometry(scene: Scene) -> str | None:
+    """Why `scene`'s frames will take long to rebuild Mitsuba's ray-tracing structure: with
+    `mesh.level_of_detail` off, its bubbles can hold more triangles than Mitsuba rebuilds in
+    `SLOW_REBUILD_SECONDS` (each sub-frame state rebuilds it). None otherwise."""
+    from bubble_render.sim.sources import most_bubbles  # it imports the scene, which this serves
+
+    if scene.mesh.level_of_detail:
+        return None
+    bubbles, triangles = most_bubbles(scene), 2 * scene.mesh.profile_points * scene.mesh.segments
+    states = scene.render.motion_blur.steps if scene.shutter > 0 else 1
+    seconds = bubbles * triangles * states * REBUILD_SECONDS_PER_TRIANGLE
+    if seconds < SLOW_REBUILD_SECONDS:
+        return None
+    return (
+        f"mesh.level_of_detail is off: up to {bubbles} bubbles of {triangles} triangles each "
+        f"take Mitsuba about {seconds:.1f} s a frame (on 2 cores) to rebuild its ray-tracing "
+        "structure; mesh.level_of_detail: true gives those small on screen fewer"
+    )
 
 
 def physical_memory() -> int | None:

@@ -393,7 +393,7 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
 
     console = Console()
     scene = with_overrides(load_scene(args.scene), _overrides(args))
-    from bubble_render import pipeline
+    from bubble_render import budget, pipeline
 
     if args.draft:
         scene = pipeline.draft_scene(scene)
@@ -411,9 +411,12 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
         if choice.warning:
             print(choice.warning, file=sys.stderr, flush=True)
         variant = choice.variant
-        unused = pipeline.adaptive_sampling_warning(scene, variant)
-        if unused:
-            print(unused, file=sys.stderr, flush=True)
+        for warning in (
+            pipeline.adaptive_sampling_warning(scene, variant),
+            budget.slow_geometry(scene),
+        ):
+            if warning:
+                print(warning, file=sys.stderr, flush=True)
     engine = None
     if args.workers or args.scheduler:  # its own checks, before the run is announced
         from bubble_render.cluster import cluster_frames

@@ -171,3 +171,22 @@ def test_a_draft_is_a_quick_look_beside_the_final_frames(write_scene, tmp_path):
     assert (spec.full_width, spec.full_height) == (26, 16)  # 64x40 shrunk, its aspect kept
     assert spec.getattribute("bubble_render:spp") == 4  # the scene's 4, under the draft's 8
     assert (tmp_path / "out" / "bubbles.0001.exr").read_bytes() == final  # the final stays
+
+
+@pytest.mark.parametrize("level_of_detail", [False, True])
+def test_a_crowd_without_level_of_detail_says_what_its_geometry_will_cost(
+    write_scene, capsys, level_of_detail
+):
+    """300 bubbles of the paper's 3240 triangles take Mitsuba over half a second a frame to
+    rebuild its ray-tracing structure: without mesh.level_of_detail the run says so in one
+    line, naming the key that helps."""
+    crowd = {"count": 300, "radius": [0.05, 0.1], "region": [[-3, -2], [3, 2]]}
+    changes = {"bubbles.placed": None, "bubbles.random": crowd}
+    changes["mesh.level_of_detail"] = level_of_detail
+    assert run([str(write_scene(changes=changes)), "--frames", "1"]) == 0
+    said = [line for line in capsys.readouterr().err.splitlines() if "ray-tracing" in line]
+    if level_of_detail:
+        assert said == []
+    else:
+        assert len(said) == 1 and "300 bubbles of 3240 triangles" in said[0]
+        assert "mesh.level_of_detail: true" in said[0]
