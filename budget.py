@@ -16,7 +16,14 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from bubble_render.scene import Scene
 
-__all__ = ["Estimate", "Part", "estimate", "physical_memory", "size_text", "slow_geometry"]
+__all__ = [
+    "Estimate",
+    "Part",
+    "estimate",
+    "physical_memory",
+    "size_text",
+    "slow_geometry_warning",
+]
 
 #: Python, numpy, Mitsuba and LLVM loaded: the default scene at 320x180 peaks at 318 MB
 RUNTIME_BYTES = 300_000_000
@@ -95,11 +102,7 @@ def estimate(scene: Scene) -> Estimate:
     width, height = scene.render.resolution
     bubbles = most_bubbles(scene)
     points = scene.simulation.contour_points
-    rings, segments = scene.mesh.profile_points, scene.mesh.segments
-    if scene.mesh.level_of_detail:
-        rings, segments = min(rings, FEWEST_RINGS), min(segments, FEWEST_SEGMENTS)
-    triangles = 2 * rings * segments
-    calls = scene.render.motion_blur.steps if scene.shutter > 0 else 1
+    triangles, calls = _fewest_triangles(scene), _states(scene)
     parts = (
         Part(
             f"frames of {width}x{height} pixels",
@@ -124,24 +127,39 @@ def estimate(scene: Scene) -> Estimate:
     return Estimate(parts, samples, calls)
 
 
-def slow_geometry(scene: Scene) -> str | None:
+def slow_geometry_warning(scene: Scene) -> str | None:
     """Why `scene`'s frames will take long to rebuild Mitsuba's ray-tracing structure: with
-    `mesh.level_of_detail` off, its bubbles can hold more triangles than Mitsuba rebuilds in
-    `SLOW_REBUILD_SECONDS` (each sub-frame state rebuilds it). None otherwise."""
-    from bubble_render.sim.sources import most_bubbles  # it imports the scene, which this serves
+    `mesh.level_of_detail` off, the bubbles it starts with hold more triangles than Mitsuba
+    rebuilds in `SLOW_REBUILD_SECONDS` (each sub-frame state rebuilds it). None otherwise.
+    A source's bubbles are left out: how many are alive at once depends on how soon they
+    burst, which only the simulation tells."""
+    from bubble_render.sim.sources import starting_bubbles  # it imports the scene
 
     if scene.mesh.level_of_detail:
         return None
-    bubbles, triangles = most_bubbles(scene), 2 * scene.mesh.profile_points * scene.mesh.segments
-    states = scene.render.motion_blur.steps if scene.shutter > 0 else 1
-    seconds = bubbles * triangles * states * REBUILD_SECONDS_PER_TRIANGLE
+    bubbles, triangles = starting_bubbles(scene), _fewest_triangles(scene)
+    seconds = bubbles * triangles * _states(scene) * REBUILD_SECONDS_PER_TRIANGLE
     if seconds < SLOW_REBUILD_SECONDS:
         return None
     return (
-        f"mesh.level_of_detail is off: up to {bubbles} bubbles of {triangles} triangles each "
-        f"take Mitsuba about {seconds:.1f} s a frame (on 2 cores) to rebuild its ray-tracing "
+        f"mesh.level_of_detail is off: {bubbles} bubbles of {triangles} triangles each take "
+        f"Mitsuba about {seconds:.1f} s a frame (on 2 cores) to rebuild its ray-tracing "
         "structure; mesh.level_of_detail: true gives those small on screen fewer"
     )
+
+
+def _fewest_triangles(scene: Scene) -> int:
+    """The fewest triangles a bubble's mesh can have: `mesh.level_of_detail` may give one as
+    few as `FEWEST_RINGS` by `FEWEST_SEGMENTS`; without it, every mesh has them all."""
+    rings, segments = scene.mesh.profile_points, scene.mesh.segments
+    if scene.mesh.level_of_detail:
+        rings, segments = min(rings, FEWEST_RINGS), min(segments, FEWEST_SEGMENTS)
+    return 2 * rings * segments
+
+
+def _states(scene: Scene) -> int:
+    """The sub-frame states a frame renders (each a call, and a rebuild of the geometry)."""
+    return scene.render.motion_blur.steps if scene.shutter > 0 else 1
 
 
 def physical_memory() -> int | None:

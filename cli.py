@@ -413,7 +413,7 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
         variant = choice.variant
         for warning in (
             pipeline.adaptive_sampling_warning(scene, variant),
-            budget.slow_geometry(scene),
+            budget.slow_geometry_warning(scene),
         ):
             if warning:
                 print(warning, file=sys.stderr, flush=True)

@@ -682,7 +682,7 @@ def _averaged(
     reached = np.flatnonzero(row_of >= 0)
     row_of[reached] = np.arange(len(reached))
     count = len(states)
-    total = np.zeros((len(reached), len(FRAME_CHANNELS)), dtype=np.float32)
+    total = np.zeros((len(reached), len(FRAME_CHANNELS)))
     untraced = np.full(len(reached), count)
     state_slots = np.zeros((len(reached), count * SLOTS), dtype=np.int64)
     state_coverage = np.zeros(state_slots.shape, dtype=np.float32)

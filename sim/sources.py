@@ -28,7 +28,7 @@ import numpy as np
 from bubble_render.scene import Scene, Source
 from bubble_render.sim.bubbles import Bubbles
 
-__all__ = ["PLACES", "Releases", "most_bubbles", "steps_of"]
+__all__ = ["PLACES", "Releases", "most_bubbles", "starting_bubbles", "steps_of"]
 
 #: positions tried for a bubble in a step before it waits for the next
 PLACES = 12
@@ -50,12 +50,18 @@ def steps_of(scene: Scene, source: Source) -> tuple[int, int, float]:
     return first, last, per_step
 
 
-def most_bubbles(scene: Scene) -> int:
-    """The most bubbles a frame of `scene` can hold: those placed or drawn at the start and all
-    its sources release (merges and bursts only lower it)."""
+def starting_bubbles(scene: Scene) -> int:
+    """The bubbles `scene` starts with: those placed and those drawn at random."""
     spec = scene.bubbles
     count = len(spec.placed) if spec.placed is not None else 0
-    count += spec.random.count if spec.random is not None else 0
+    return count + (spec.random.count if spec.random is not None else 0)
+
+
+def most_bubbles(scene: Scene) -> int:
+    """The most bubbles a frame of `scene` can hold: those it starts with and all its sources
+    release (merges and bursts only lower it)."""
+    spec = scene.bubbles
+    count = starting_bubbles(scene)
     for source in spec.sources:
         first, last, per_step = steps_of(scene, source)
         if last >= first:

@@ -188,5 +188,5 @@ def test_a_crowd_without_level_of_detail_says_what_its_geometry_will_cost(
     if level_of_detail:
         assert said == []
     else:
-        assert len(said) == 1 and "300 bubbles of 3240 triangles" in said[0]
+        assert len(said) == 1 and ": 300 bubbles of 3240 triangles" in said[0]
         assert "mesh.level_of_detail: true" in said[0]

@@ -243,3 +243,35 @@ def test_multijittered_samples_fill_every_stratum_once_per_round(jit_variant):
         cells = {(x * 3 // 1, y * 4 // 1) for x, y in values[start : start + count, 1:]}
         assert len(cells) == count
     assert not np.allclose(values[:count], values[count:])  # a new shuffle each round
+
+
+def test_the_kernel_ranks_a_pixels_bubbles_as_cryptomatte_does(jit_variant, rng):
+    """A pixel's (slot, count) pairs leave the kernel in `cryptomatte.ranked`'s order: most
+    counted first, equal counts by slot, empty pairs last; with ties, and with more bubbles
+    than a pixel keeps."""
+    import mitsuba as mi
+
+    from bubble_render.render import variant as variants
+    from bubble_render.render.cryptomatte import ranked
+    from bubble_render.render.integrator import SLOTS, _by_coverage, _counted
+
+    variants.set_variant(jit_variant)
+    samples, lanes = 16, 3000
+    met = rng.integers(0, 7, size=(samples, lanes)).astype(np.float32)
+    met[:, :300] = 0  # no bubble
+    met[:, 300:600] = np.where(np.arange(samples)[:, None] % 2, 3, 5)  # a tie
+    slots = tuple((mi.Float(0.0), mi.Float(0.0)) for _ in range(SLOTS))
+    for sample in met:
+        slots = _counted(slots, mi.Float(sample))
+
+    def arrays(pairs):
+        return (
+            np.stack([np.asarray(slot) for slot, _ in pairs], axis=1).astype(np.int64),
+            np.stack([np.asarray(count) / samples for _, count in pairs], axis=1),
+        )
+
+    kernel_slots, kernel_coverage = arrays(_by_coverage(slots))
+    expected_slots, expected_coverage = ranked(*arrays(slots), SLOTS)
+    assert len(np.unique(met[:, 600:].T, axis=0)) > 1000  # many kinds of pixel
+    np.testing.assert_array_equal(kernel_slots, expected_slots)
+    np.testing.assert_array_equal(kernel_coverage.astype(np.float32), expected_coverage)
