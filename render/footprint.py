@@ -12,15 +12,30 @@ depths (rays from the lens' rim reach a point at depth z from film positions up 
 ``aperture |1/z - 1/focus|`` away, in tangent units, at its largest at either end of a depth
 range), and padded by `PADDING` pixels against rounding: the box pixel filter keeps every sample
 in its own pixel.
+
+A rectangle holds a round bubble's disc and its corners, a fifth of it, which no ray of theirs
+can meet: the JIT variants trace only the pixels of a rectangle that can see the bubble's
+bounding sphere (`footprint_pixels`). A pixel can when its centre's ray passes within the
+sphere's angular radius of its centre, plus the angle its padded, blurred pixel spans: film
+positions that far apart in tangent units are rays no farther apart in angle (the gnomonic
+projection shrinks distances, never stretches them).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["PADDING", "Pinhole", "bubble_rectangles", "footprint_mask", "merged_rectangles"]
+__all__ = [
+    "PADDING",
+    "Footprint",
+    "Pinhole",
+    "bubble_rectangles",
+    "footprint_pixels",
+    "merged_rectangles",
+]
 
 #: pixels added around each rectangle
 PADDING = 1
@@ -133,12 +148,68 @@ def bubble_rectangles(lows: np.ndarray, highs: np.ndarray, camera: Pinhole) -> n
     return rectangles
 
 
-def footprint_mask(rectangles: np.ndarray, width: int, height: int) -> np.ndarray:
-    """(height, width) bool: the pixels inside any of the (N, 4) `rectangles`."""
-    mask = np.zeros((height, width), dtype=bool)
-    for column_start, row_start, column_stop, row_stop in np.asarray(rectangles):
-        mask[row_start:row_stop, column_start:column_stop] = True
-    return mask
+class Footprint(NamedTuple):
+    """What a sub-frame state's bubbles can reach on screen.
+
+    rectangles : (N, 4) int
+        Each bubble's screen rectangle, as `bubble_rectangles` gives it.
+    spheres : ((N, 3) float, (N,) float) or None
+        Each bubble's bounding sphere, centre and radius in the camera's units (None: every
+        pixel of the rectangles).
+    """
+
+    rectangles: np.ndarray
+    spheres: tuple[np.ndarray, np.ndarray] | None = None
+
+
+def footprint_pixels(footprint: Footprint, camera: Pinhole) -> np.ndarray:
+    """(n,) int, ascending: the flat indices (row * width + column) of the pixels in some
+    bubble's rectangle whose rays can meet its bounding sphere."""
+    rectangles = np.asarray(footprint.rectangles, dtype=np.int64).reshape(-1, 4)
+    widths = np.maximum(rectangles[:, 2] - rectangles[:, 0], 0)
+    counts = widths * np.maximum(rectangles[:, 3] - rectangles[:, 1], 0)
+    # every rectangle's pixels at once: their bubble, and their place in its rectangle
+    owner = np.repeat(np.arange(len(rectangles)), counts)
+    place = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    columns = rectangles[owner, 0] + place % widths[owner]
+    rows = rectangles[owner, 1] + place // widths[owner]
+    if footprint.spheres is not None:
+        centers, radii = (np.asarray(part, dtype=np.float64) for part in footprint.spheres)
+        seen = _sees_sphere(columns, rows, owner, centers, radii, camera)
+        columns, rows = columns[seen], rows[seen]
+    mask = np.zeros((camera.height, camera.width), dtype=bool)
+    mask[rows, columns] = True
+    return np.flatnonzero(mask)
+
+
+def _sees_sphere(columns, rows, owner, centers, radii, camera: Pinhole) -> np.ndarray:
+    """(n,) bool: whether any ray of pixel (`columns`, `rows`) can meet the sphere of its
+    `owner`'s row of `centers` (N, 3) and `radii` (N,), the camera inside or behind the sphere
+    counting as yes."""
+    right, upward, forward = camera.axes()
+    relative = centers - np.asarray(camera.position, dtype=np.float64)
+    distance = np.linalg.norm(relative, axis=1)
+    depth = relative @ forward
+    near, far = depth - radii, depth + radii
+    blur = np.zeros(len(radii))
+    if camera.aperture > 0:
+        inverse_focus = 1.0 / camera.focus_distance
+        safe_near = np.where(near > 0, near, 1.0)
+        blur = camera.aperture * np.maximum(
+            np.abs(1.0 / safe_near - inverse_focus), np.abs(1.0 / far - inverse_focus)
+        )
+    # in tangent units, so an angle at least as large: half the pixel's diagonal, the padding
+    # and the lens' blur; a ray within the sphere's angular radius and that of its centre
+    reach = (np.sqrt(0.5) + PADDING) / camera.pixels_per_tangent + blur
+    sphere_angle = np.arcsin(np.minimum(radii / np.where(distance > 0, distance, 1.0), 1.0))
+    least_cosine = np.cos(np.minimum(sphere_angle + reach, np.pi))
+    # the pixel centre's ray, forward + x right + y up, against each sphere's centre
+    x = (columns + 0.5 - camera.width / 2) / camera.pixels_per_tangent
+    y = (camera.height / 2 - (rows + 0.5)) / camera.pixels_per_tangent
+    along = depth[owner] + x * (relative @ right)[owner] + y * (relative @ upward)[owner]
+    length = np.sqrt(1.0 + x * x + y * y) * distance[owner]
+    surrounds = (near <= 0) | (distance <= radii)
+    return surrounds[owner] | (along >= least_cosine[owner] * length)
 
 
 def merged_rectangles(rectangles: np.ndarray) -> np.ndarray:

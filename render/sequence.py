@@ -34,7 +34,7 @@ import numpy as np
 from bubble_render.render import variant as variants
 from bubble_render.render.camera import pixel_cosines, up_vector
 from bubble_render.render.cryptomatte import ranked
-from bubble_render.render.footprint import Pinhole, bubble_rectangles
+from bubble_render.render.footprint import Footprint, Pinhole, bubble_rectangles
 from bubble_render.render.integrator import SLOTS, PixelTracer, TracerView, registry_id
 from bubble_render.render.lighting import mitsuba_lights
 from bubble_render.render.memory import keep_freed_memory
@@ -268,6 +268,8 @@ class SequenceRenderer:
         self._bubble_ids = np.zeros(0)
         #: each bubble's bounding box, scene units: (N, 3) lows and highs
         self._bounds = (np.zeros((0, 3)), np.zeros((0, 3)))
+        #: each bubble's bounding sphere about the box's centre, scene units: its (N,) radii
+        self._radii = np.zeros(0)
         dr.eval()  # the set-up's pending work runs now, not fused into the first frame's kernel
 
     def _footprint_camera(self) -> Pinhole:
@@ -369,7 +371,7 @@ class SequenceRenderer:
             self.seen_plate @ LUMINANCE,
             sample_emitters=settings.roughness > 0,
         )
-        return JitTracing(tracer, self.seen_plate, settings.noise or 0.0)
+        return JitTracing(tracer, self.seen_plate, settings.noise or 0.0, self._pinhole)
 
     def _to_mitsuba(self, points) -> np.ndarray:
         return to_mitsuba(points, self.origin, self.scale)
@@ -590,10 +592,7 @@ class SequenceRenderer:
         self._assign("bubbles.faces", faces.astype(np.uint32))
         self._tracing.set_face_slots(face_slots)
         self._bubble_ids = np.array([mesh.bubble_id for mesh in meshes], dtype=np.float64)
-        self._bounds = (
-            np.array([mesh.vertices.min(axis=0) for mesh in meshes]).reshape(-1, 3),
-            np.array([mesh.vertices.max(axis=0) for mesh in meshes]).reshape(-1, 3),
-        )
+        self._bounds, self._radii = _bounding(self._vertices[:used_vertices], starts[:-1])
         self._move_bubbles(offsets)
 
     def _move_bubbles(self, offsets: np.ndarray | None) -> None:
@@ -657,13 +656,16 @@ class SequenceRenderer:
             vectors[..., start : start + 2] = moved
         return vectors
 
-    def footprint(self, offsets: np.ndarray | None = None) -> np.ndarray:
-        """(N, 4) the screen rectangle each bubble of the current frame can reach, moved by
-        its row of `offsets` (scene units), as `footprint.bubble_rectangles` gives them."""
+    def footprint(self, offsets: np.ndarray | None = None) -> Footprint:
+        """What each bubble of the current frame, moved by its row of `offsets` (scene units),
+        can reach: its screen rectangle (`footprint.bubble_rectangles`) and bounding sphere,
+        in Mitsuba units."""
         lows, highs = self._bounds
         if offsets is not None:
             lows, highs = lows + offsets, highs + offsets
-        return bubble_rectangles(self._to_mitsuba(lows), self._to_mitsuba(highs), self._pinhole)
+        lows, highs = self._to_mitsuba(lows), self._to_mitsuba(highs)
+        rectangles = bubble_rectangles(lows, highs, self._pinhole)
+        return Footprint(rectangles, ((lows + highs) / 2, self._radii * self.scale))
 
 
 def _averaged(
@@ -717,6 +719,19 @@ def _averaged(
         slot_coverage.reshape(height, width, SLOTS),
         samples.reshape(height, width),
     )
+
+
+def _bounding(vertices: np.ndarray, starts: np.ndarray):
+    """The bounding box of each bubble's vertices, ((N, 3) lows, (N, 3) highs), and the radius
+    (N,) of the sphere about the box's centre that holds them: bubble `k`'s are the (V, 3)
+    `vertices` from `starts[k]` to the next start."""
+    if not len(starts):
+        return (np.zeros((0, 3)), np.zeros((0, 3))), np.zeros(0)
+    lows = np.minimum.reduceat(vertices, starts, axis=0)
+    highs = np.maximum.reduceat(vertices, starts, axis=0)
+    owner = np.repeat(np.arange(len(starts)), np.diff([*starts, len(vertices)]))
+    reach = np.linalg.norm(vertices - ((lows + highs) / 2)[owner], axis=1)
+    return (lows, highs), np.maximum.reduceat(reach, starts)
 
 
 def _power_of_two(count: int) -> int:

@@ -22,7 +22,12 @@ import numpy as np
 
 from bubble_render.render.camera import pixel_cosines
 from bubble_render.render.cryptomatte import ranked
-from bubble_render.render.footprint import footprint_mask, merged_rectangles
+from bubble_render.render.footprint import (
+    Footprint,
+    Pinhole,
+    footprint_pixels,
+    merged_rectangles,
+)
 from bubble_render.render.integrator import CHANNELS, SLOTS, PixelTracer
 
 __all__ = [
@@ -83,8 +88,8 @@ class Tracing(Protocol):
         """(faces,) float32 each face's slot (0: spare room) for the frame's mesh."""
         ...
 
-    def trace(self, rectangles: np.ndarray, seed: int) -> TracedState:
-        """The pixels of the (N, 4) screen `rectangles`, traced with `seed`."""
+    def trace(self, footprint: Footprint, seed: int) -> TracedState:
+        """The pixels of `footprint`, traced with `seed`."""
         ...
 
 
@@ -98,22 +103,24 @@ class JitTracing:
         The plate as the view sees it: what a sample that met no bubble shows.
     noise : float
         Adaptive sampling's target (`render.noise`); 0 for a fixed count.
+    camera : Pinhole
+        The camera the footprint's spheres are seen with (Mitsuba units).
     """
 
-    def __init__(self, tracer: PixelTracer, seen_plate: np.ndarray, noise: float):
+    def __init__(self, tracer: PixelTracer, seen_plate: np.ndarray, noise: float, camera: Pinhole):
         self._tracer = tracer
         self._seen_plate = seen_plate.reshape(-1, 3)
-        self._size = seen_plate.shape[:2]
         self._noise = noise
+        self._camera = camera
 
     def set_face_slots(self, face_slots: np.ndarray) -> None:
         import mitsuba as mi
 
         self._tracer.face_slots = mi.Float(face_slots)
 
-    def trace(self, rectangles: np.ndarray, seed: int) -> TracedState:
-        height, width = self._size
-        pixels = np.flatnonzero(footprint_mask(rectangles, width, height))
+    def trace(self, footprint: Footprint, seed: int) -> TracedState:
+        # the pixels whose rays can meet a bubble's sphere: a rectangle's corners cannot
+        pixels = footprint_pixels(footprint, self._camera)
         traced = self._tracer.trace(pixels, seed, self._noise)
 
         def channels(*names):
@@ -218,10 +225,11 @@ class ScalarTracing:
     def set_face_slots(self, face_slots: np.ndarray) -> None:
         self._face_slots = face_slots
 
-    def trace(self, rectangles: np.ndarray, seed: int) -> TracedState:
+    def trace(self, footprint: Footprint, seed: int) -> TracedState:
+        # film crops: whole rectangles (a crop of Mitsuba's film cannot skip its corners)
         pieces = [
             (_rectangle_pixels(rectangle, self._width), *self._crop(seed, tuple(rectangle)))
-            for rectangle in merged_rectangles(rectangles).tolist()
+            for rectangle in merged_rectangles(footprint.rectangles).tolist()
         ]
         if not pieces:
             slots = np.zeros((0, SLOTS), np.int64)

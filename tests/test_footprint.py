@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from bubble_render.render.footprint import (
+    Footprint,
     Pinhole,
     bubble_rectangles,
-    footprint_mask,
+    footprint_pixels,
     merged_rectangles,
 )
 from bubble_render.render.plate import underwater_plate
@@ -47,7 +48,7 @@ def test_boxes_behind_the_camera_take_the_frame_and_boxes_outside_it_nothing():
     behind, outside = bubble_rectangles(lows, highs, CAMERA)
     assert behind.tolist() == [0, 0, 160, 90]
     assert outside[0] >= outside[2]  # empty
-    assert not footprint_mask([outside], 160, 90).any()
+    assert not len(footprint_pixels(Footprint(np.array([outside])), CAMERA))
 
 
 def test_a_thin_lens_widens_a_box_out_of_focus_and_not_one_in_focus():
@@ -71,7 +72,59 @@ def test_merged_rectangles_cover_their_inputs_and_do_not_overlap():
     for c0, r0, c1, r1 in merged:
         covered[r0:r1, c0:c1] += 1
     assert covered.max() == 1
-    assert (covered[footprint_mask(rectangles, 200, 200)] == 1).all()
+    square = Pinhole(**{**CAMERA.__dict__, "width": 200, "height": 200})
+    assert (covered.ravel()[footprint_pixels(Footprint(rectangles), square)] == 1).all()
+
+
+@pytest.mark.parametrize(("aperture", "focus_distance"), [(0.0, 1.0), (0.3, 6.0)])
+def test_a_sphere_footprint_holds_every_pixel_a_ray_of_which_meets_the_sphere(
+    aperture, focus_distance
+):
+    """Rays through 6 x 6 points of every pixel (and, with a lens, 16 points of it) against
+    three spheres, one of them near the frame's edge: each pixel that one of them meets is in
+    the footprint, which leaves out most of the rectangles' corners."""
+    camera = Pinhole(**{**CAMERA.__dict__, "aperture": aperture, "focus_distance": focus_distance})
+    centers = np.array([[0.3, 0.2, 0.0], [-2.9, 1.2, 2.0], [1.0, -0.8, -3.0]])
+    radii = np.array([0.8, 0.4, 1.5])
+    footprint = Footprint(
+        bubble_rectangles(centers - radii[:, None], centers + radii[:, None], camera),
+        (centers, radii),
+    )
+    traced = np.zeros(camera.width * camera.height, dtype=bool)
+    traced[footprint_pixels(footprint, camera)] = True
+    right, upward, forward = camera.axes()
+    within = (np.arange(6) + 0.5) / 6
+    columns = (np.arange(camera.width)[:, None] + within).ravel()
+    rows = (np.arange(camera.height)[:, None] + within).ravel()
+    x = (columns - camera.width / 2) / camera.pixels_per_tangent
+    y = (camera.height / 2 - rows) / camera.pixels_per_tangent
+    lens = (
+        [(0.0, 0.0)]
+        if aperture == 0
+        else [
+            (np.cos(a) * r, np.sin(a) * r)
+            for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)
+            for r in (0.5, 1.0)
+        ]
+    )
+    met = np.zeros((camera.height, camera.width), dtype=bool)
+    for u, v in lens:
+        origin = camera.position + aperture * (u * right + v * upward)
+        focus = camera.position + (focus_distance if aperture else 1.0) * (
+            forward + x[None, :, None] * right + y[:, None, None] * upward
+        )
+        direction = focus - origin
+        direction /= np.linalg.norm(direction, axis=-1, keepdims=True)
+        for center, radius in zip(centers, radii, strict=True):
+            to_center = center - origin
+            along = direction @ to_center
+            miss = np.sum(to_center**2) - along**2
+            hits = (miss <= radius**2) & (along > 0)
+            met |= hits.reshape(camera.height, 6, camera.width, 6).any(axis=(1, 3))
+    assert met.sum() > 500
+    assert traced[met.ravel()].all()
+    in_rectangles = sum((r[2] - r[0]) * (r[3] - r[1]) for r in footprint.rectangles)
+    assert traced.sum() < 0.85 * in_rectangles
 
 
 def _default_frame(variant, frame=26, **overrides):
@@ -88,7 +141,7 @@ def _default_frame(variant, frame=26, **overrides):
 
 def _everywhere(renderer):
     """The renderer made to trace every pixel, whatever its bubbles."""
-    whole = np.array([[0, 0, *renderer.settings.resolution]])
+    whole = Footprint(np.array([[0, 0, *renderer.settings.resolution]]))
     renderer.footprint = lambda offsets=None: whole
     return renderer
 
