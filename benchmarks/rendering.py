@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from bubble_render.pipeline import render_seed, run
+from bubble_render.render.footprint import Footprint
 from bubble_render.render.lighting import environment_pixels
 from bubble_render.render.plate import underwater_plate
 from bubble_render.render.sequence import SequenceRenderer
@@ -235,7 +236,7 @@ def _rmse(frame, reference, mask) -> float:
 
 def _everywhere(renderer):
     """`renderer` made to trace every pixel (its footprint the whole frame for each bubble)."""
-    whole = np.array([[0, 0, *renderer.settings.resolution]])
+    whole = Footprint(np.array([[0, 0, *renderer.settings.resolution]]))
     renderer.footprint = lambda offsets=None: whole
     return renderer
 

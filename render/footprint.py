@@ -164,52 +164,56 @@ class Footprint(NamedTuple):
 
 def footprint_pixels(footprint: Footprint, camera: Pinhole) -> np.ndarray:
     """(n,) int, ascending: the flat indices (row * width + column) of the pixels in some
-    bubble's rectangle whose rays can meet its bounding sphere."""
+    bubble's rectangle whose rays can meet its bounding sphere (all of the rectangle where the
+    sphere reaches the camera's plane, or none is given)."""
     rectangles = np.asarray(footprint.rectangles, dtype=np.int64).reshape(-1, 4)
-    widths = np.maximum(rectangles[:, 2] - rectangles[:, 0], 0)
-    counts = widths * np.maximum(rectangles[:, 3] - rectangles[:, 1], 0)
-    # every rectangle's pixels at once: their bubble, and their place in its rectangle
-    owner = np.repeat(np.arange(len(rectangles)), counts)
-    place = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-    columns = rectangles[owner, 0] + place % widths[owner]
-    rows = rectangles[owner, 1] + place // widths[owner]
+    mask = np.zeros((camera.height, camera.width), dtype=bool)
+    tested = np.zeros(len(rectangles), dtype=bool)
     if footprint.spheres is not None:
         centers, radii = (np.asarray(part, dtype=np.float64) for part in footprint.spheres)
+        _, _, forward = camera.axes()
+        near = (centers - np.asarray(camera.position, dtype=np.float64)) @ forward - radii
+        tested = near > 0
+    for column_start, row_start, column_stop, row_stop in rectangles[~tested]:
+        mask[row_start:row_stop, column_start:column_stop] = True
+    if tested.any():
+        rectangles, centers, radii = rectangles[tested], centers[tested], radii[tested]
+        widths = np.maximum(rectangles[:, 2] - rectangles[:, 0], 0)
+        counts = widths * np.maximum(rectangles[:, 3] - rectangles[:, 1], 0)
+        # every rectangle's pixels at once: their bubble, and their place in its rectangle
+        owner = np.repeat(np.arange(len(rectangles)), counts)
+        place = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        columns = rectangles[owner, 0] + place % widths[owner]
+        rows = rectangles[owner, 1] + place // widths[owner]
         seen = _sees_sphere(columns, rows, owner, centers, radii, camera)
-        columns, rows = columns[seen], rows[seen]
-    mask = np.zeros((camera.height, camera.width), dtype=bool)
-    mask[rows, columns] = True
+        mask[rows[seen], columns[seen]] = True
     return np.flatnonzero(mask)
 
 
 def _sees_sphere(columns, rows, owner, centers, radii, camera: Pinhole) -> np.ndarray:
     """(n,) bool: whether any ray of pixel (`columns`, `rows`) can meet the sphere of its
-    `owner`'s row of `centers` (N, 3) and `radii` (N,), the camera inside or behind the sphere
-    counting as yes."""
+    `owner`'s row of `centers` (N, 3) and `radii` (N,), each wholly in front of the camera's
+    plane."""
     right, upward, forward = camera.axes()
     relative = centers - np.asarray(camera.position, dtype=np.float64)
     distance = np.linalg.norm(relative, axis=1)
     depth = relative @ forward
-    near, far = depth - radii, depth + radii
     blur = np.zeros(len(radii))
     if camera.aperture > 0:
         inverse_focus = 1.0 / camera.focus_distance
-        safe_near = np.where(near > 0, near, 1.0)
         blur = camera.aperture * np.maximum(
-            np.abs(1.0 / safe_near - inverse_focus), np.abs(1.0 / far - inverse_focus)
+            np.abs(1.0 / (depth - radii) - inverse_focus),
+            np.abs(1.0 / (depth + radii) - inverse_focus),
         )
-    # in tangent units, so an angle at least as large: half the pixel's diagonal, the padding
-    # and the lens' blur; a ray within the sphere's angular radius and that of its centre
+    # the pixel's rays leave within half its diagonal, the padding and the lens' blur of its
+    # centre's, in tangent units: an angle no larger; add the sphere's own angular radius
     reach = (np.sqrt(0.5) + PADDING) / camera.pixels_per_tangent + blur
-    sphere_angle = np.arcsin(np.minimum(radii / np.where(distance > 0, distance, 1.0), 1.0))
-    least_cosine = np.cos(np.minimum(sphere_angle + reach, np.pi))
+    least_cosine = np.cos(np.minimum(np.arcsin(radii / distance) + reach, np.pi))
     # the pixel centre's ray, forward + x right + y up, against each sphere's centre
     x = (columns + 0.5 - camera.width / 2) / camera.pixels_per_tangent
     y = (camera.height / 2 - (rows + 0.5)) / camera.pixels_per_tangent
     along = depth[owner] + x * (relative @ right)[owner] + y * (relative @ upward)[owner]
-    length = np.sqrt(1.0 + x * x + y * y) * distance[owner]
-    surrounds = (near <= 0) | (distance <= radii)
-    return surrounds[owner] | (along >= least_cosine[owner] * length)
+    return along >= least_cosine[owner] * np.sqrt(1.0 + x * x + y * y) * distance[owner]
 
 
 def merged_rectangles(rectangles: np.ndarray) -> np.ndarray:

@@ -721,10 +721,12 @@ def _averaged(
     )
 
 
-def _bounding(vertices: np.ndarray, starts: np.ndarray):
+def _bounding(
+    vertices: np.ndarray, starts: np.ndarray
+) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray]:
     """The bounding box of each bubble's vertices, ((N, 3) lows, (N, 3) highs), and the radius
     (N,) of the sphere about the box's centre that holds them: bubble `k`'s are the (V, 3)
-    `vertices` from `starts[k]` to the next start."""
+    `vertices` from `starts[k]` to the next start (a mesh has vertices: starts ascend)."""
     if not len(starts):
         return (np.zeros((0, 3)), np.zeros((0, 3))), np.zeros(0)
     lows = np.minimum.reduceat(vertices, starts, axis=0)

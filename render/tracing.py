@@ -1,11 +1,13 @@
 """How a sub-frame state's pixels are traced: one strategy per kind of Mitsuba variant.
 
-Both take the screen rectangles the state's bubbles can reach and give the same thing, a
-`TracedState`: those pixels' frame channels, the bubbles their camera rays first met and the
-samples each took. `SequenceRenderer` averages the states and never asks which strategy ran.
+Both take what the state's bubbles can reach on screen (a `footprint.Footprint`) and give the
+same thing, a `TracedState`: those pixels' frame channels, the bubbles their camera rays first
+met and the samples each took. `SequenceRenderer` averages the states and never asks which
+strategy ran.
 
 - `JitTracing` (llvm, cuda): the pixel tracer (`integrator.PixelTracer`) over the flat indices
-  of the footprint's pixels, one kernel for any footprint.
+  of the footprint's pixels whose rays can meet a bubble's bounding sphere, one kernel for any
+  footprint.
 - `ScalarTracing` (scalar_rgb), where a Python integrator would run once per sample: each merged
   rectangle of the footprint is a film crop (a new crop compiles nothing in scalar), rendered
   by Mitsuba's own integrators in passes: the beauty; the same samples over a black, a white

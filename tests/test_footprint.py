@@ -76,14 +76,19 @@ def test_merged_rectangles_cover_their_inputs_and_do_not_overlap():
     assert (covered.ravel()[footprint_pixels(Footprint(rectangles), square)] == 1).all()
 
 
-@pytest.mark.parametrize(("aperture", "focus_distance"), [(0.0, 1.0), (0.3, 6.0)])
+@pytest.mark.parametrize(
+    ("fov", "aperture", "focus_distance"), [(40, 0.0, 1.0), (40, 0.3, 6.0), (120, 0.0, 1.0)]
+)
 def test_a_sphere_footprint_holds_every_pixel_a_ray_of_which_meets_the_sphere(
-    aperture, focus_distance
+    fov, aperture, focus_distance
 ):
     """Rays through 6 x 6 points of every pixel (and, with a lens, 16 points of it) against
     three spheres, one of them near the frame's edge: each pixel that one of them meets is in
-    the footprint, which leaves out most of the rectangles' corners."""
-    camera = Pinhole(**{**CAMERA.__dict__, "aperture": aperture, "focus_distance": focus_distance})
+    the footprint, which leaves out most of the rectangles' corners (a wide view too, where
+    angles and film distances differ most)."""
+    tangent = np.tan(np.radians(fov / 2))
+    optics = {"aperture": aperture, "focus_distance": focus_distance, "tangent": tangent}
+    camera = Pinhole(**{**CAMERA.__dict__, **optics})
     centers = np.array([[0.3, 0.2, 0.0], [-2.9, 1.2, 2.0], [1.0, -0.8, -3.0]])
     radii = np.array([0.8, 0.4, 1.5])
     footprint = Footprint(
@@ -121,10 +126,10 @@ def test_a_sphere_footprint_holds_every_pixel_a_ray_of_which_meets_the_sphere(
             miss = np.sum(to_center**2) - along**2
             hits = (miss <= radius**2) & (along > 0)
             met |= hits.reshape(camera.height, 6, camera.width, 6).any(axis=(1, 3))
-    assert met.sum() > 500
+    assert met.sum() > 100
     assert traced[met.ravel()].all()
-    in_rectangles = sum((r[2] - r[0]) * (r[3] - r[1]) for r in footprint.rectangles)
-    assert traced.sum() < 0.85 * in_rectangles
+    in_rectangles = footprint_pixels(Footprint(footprint.rectangles), camera)
+    assert traced.sum() < 0.85 * len(in_rectangles)
 
 
 def _default_frame(variant, frame=26, **overrides):
