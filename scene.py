@@ -611,7 +611,7 @@ class Render(_Model):
         "frame re-renders identically. The default scene sets `0.03` (at most 128): its pixels "
         "take about 70 samples on average, more at the edges and glints where the noise is, for "
         "less noise than a fixed 64 spp (RMSE 0.0049-0.0066 against 0.0055-0.0086 on frames 1, "
-        "26 and 48) in 9-15 % more time (`benchmarks/rendering.py`)",
+        "26 and 48) in 13-19 % more time (`benchmarks/rendering.py`)",
     )
     max_depth: Integer = Field(
         17,
