@@ -2,13 +2,18 @@
 # Sets up bubble-render on Debian 12 (or newer): the system packages it needs, a virtual
 # environment in .venv and the package in it. Safe to run again: it only adds what is missing.
 #   ./setup.sh          the renderer
-#   ./setup.sh --dev    the renderer, the test tools (pytest, ruff, trimesh, Chromium) and the
-#                       denoiser
+#   ./setup.sh --dev    the renderer, the test tools (pytest, ruff, mypy, trimesh, Chromium; the
+#                       Python ones at the versions of dev-constraints.txt) and the denoiser
 set -euo pipefail
 cd "$(dirname "$0")"
 
 extras=""
-[[ "${1:-}" == "--dev" ]] && extras="[test,denoise]"
+constraints=()
+if [[ "${1:-}" == "--dev" ]]; then
+    extras="[test,denoise]"
+    # the test tools at the exact versions of dev-constraints.txt: the same verdict on any machine
+    constraints=(--constraint dev-constraints.txt)
+fi
 
 missing=()
 python3 -c "import ensurepip, venv" 2>/dev/null || missing+=(python3-venv)
@@ -35,4 +40,5 @@ if ((${#missing[@]})); then
 fi
 
 [[ -x .venv/bin/python ]] || python3 -m venv .venv
-.venv/bin/python -m pip install --quiet --disable-pip-version-check --editable ".${extras}"
+.venv/bin/python -m pip install --quiet --disable-pip-version-check "${constraints[@]}" \
+    --editable ".${extras}"

@@ -6,6 +6,11 @@ an empty folder), and its wall time and peak resident memory (the child's ``ru_m
 printed, with the worst of each over the corpus against the target: every refusal under 2 s and
 200 MB. A process's start (Python, numpy, pydantic) is part of what a user waits for, so it is
 included.
+
+Then the loader's own refusals of ``tests/test_scene_limits.py``, in this process (the best of
+five): an alias bomb, nesting 100 000 brackets and 2000 keys deep, a FIFO with no writer and a
+PNG header claiming 20 000 x 20 000 pixels, each against its target (0.5 s, 1 s for the
+nesting). The tests check that each is refused where it starts; these are the times.
 """
 
 from __future__ import annotations
@@ -24,6 +29,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
 from test_hostile import CASES, _make  # noqa: E402  (the corpus's own set-up)
+from test_scene_limits import ONE, _laughs, _png_header  # noqa: E402
+
+from bubble_render.errors import SceneError  # noqa: E402
+from bubble_render.scene import load_scene, parse_scene  # noqa: E402
 
 
 def _address_space_cap() -> None:
@@ -61,6 +70,45 @@ def _measure(case_file: Path) -> tuple[float, float, int]:
     return seconds, usage.ru_maxrss / 1024, os.waitstatus_to_exitcode(status)
 
 
+def _refusal_seconds(refuse) -> float:
+    """The best of five wall times of `refuse()`, which must raise `SceneError`."""
+    times = []
+    for _ in range(5):
+        start = time.perf_counter()
+        try:
+            refuse()
+        except SceneError:
+            times.append(time.perf_counter() - start)
+        else:
+            raise AssertionError("the input was not refused")
+    return min(times)
+
+
+def _loader_refusals() -> None:
+    print("the loader's refusals, in process (best of 5)")
+    with tempfile.TemporaryDirectory() as folder:
+        fifo = Path(folder) / "scene.fifo"
+        os.mkfifo(fifo)
+        plate = Path(folder) / "plate.png"
+        _png_header(plate, 20_000, 20_000)
+        scene = Path(folder) / "scene.yaml"
+        scene.write_text(ONE + f"render:\n  background: {plate.name}\n")
+        cases = [
+            ("alias bomb, 9 levels", lambda: parse_scene(ONE + _laughs(9)), 0.5),
+            ("flow nesting, 100 000", lambda: parse_scene(ONE + "x: " + "[" * 100_000), 1.0),
+            (
+                "block nesting, 2000",
+                lambda: parse_scene(ONE + "".join(f"{' ' * n}k{n}:\n" for n in range(2000))),
+                1.0,
+            ),
+            ("FIFO with no writer", lambda: load_scene(fifo), 0.5),
+            ("PNG header of 20 000^2", lambda: load_scene(scene), 0.5),
+        ]
+        for name, refuse, target in cases:
+            seconds = _refusal_seconds(refuse)
+            print(f"   {name:40s} {seconds:8.3f} s (target under {target} s)")
+
+
 def main() -> None:
     print(f"{len(CASES)} cases")
     print(f"   {'case':40s} {'exit':>4s} {'seconds':>8s} {'MB':>7s}")
@@ -72,6 +120,7 @@ def main() -> None:
         worst_memory = max(worst_memory, (megabytes, case_file.stem))
     print(f"worst time   {worst_seconds[0]:.2f} s ({worst_seconds[1]}); target under 2 s")
     print(f"worst memory {worst_memory[0]:.0f} MB ({worst_memory[1]}); target under 200 MB")
+    _loader_refusals()
 
 
 if __name__ == "__main__":

@@ -73,7 +73,8 @@ def _rolled(coefficients: np.ndarray) -> list[np.ndarray]:
 
 def _blend(weights: np.ndarray, taps: list[np.ndarray]) -> np.ndarray:
     """``sum_k weights[..., k] * taps[k]``, broadcasting weights over the last (x, y) axis."""
-    return sum(weights[..., k, None] * taps[k] for k in range(4))
+    terms = [weights[..., k, None] * taps[k] for k in range(4)]
+    return terms[0] + terms[1] + terms[2] + terms[3]
 
 
 def evaluate(coefficients: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -96,7 +97,8 @@ def evaluate(coefficients: np.ndarray, u: np.ndarray) -> np.ndarray:
     padded = np.concatenate([coefficients[:, -1:], coefficients, coefficients[:, :2]], axis=1)
     flat = padded.reshape(-1, 2)
     base = span % count + (count + 3) * np.arange(bubbles)[:, None]
-    return sum(weights[k][..., None] * flat[base + k] for k in range(4))
+    terms = [weights[k][..., None] * flat[base + k] for k in range(4)]
+    return terms[0] + terms[1] + terms[2] + terms[3]
 
 
 def dense(points: np.ndarray, oversample: int) -> np.ndarray:

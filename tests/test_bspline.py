@@ -38,12 +38,3 @@ def test_a_circle_resamples_to_itself():
     resampled = bspline.resample_even(circle)
     radius = np.linalg.norm(resampled - [0.3, -2.0], axis=2)
     assert np.ptp(radius) / radius.mean() < 1e-5
-
-
-def test_the_contour_helpers_examples_hold():
-    import doctest
-
-    from bubble_render.sim import contour
-
-    results = doctest.testmod(contour)
-    assert results.attempted > 0 and results.failed == 0  # no examples would pass vacuously

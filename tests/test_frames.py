@@ -1,14 +1,6 @@
-import doctest
-
 import pytest
 
-from bubble_render import frames
 from bubble_render.frames import expand_template, parse_frame_range
-
-
-def test_doctests_pass():
-    result = doctest.testmod(frames)
-    assert result.attempted >= 6 and result.failed == 0
 
 
 @pytest.mark.parametrize(

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 import struct
-import time
+import threading
 import zlib
 from pathlib import Path
 
@@ -133,11 +133,12 @@ def test_the_output_rules_hold_for_overrides_too():
 
 
 def test_an_alias_bomb_is_refused_before_it_is_expanded():
-    start = time.perf_counter()
     error = _refused(ONE + _laughs(9))
-    assert time.perf_counter() - start < 0.5
     assert f"more than {MAX_NODES} values once its aliases are expanded" in error.message
-    assert error.line > 3  # at the alias that passed the budget
+    # level n brings in (10^(n+2) - 1) / 9 values: 111 111 at l4, the first past 20 000, so the
+    # refusal comes at l4's line, before the levels that would hold a billion are even read
+    first_past = next(n for n in range(9) if (10 ** (n + 2) - 1) // 9 > MAX_NODES)
+    assert error.line == 3 + first_past
 
 
 def test_a_few_aliases_and_merge_keys_still_work():
@@ -160,10 +161,12 @@ def test_an_alias_inside_its_own_anchor_is_refused():
     ids=["flow", "block"],
 )
 def test_deep_nesting_is_refused_as_it_is_parsed(nesting):
-    start = time.perf_counter()
     error = _refused(ONE + nesting)
-    assert time.perf_counter() - start < 1
-    assert f"nested deeper than {MAX_DEPTH} levels" in error.message and error.line >= 3
+    assert f"nested deeper than {MAX_DEPTH} levels" in error.message
+    # at the collection that passes the limit, some MAX_DEPTH brackets into line 3 (flow) or
+    # lines into the file (block), not after the 100 000 brackets or 2000 lines are read
+    steps_in = error.col - 3 if nesting.startswith("x: ") else error.line - 3
+    assert MAX_DEPTH - 2 <= steps_in <= MAX_DEPTH + 2
 
 
 @pytest.mark.parametrize(
@@ -216,11 +219,23 @@ def fifo(tmp_path):
     ids=["device", "fifo", "directory", "missing", "long-name"],
 )
 def test_only_a_regular_scene_file_is_read(tmp_path, fifo, make, message):
-    start = time.perf_counter()
-    with pytest.raises(SceneError, match="cannot read the scene file") as caught:
-        load_scene(make(tmp_path, fifo))
-    assert time.perf_counter() - start < 0.5  # a FIFO with no writer does not block
-    assert message in caught.value.message
+    refusals: list[BaseException] = []
+
+    def load() -> None:
+        try:
+            load_scene(make(tmp_path, fifo))
+        except BaseException as error:
+            refusals.append(error)
+
+    # a FIFO with no writer would block its reader for ever: the load runs beside the test, so
+    # that a blocked one fails here (a watchdog, generous on any machine, not a timing)
+    loader = threading.Thread(target=load, daemon=True)
+    loader.start()
+    loader.join(timeout=60)
+    assert not loader.is_alive(), "reading the scene file blocked"
+    [error] = refusals
+    assert isinstance(error, SceneError) and "cannot read the scene file" in error.message
+    assert message in error.message
 
 
 def test_a_scene_file_larger_than_the_limit_is_refused_unread(tmp_path):
@@ -268,9 +283,7 @@ def test_an_image_too_large_by_its_header_is_refused_before_decoding(tmp_path, m
 @pytest.mark.parametrize("key", IMAGE_KEYS)
 def test_an_image_header_claiming_a_huge_size_is_refused_before_decoding(tmp_path, key):
     _png_header(tmp_path / "plate.png", 20_000, 20_000)
-    start = time.perf_counter()
     error = _refused_image(tmp_path, key, "plate.png")
-    assert time.perf_counter() - start < 0.5
     assert "plate.png' is not readable: " in error.message  # OpenImageIO's own header check
 
 
