@@ -39,7 +39,13 @@ from bubble_render.output import (
     usd_path,
     write_element,
 )
-from bubble_render.scene import BUILTIN_BACKGROUND, PLATE_ENVIRONMENT, Camera, Scene
+from bubble_render.scene import (
+    BUILTIN_BACKGROUND,
+    DAYLIGHT_ENVIRONMENT,
+    PLATE_ENVIRONMENT,
+    Camera,
+    Scene,
+)
 from bubble_render.sim import records, trajectory
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.trajectory import FrameMotion
@@ -227,10 +233,11 @@ def _inputs(scene: Scene, frames: list[int], stage: Stage) -> dict[str, str]:
         inputs[os.path.realpath(scene.source)] = "the scene file"
     images = {
         "the plate": scene.render.background,
-        "the environment": scene.render.environment.image,
+        "the environment": scene.environment_image,
     }
     for what, image in images.items():
-        if not image.startswith("builtin:") and image != PLATE_ENVIRONMENT:
+        made = image in (PLATE_ENVIRONMENT, DAYLIGHT_ENVIRONMENT)
+        if not image.startswith("builtin:") and not made:
             inputs[os.path.realpath(scene.resolve_input(image))] = what
     if stage.reads_records:
         for frame in frames:
@@ -388,11 +395,12 @@ def _plate(scene: Scene) -> np.ndarray:
     from bubble_render.render.plate import load_plate, underwater_plate
 
     width, height = scene.render.resolution
+    transform = scene.display_transform
     if scene.render.background == BUILTIN_BACKGROUND:
-        return underwater_plate(width, height)
+        return underwater_plate(width, height, transform)
     framing = scene.render.background_framing
     path = scene.resolve_input(scene.render.background)
-    return load_plate(path, width, height, framing.offset, framing.scale)
+    return load_plate(path, width, height, framing.offset, framing.scale, transform)
 
 
 @dataclass(frozen=True)
@@ -695,7 +703,8 @@ def _write_frame(job: RenderedFrame) -> FrameDone:
             else:  # the composite
                 colour = over(element, plate)
             png = staged[images["png"]]
-            write_png(png, colour, alpha, output.display, output.view, output.colorspace)
+            display, view = scene.display_transform or (None, None)
+            write_png(png, colour, alpha, display, view, output.colorspace)
         timings = {**timings, "write": time.perf_counter() - start}
         seconds = timings["render"] + timings["write"]
         commit(Path(output.directory), frame, render_hash(scene, variant), seconds, staged)

@@ -52,8 +52,11 @@ from bubble_render.frames import expand_template
 
 __all__ = [
     "BUILTIN_BACKGROUND",
+    "DAYLIGHT_ENVIRONMENT",
     "MODE_DEFAULTS",
+    "PLAIN_DISPLAY",
     "PLATE_ENVIRONMENT",
+    "WATER_TYPES",
     "Scene",
     "key_path",
     "load_scene",
@@ -65,6 +68,13 @@ __all__ = [
 BUILTIN_BACKGROUND = "builtin:underwater"
 #: `render.environment.image` that derives the light from the plate itself
 PLATE_ENVIRONMENT = "plate"
+#: `render.environment.image` of daylight under water: Snell's window, the sun, scattered light
+DAYLIGHT_ENVIRONMENT = "daylight"
+#: Jerlov's water types (oceanic I to III, coastal 1C to 9C), `render.water.type`
+WaterType = Literal["I", "IA", "IB", "II", "III", "1C", "3C", "5C", "7C", "9C"]
+WATER_TYPES: tuple[str, ...] = get_args(WaterType)
+#: the display and view of `output.display: clip`: the plain sRGB curve, clipped per channel
+PLAIN_DISPLAY = "clip"
 Variant = Literal["auto", "scalar_rgb", "llvm_ad_rgb", "cuda_ad_rgb"]
 VARIANTS: tuple[str, ...] = get_args(Variant)
 
@@ -213,13 +223,31 @@ class ModeDefaults:
     plate_distance: float  # render.background_distance
     metres_per_unit: float  # render.water.metres_per_unit
     shutter: float  # render.motion_blur.shutter
+    environment: str  # render.environment.image
+    display: str  # output.display
+    view: str | None  # output.view
 
 
 #: paper mode is in the paper's abstract units, shown as a still element; realistic mode is in
-#: metres, filmed like footage: a 180-degree shutter, a tank's back wall half a metre behind
+#: metres, filmed like footage: a 180-degree shutter, a tank's back wall half a metre behind,
+#: daylight through Snell's window, highlights rolling off as a camera's do (ACES 2.0's SDR view)
 MODE_DEFAULTS = {
-    "paper": ModeDefaults(plate_distance=6.0, metres_per_unit=0.01, shutter=0.0),
-    "realistic": ModeDefaults(plate_distance=0.5, metres_per_unit=1.0, shutter=0.5),
+    "paper": ModeDefaults(
+        plate_distance=6.0,
+        metres_per_unit=0.01,
+        shutter=0.0,
+        environment=BUILTIN_BACKGROUND,
+        display=PLAIN_DISPLAY,
+        view=None,
+    ),
+    "realistic": ModeDefaults(
+        plate_distance=0.5,
+        metres_per_unit=1.0,
+        shutter=0.5,
+        environment=DAYLIGHT_ENVIRONMENT,
+        display="sRGB - Display",
+        view="ACES 2.0 - SDR 100 nits (Rec.709)",
+    ),
 }
 
 
@@ -482,23 +510,51 @@ class Camera(_Model):
 
 
 class Environment(_Model):
-    image: InputPath = Field(
-        BUILTIN_BACKGROUND,
-        description="light for reflections and refraction: the built-in underwater sky (Snell's "
-        "window and a sun overhead), `plate` (light made from the plate itself: the plate behind "
-        "the bubbles, a gradient of its colours elsewhere, brightest overhead in Snell's window, "
-        "so swapping the plate alone relights the rims; laid out from the camera's view, so it "
-        "takes no `rotation`), or an equirectangular image",
+    image: InputPath | None = Field(
+        None,
+        description="light for reflections and refraction: `daylight` (daylight under water, "
+        '"Light" below: the sky and the sun through Snell\'s window, attenuated by '
+        "`render.water.depth` of `render.water.type`, and the water's scattered light, in the "
+        "plate's colours when there is a plate), the built-in underwater sky "
+        "(`builtin:underwater`: Snell's window and a sun overhead), `plate` (light made from the "
+        "plate itself: the plate behind the bubbles, a gradient of its colours elsewhere, "
+        "brightest overhead in Snell's window, so swapping the plate alone relights the rims), "
+        "or an equirectangular image. "
+        "`daylight` and `plate` are laid out from the camera's view and take no `rotation`",
+        json_schema_extra={"readme_mode_default": "environment"},
     )
     rotation: Real = Field(0.0, ge=-360, le=360, description="degrees about the vertical axis")
     intensity: Intensity = Field(1.0, description="multiplies the environment")
+    sun_elevation: Annotated[Real, Field(gt=0, le=90)] = Field(
+        60.0,
+        description="`daylight`: the sun's height above the horizon in air, degrees (over 0, at "
+        "most 90); under water it shows refracted towards the zenith (30 degrees in air is 40.5 "
+        "from the zenith)",
+    )
+    sun_azimuth: Annotated[Real, Field(ge=-360, le=360)] = Field(
+        30.0,
+        description="`daylight`: the sun's direction about the vertical, degrees from -z (ahead "
+        "of a camera looking along -z) towards +x",
+    )
+    sun_from_plate: bool = Field(
+        False,
+        description="`daylight`: take the sun's azimuth from the plate's brightest region (and "
+        "its elevation too where that region lies inside Snell's window), instead of "
+        "`sun_azimuth` and `sun_elevation`",
+    )
+    sky_brightness: Intensity = Field(
+        1.0,
+        description="`daylight`: multiplies the window and the sun against the water's "
+        "scattered light (the plate's, with a plate)",
+    )
 
     @model_validator(mode="after")
     def _plate_follows_the_camera(self) -> Environment:
-        if self.image == PLATE_ENVIRONMENT and self.rotation != 0:
+        if self.image in (PLATE_ENVIRONMENT, DAYLIGHT_ENVIRONMENT) and self.rotation != 0:
             raise ValueError(
-                "rotation turns an image environment; light from the plate is laid out from the "
-                "camera's view and cannot turn: leave rotation out"
+                f"rotation turns an image environment; {self.image!r} light is laid out from the "
+                "camera's view and cannot turn: leave rotation out (daylight turns with "
+                "sun_azimuth)"
             )
         return self
 
@@ -543,6 +599,29 @@ class Water(_Model):
         description="the scene's scale for the absorption; realistic mode is in metres already",
         json_schema_extra={"readme_mode_default": "metres_per_unit"},
     )
+    depth: Annotated[Real, Field(ge=0, le=200)] = Field(
+        2.0,
+        description="`daylight`: metres of water between the surface and the bubbles (0 to "
+        "200), which daylight crosses on its way down",
+    )
+    type: WaterType | None = Field(
+        None,
+        description="`daylight`: Jerlov's water type, `I`, `IA`, `IB`, `II`, `III` (oceanic, "
+        "clearest first) or `1C`, `3C`, `5C`, `7C`, `9C` (coastal, murkiest last): its diffuse "
+        "attenuation per colour (Jerlov, Marine Optics, 1976, Table XXVII, at 611, 549 and 464 nm)",
+        json_schema_extra={"readme_default": "`IB`"},
+    )
+    attenuation: tuple[Intensity, Intensity, Intensity] | None = Field(
+        None,
+        description="`daylight`: the water's own diffuse attenuation per metre in red, green and "
+        "blue (measured K_d), instead of a `type`",
+    )
+
+    @model_validator(mode="after")
+    def _one_water(self) -> Water:
+        if self.type is not None and self.attenuation is not None:
+            raise ValueError("give a water type or its attenuation, not both")
+        return self
 
 
 class MotionBlur(_Model):
@@ -558,13 +637,14 @@ class MotionBlur(_Model):
         8,
         ge=1,
         le=64,
-        description="sub-frame states across the shutter: each moves every bubble along its own "
-        "motion (to the previous frame before the centre, to the next after it, in a straight "
-        "line) and renders an equal share of the samples. A bubble drawn at `steps` places shows "
-        "as a row of copies when it travels more than its size while the shutter is open: give "
-        "about one step per two pixels of travel (millimetre bubbles filmed close at 24 fps travel "
-        "tens of pixels: `scenes/realistic-lake.yaml` takes 32). Each step adds a geometry update "
-        "and a kernel launch, about 5 % of a default frame",
+        description="sub-frame states across the shutter: each moves every bubble to its place at "
+        "that time, on the smooth curve through where the simulation put it at the previous frame, "
+        "this one and the next, and renders an equal share of the samples. In the JIT variants "
+        "each sample also takes its own time within its state's share of the shutter (its ray "
+        "follows the bubble it sees), so a highlight draws a continuous streak even with one step; "
+        "more steps follow a curving path more closely. Each step adds a geometry update and a "
+        "kernel launch, about 5 % of a default frame. The scalar variant renders each state at its "
+        "own time only: give it about one step per two pixels of travel",
     )
 
 
@@ -705,13 +785,22 @@ class Output(_Model):
     )
     display: str | None = Field(
         None,
-        description="an OpenColorIO display and view for the PNG (for example `sRGB - Display` and "
-        "`ACES 2.0 - SDR 100 nits (Rec.709)`), from the config `$OCIO` names, else OpenImageIO's "
-        "built-in one; the render is `Linear Rec.709 (sRGB)` (`ACEScg` with `output.colorspace: "
-        "acescg`). Without them: the plain sRGB curve",
-        json_schema_extra={"readme_also": ["view"]},
+        description="how the PNG shows the scene-linear render: `clip` (the plain sRGB curve, each "
+        "channel clipped at 1) or an OpenColorIO display and view (for example `sRGB - Display` "
+        "and `ACES 2.0 - SDR 100 nits (Rec.709)`, whose highlights roll off towards white), from "
+        "the config `$OCIO` names, else OpenImageIO's built-in one; the render is `Linear Rec.709 "
+        "(sRGB)` (`ACEScg` with `output.colorspace: acescg`). The EXR stays scene-linear",
+        json_schema_extra={
+            "readme_default": "`clip` (paper); `sRGB - Display` and `ACES 2.0 - SDR 100 nits "
+            "(Rec.709)` (realistic)",
+            "readme_also": ["view"],
+        },
     )
-    view: str | None = Field(None, description="OpenColorIO view for the PNG")
+    view: str | None = Field(
+        None,
+        description="OpenColorIO view for the PNG",
+        json_schema_extra={"readme_mode_default": "view"},
+    )
     png_alpha: bool = Field(
         False,
         description="write the bubble element with unassociated alpha (the coverage) to the PNG "
@@ -735,8 +824,12 @@ class Output(_Model):
 
     @model_validator(mode="after")
     def _display_and_view(self) -> Output:
-        if (self.display is None) != (self.view is None):
-            raise ValueError("give both display and view, or neither")
+        if self.display == PLAIN_DISPLAY and self.view is not None:
+            raise ValueError(f"display {PLAIN_DISPLAY!r} is the plain sRGB curve: leave view out")
+        if self.display not in (None, PLAIN_DISPLAY) and self.view is None:
+            raise ValueError("an OpenColorIO display needs a view: give both display and view")
+        if self.display is None and self.view is not None:
+            raise ValueError("a view needs its OpenColorIO display: give both display and view")
         return self
 
 
@@ -775,6 +868,26 @@ class Scene(_Model):
         """`render.motion_blur.shutter`, or the mode's default."""
         given = self.render.motion_blur.shutter
         return given if given is not None else MODE_DEFAULTS[self.simulation.mode].shutter
+
+    @property
+    def environment_image(self) -> str:
+        """`render.environment.image`, or the mode's default."""
+        given = self.render.environment.image
+        return given if given is not None else MODE_DEFAULTS[self.simulation.mode].environment
+
+    @property
+    def display_transform(self) -> tuple[str, str] | None:
+        """The OpenColorIO (display, view) of the PNG (`output.display` and `output.view`, or
+        the mode's default), or None for the plain sRGB curve."""
+        output = self.output
+        if output.display is None:
+            defaults = MODE_DEFAULTS[self.simulation.mode]
+            display, view = defaults.display, defaults.view
+        else:
+            display, view = output.display, output.view
+        if display == PLAIN_DISPLAY or view is None:
+            return None
+        return display, view
 
     def resolve_input(self, path: str) -> Path:
         """An input path as written in the scene (``~`` expanded), resolved against the scene
@@ -1224,32 +1337,35 @@ def _check_budget(scene: Scene, document: Any, name: str) -> None:
 
 
 def _check_display(scene: Scene, document: Any, name: str) -> None:
-    """Refuse an OpenColorIO display or view that the config (``$OCIO`` or built-in) lacks."""
-    output = scene.output
-    if output.display is None:
+    """Refuse an OpenColorIO display or view that the config (``$OCIO`` or built-in) lacks, the
+    mode's default one included."""
+    transform = scene.display_transform
+    if transform is None:
         return
-    for key in ("display", "view"):
+    named = dict(zip(("display", "view"), transform, strict=True))
+    for key, value in named.items():
         try:
-            getattr(output, key).encode("utf-8")
+            value.encode("utf-8")
         except UnicodeEncodeError:  # a lone surrogate, which OpenColorIO's binding refuses
             line, col = _position(document, ("output", key))
             raise SceneError("is not valid UTF-8 text", name, line, col, f"output.{key}") from None
     import OpenImageIO as oiio
 
     config = oiio.ColorConfig()
+    display, view = transform
     choices = {
-        "display": (
-            output.display,
-            "a display of the OpenColorIO config",
-            config.getDisplayNames(),
-        ),
-        "view": (output.view, f"a view of {output.display!r}", config.getViewNames(output.display)),
+        "display": (display, "a display of the OpenColorIO config", config.getDisplayNames()),
+        "view": (view, f"a view of {display!r}", config.getViewNames(display)),
     }
     for key, (value, what, allowed) in choices.items():
         if value not in allowed:
             line, col = _position(document, ("output", key))
             listed = ", ".join(repr(choice) for choice in allowed)
-            message = f"{_quoted(str(value))} is not {what}, must be one of {listed}"
+            given = "" if getattr(scene.output, key) is not None else " (the mode's default)"
+            message = (
+                f"{_quoted(str(value))}{given} is not {what}, must be one of {listed}, or "
+                f"display {PLAIN_DISPLAY!r} for the plain sRGB curve"
+            )
             raise SceneError(message, name, line, col, f"output.{key}")
 
 
@@ -1273,7 +1389,9 @@ def _check_images(scene: Scene, document: Any, name: str) -> None:
         ("render", "environment", "image"): scene.render.environment.image,
     }
     for loc, image in images.items():
-        if image == BUILTIN_BACKGROUND or (loc[-1] == "image" and image == PLATE_ENVIRONMENT):
+        if image is None or image == BUILTIN_BACKGROUND:
+            continue
+        if loc[-1] == "image" and image in (PLATE_ENVIRONMENT, DAYLIGHT_ENVIRONMENT):
             continue
         if image.startswith("builtin:"):
             problem = f"unknown built-in image {_quoted(image)}, must be {BUILTIN_BACKGROUND!r}"

@@ -237,7 +237,7 @@ def _rmse(frame, reference, mask) -> float:
 def _everywhere(renderer):
     """`renderer` made to trace every pixel (its footprint the whole frame for each bubble)."""
     whole = Footprint(np.array([[0, 0, *renderer.settings.resolution]]))
-    renderer.footprint = lambda offsets=None: whole
+    renderer.footprint = lambda offsets=None, motion=None: whole
     return renderer
 
 

@@ -35,6 +35,7 @@ __all__ = [
     "bubble_rectangles",
     "footprint_pixels",
     "merged_rectangles",
+    "pixel_owners",
 ]
 
 #: pixels added around each rectangle
@@ -214,6 +215,32 @@ def _sees_sphere(columns, rows, owner, centers, radii, camera: Pinhole) -> np.nd
     y = (camera.height / 2 - (rows + 0.5)) / camera.pixels_per_tangent
     along = depth[owner] + x * (relative @ right)[owner] + y * (relative @ upward)[owner]
     return along >= least_cosine[owner] * np.sqrt(1.0 + x * x + y * y) * distance[owner]
+
+
+def pixel_owners(footprint: Footprint, camera: Pinhole, pixels: np.ndarray) -> np.ndarray:
+    """(n,) int: for each of the flat `pixels`, the bubble whose rectangle holds it nearest the
+    camera (by its bounding sphere's centre; the last one without spheres), -1 where none does.
+
+    Examples
+    --------
+    >>> camera = Pinhole(np.zeros(3), np.array([0, 0, -1.0]), np.array([0, 1.0, 0]), 1.0, 4, 1)
+    >>> rectangles = np.array([[0, 0, 3, 1], [2, 0, 4, 1]])
+    >>> spheres = (np.array([[0, 0, -5.0], [0, 0, -2.0]]), np.ones(2))
+    >>> pixel_owners(Footprint(rectangles, spheres), camera, np.arange(4)).tolist()
+    [0, 0, 1, 1]
+    """
+    rectangles = np.asarray(footprint.rectangles, dtype=np.int64).reshape(-1, 4)
+    owners = np.full((camera.height, camera.width), -1, dtype=np.int64)
+    order = np.arange(len(rectangles))
+    if footprint.spheres is not None:
+        _, _, forward = camera.axes()
+        centers = np.asarray(footprint.spheres[0], dtype=np.float64)
+        depth = (centers - np.asarray(camera.position, dtype=np.float64)) @ forward
+        order = np.argsort(-depth, kind="stable")  # the farthest first: nearer ones paint over
+    for bubble in order.tolist():
+        column_start, row_start, column_stop, row_stop = rectangles[bubble]
+        owners[row_start:row_stop, column_start:column_stop] = bubble
+    return owners.ravel()[np.asarray(pixels, dtype=np.int64)]
 
 
 def merged_rectangles(rectangles: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ __all__ = [
     "bubble_element",
     "data_window",
     "denoise",
+    "display_to_linear",
     "linear_to_srgb",
     "over",
     "pixels_of",
@@ -32,6 +33,21 @@ def srgb_to_linear(encoded: np.ndarray) -> np.ndarray:
     """The sRGB decoding curve (IEC 61966-2-1), elementwise."""
     encoded = np.asarray(encoded, dtype=np.float32)
     return np.where(encoded <= 0.04045, encoded / 12.92, ((encoded + 0.055) / 1.055) ** 2.4)
+
+
+def display_to_linear(encoded: np.ndarray, transform: tuple[str, str] | None = None) -> np.ndarray:
+    """Display-referred (h, w, 3) pixels (an 8-bit plate's) as linear Rec.709: through the
+    inverse of OpenColorIO's (display, view) `transform`, so that the PNG written through it
+    shows them as they were, or through the sRGB decoding curve when there is none."""
+    if transform is None:
+        return srgb_to_linear(encoded)
+    display, view = transform
+    shown = oiio.ImageBuf(np.ascontiguousarray(encoded, dtype=np.float32))
+    linear = oiio.ImageBufAlgo.ociodisplay(
+        shown, display, view, colour_space("rec709"), inverse=True
+    )
+    pixels = pixels_of(linear, f"OpenColorIO inverse of display {display!r}, view {view!r}")
+    return np.ascontiguousarray(pixels[..., :3], dtype=np.float32)
 
 
 def linear_to_srgb(linear: np.ndarray) -> np.ndarray:

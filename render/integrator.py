@@ -178,7 +178,14 @@ class PixelTracer:
             self._box_min = mi.ScalarPoint3f(*(center - view.water_half))
             self._box_max = mi.ScalarPoint3f(*(center + view.water_half))
 
-    def trace(self, pixels: np.ndarray, seed: int, noise: float = 0.0) -> np.ndarray:
+    def trace(
+        self,
+        pixels: np.ndarray,
+        seed: int,
+        noise: float = 0.0,
+        velocities: np.ndarray | None = None,
+        spread: float = 0.0,
+    ) -> np.ndarray:
         """The `CHANNELS` of each pixel, averaged over its samples.
 
         Parameters
@@ -192,6 +199,14 @@ class PixelTracer:
             takes rounds of `ROUND` stratified samples, at least `FEWEST_ROUNDS`, until the
             standard error of its mean luminance (from the spread of its rounds' means) falls
             to `noise` times the luminance (or `NOISE_FLOOR` under it), or it has `spp`.
+        velocities : (n, 3) float, optional
+            With `spread`: the velocity of the bubble each pixel sees, Mitsuba units per frame
+            interval. Each sample then takes its own time, stratified over `spread` frame
+            intervals about the state's, and its camera ray is moved against that bubble's
+            motion over the time between them: it meets the geometry where that bubble would be
+            at the sample's time (bubbles moving alike, as a state's neighbours do, all).
+        spread : float
+            Frame intervals the samples' times spread over (0: all at the state's time).
 
         Returns
         -------
@@ -208,19 +223,28 @@ class PixelTracer:
             self.sampler, indices, dr.opaque(mi.UInt32, seed % (1 << 32)), round_size
         )
         rounds = self.spp // round_size
+        motion = None
+        if velocities is not None and spread > 0:
+            columns = np.asarray(velocities, dtype=np.float32).reshape(-1, 3).T
+            motion = (
+                mi.Vector3f(*(mi.Float(_aligned(column)) for column in columns)),
+                dr.opaque(mi.Float, spread),
+            )
         outputs = self._pixels(
             sampler,
             indices,
             dr.opaque(mi.UInt32, FEWEST_ROUNDS if adaptive else rounds),
             dr.opaque(mi.UInt32, rounds),
             dr.opaque(mi.Float, noise if adaptive else 0.0),
+            motion,
         )
         dr.eval(*outputs.values())
         return np.stack([np.asarray(outputs[name], dtype=np.float32) for name in CHANNELS], axis=1)
 
-    def _pixels(self, sampler, indices, fewest, most, noise):
+    def _pixels(self, sampler, indices, fewest, most, noise, motion=None):
         """Each lane: one pixel's loop over its samples, in rounds of stratified sets (the
-        sampler's count); its `CHANNELS` by name."""
+        sampler's count); its `CHANNELS` by name. `motion`, (velocity, spread), gives each
+        sample its own time (`trace`)."""
         dr, mi = self._dr, self._mi
         film_size = mi.ScalarVector2f(self.width, self.height)
         corner = mi.Point2f(mi.Float(indices % self.width), mi.Float(indices // self.width))
@@ -233,7 +257,13 @@ class PixelTracer:
             position = (corner + sampler.next_2d()) / film_size
             aperture = sampler.next_2d() if lens else mi.Point2f(0.5)
             ray, _ = self.sensor.sample_ray_differential(0.0, 0.0, position, aperture)
-            values, slot = self._sample(sampler, mi.Ray3f(ray))
+            ray = mi.Ray3f(ray)
+            if motion is not None:
+                velocity, spread = motion
+                # the geometry at the sample's time is the state's moved by velocity * time:
+                # the ray moved back by as much meets it there
+                ray.o -= velocity * ((sampler.next_1d() - 0.5) * spread)
+            values, slot = self._sample(sampler, ray)
             sums = {name: sums[name] + values[name] for name in sums}
             slots = _counted(slots, slot)
             seen = mi.luminance(

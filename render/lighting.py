@@ -8,12 +8,32 @@ from __future__ import annotations
 import numpy as np
 
 from bubble_render.render.camera import up_vector
+from bubble_render.render.daylight import (
+    Daylight,
+    critical_angle,
+    daylight_sky,
+    directions,
+    jerlov_attenuation,
+    scattered_light,
+    sun_from_plate,
+)
 from bubble_render.render.images import read_image, srgb_to_linear
-from bubble_render.render.plate import plate_environment, underwater_sky
+from bubble_render.render.plate import plate_environment, plate_light, underwater_sky
 from bubble_render.render.shutter import to_mitsuba
-from bubble_render.scene import BUILTIN_BACKGROUND, PLATE_ENVIRONMENT, Camera, Scene
+from bubble_render.scene import (
+    BUILTIN_BACKGROUND,
+    DAYLIGHT_ENVIRONMENT,
+    PLATE_ENVIRONMENT,
+    Camera,
+    Scene,
+)
 
-__all__ = ["environment_pixels", "exposure_scale", "mitsuba_lights"]
+__all__ = ["daylight_of", "environment_pixels", "exposure_scale", "mitsuba_lights"]
+
+#: size of the daylight map: 0.35 degrees a texel, so the sun's disc spans some 17 texels across
+DAYLIGHT_SIZE = (1024, 512)
+#: Jerlov's type the daylight crosses when the scene names neither a type nor an attenuation
+DEFAULT_WATER_TYPE = "IB"
 
 
 def exposure_scale(scene: Scene) -> float:
@@ -25,18 +45,71 @@ def environment_pixels(scene: Scene, plate: np.ndarray, camera: Camera) -> np.nd
     """The equirectangular environment, linear (h, w, 3) float32, before intensity and exposure.
 
     `plate` (the view's linear plate) and `camera` make it when the scene asks for light from
-    the plate (``render.environment.image: plate``).
+    the plate (``render.environment.image: plate``) or for daylight over a plate.
     """
-    image = scene.render.environment.image
+    image = scene.environment_image
     if image == BUILTIN_BACKGROUND:
         return underwater_sky()
+    forward = np.subtract(camera.target, camera.position)
+    up = np.array(up_vector(camera.position, camera.target))
+    tangent = float(np.tan(np.radians(camera.fov) / 2))
     if image == PLATE_ENVIRONMENT:
-        forward = np.subtract(camera.target, camera.position)
-        up = up_vector(camera.position, camera.target)
-        tangent = float(np.tan(np.radians(camera.fov) / 2))
-        return plate_environment(plate, forward, np.array(up), tangent)
+        return plate_environment(plate, forward, up, tangent)
+    if image == DAYLIGHT_ENVIRONMENT:
+        light = daylight_of(scene, plate, forward, up, tangent)
+        with_plate = scene.render.background != BUILTIN_BACKGROUND
+        return _daylight_environment(light, plate if with_plate else None, forward, up, tangent)
     pixels, linear = read_image(scene.resolve_input(image))
     return np.ascontiguousarray(pixels if linear else srgb_to_linear(pixels), dtype=np.float32)
+
+
+def daylight_of(
+    scene: Scene, plate: np.ndarray, forward: np.ndarray, up: np.ndarray, tangent: float
+) -> Daylight:
+    """The scene's daylight: its sun (or the plate's, with ``sun_from_plate``), its water."""
+    environment, water = scene.render.environment, scene.render.water
+    azimuth, elevation = environment.sun_azimuth, environment.sun_elevation
+    if environment.sun_from_plate:
+        azimuth, seen_elevation = sun_from_plate(plate, forward, up, tangent)
+        elevation = seen_elevation if seen_elevation is not None else elevation
+    attenuation = water.attenuation or jerlov_attenuation(water.type or DEFAULT_WATER_TYPE)
+    return Daylight(
+        sun_elevation=elevation,
+        sun_azimuth=azimuth,
+        depth=water.depth,
+        attenuation=attenuation,
+        sky_brightness=environment.sky_brightness,
+    )
+
+
+def _daylight_environment(
+    light: Daylight,
+    plate: np.ndarray | None,
+    forward: np.ndarray,
+    up: np.ndarray,
+    tangent: float,
+) -> np.ndarray:
+    """Daylight's map: the window and the sun, and the scattered light; with a plate, the
+    scattered light is the plate's (itself behind the bubbles, its colours by elevation
+    elsewhere), and the window and the sun are scaled so that the model's scattered light
+    where the camera looks would be the plate's brightness there."""
+    width, height = DAYLIGHT_SIZE
+    window = daylight_sky(light, width, height)
+    scattered = scattered_light(light, window)
+    if plate is None:
+        return (window + scattered).astype(np.float32)
+    seen, behind, gradient = plate_light(plate, forward, up, tangent, width, height)
+    luminance = np.array([0.2126, 0.7152, 0.0722])
+    ahead = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
+    row = int(np.clip(np.arccos(ahead[1]) / np.pi * height, 0, height - 1))
+    column = int(np.argmax(directions(width, height)[row] @ ahead))
+    model_there = float(scattered[row, column] @ luminance)
+    plate_there = float(gradient[row, column] @ luminance)
+    outside = np.degrees(np.arccos(directions(width, height)[..., 1])) > critical_angle()
+    weight = behind[..., None]
+    sky = plate_there / max(model_there, 1e-12) * window
+    light_map = weight * seen + (1.0 - weight) * (gradient * outside[..., None] + sky)
+    return light_map.astype(np.float32)
 
 
 def mitsuba_lights(

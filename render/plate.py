@@ -10,12 +10,14 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from bubble_render.render.images import pixels_of, read_image, srgb_to_linear
+from bubble_render.render.daylight import directions
+from bubble_render.render.images import display_to_linear, pixels_of, read_image
 
 __all__ = [
     "fit_to_view",
     "load_plate",
     "plate_environment",
+    "plate_light",
     "underwater_plate",
     "underwater_sky",
 ]
@@ -29,8 +31,13 @@ WINDOW_GAIN = 10.0
 PLATE_LIGHT_WIDTH = 64
 
 
-def underwater_plate(width: int, height: int) -> np.ndarray:
+def underwater_plate(
+    width: int, height: int, transform: tuple[str, str] | None = None
+) -> np.ndarray:
     """A deterministic underwater backdrop: depth gradient, light shafts, shimmer, drifting specks.
+
+    It is made as display values, linearised as `display_to_linear` does with `transform`, so
+    that a PNG through that display transform shows it as made.
 
     Returns
     -------
@@ -76,7 +83,7 @@ def underwater_plate(width: int, height: int) -> np.ndarray:
         encoded[near] += brightness * speck[..., None]
     vignette = 1.0 - 0.45 * ((u - 0.5) ** 2 + (v - 0.45) ** 2) * 2
     encoded = np.clip(encoded * vignette[..., None], 0.0, 1.0)
-    return srgb_to_linear(encoded).astype(np.float32)
+    return display_to_linear(encoded, transform).astype(np.float32)
 
 
 def underwater_sky(width: int = 256, height: int = 128, intensity: float = 1.0) -> np.ndarray:
@@ -158,12 +165,14 @@ def load_plate(
     height: int,
     offset: tuple[float, float] = (0.0, 0.0),
     scale: float = 1.0,
+    transform: tuple[str, str] | None = None,
 ) -> np.ndarray:
     """A plate image as linear (height, width, 3) float32 that fills the view exactly, framed
-    as `fit_to_view` says."""
+    as `fit_to_view` says; an 8-bit (display-referred) one linearised as `display_to_linear`
+    does with `transform`, so that the PNG through it shows the plate as it was."""
     pixels, linear = read_image(path)
     if not linear:
-        pixels = srgb_to_linear(pixels)
+        pixels = display_to_linear(pixels, transform)
     framed = fit_to_view(pixels, width, height, offset, scale)
     return np.ascontiguousarray(framed, dtype=np.float32)
 
@@ -199,15 +208,39 @@ def plate_environment(
     sky : (height, width, 3) float32
         Linear radiance, in Mitsuba's ``envmap`` layout (top row straight up, +y).
     """
+    seen, behind, gradient = plate_light(plate, forward, up, tangent, width, height)
+    theta = (np.arange(height) + 0.5) / height * 180.0
+    window = 1.0 / (1.0 + np.exp((theta - SNELL_WINDOW_DEGREES) / 2.5))
+    gradient = gradient * (1.0 + (WINDOW_GAIN - 1.0) * window)[:, None, None]
+    weight = behind[..., None]
+    return (weight * seen + (1.0 - weight) * gradient).astype(np.float32)
+
+
+def plate_light(
+    plate: np.ndarray,
+    forward: np.ndarray,
+    up: np.ndarray,
+    tangent: float,
+    width: int,
+    height: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The plate as light in each direction of an equirectangular map: what the camera sees
+    there, how far that direction is behind the bubbles, and the plate's colours by elevation.
+
+    Parameters as `plate_environment`'s.
+
+    Returns
+    -------
+    seen : (height, width, 3) float
+        The softened plate, its edges carried on beyond the view.
+    behind : (height, width) float
+        1 within the view, falling off beyond it, 0 away from it.
+    gradient : (height, width, 3) float
+        The plate's mean rows from top to bottom by elevation: up sees the top, down the bottom.
+    """
     rows, cols = plate.shape[:2]
     small = _resized(plate, PLATE_LIGHT_WIDTH, max(1, round(PLATE_LIGHT_WIDTH * rows / cols)))
-    theta = (np.arange(height) + 0.5) / height * np.pi  # from straight up
-    phi = (np.arange(width) + 0.5) / width * 2 * np.pi
-    theta, phi = np.meshgrid(theta, phi, indexing="ij")
-    # Mitsuba's envmap: u = atan2(x, -z) / 2 pi, v = acos(y) / pi
-    direction = np.stack(
-        [np.sin(phi) * np.sin(theta), np.cos(theta), -np.cos(phi) * np.sin(theta)], axis=-1
-    )
+    direction = directions(width, height)
     forward = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
     right = np.cross(forward, up)
     right /= np.linalg.norm(right)
@@ -217,17 +250,13 @@ def plate_environment(
     x = direction @ right / ahead / tangent
     y = direction @ upward / ahead / (tangent * rows / cols)
     beyond = np.maximum(np.maximum(np.abs(x), np.abs(y)) - 1.0, 0.0)
-    behind_bubbles = np.where(depth > 0, np.exp(-((beyond / 0.5) ** 2)), 0.0)
+    behind = np.where(depth > 0, np.exp(-((beyond / 0.5) ** 2)), 0.0)
     col = np.clip(((x + 1) / 2 * small.shape[1]).astype(int), 0, small.shape[1] - 1)
     row = np.clip(((1 - y) / 2 * small.shape[0]).astype(int), 0, small.shape[0] - 1)
     seen = small[row, col]
-    # the plate's rows from top to bottom, by elevation: up sees the top, down the bottom
     profile = small.mean(axis=1)
     place = (1.0 - (direction[..., 1] + 1.0) / 2.0) * (len(profile) - 1)
     gradient = np.stack(
         [np.interp(place, np.arange(len(profile)), profile[:, c]) for c in range(3)], axis=-1
     )
-    window = 1.0 / (1.0 + np.exp((np.degrees(theta) - SNELL_WINDOW_DEGREES) / 2.5))
-    gradient *= (1.0 + (WINDOW_GAIN - 1.0) * window)[..., None]
-    weight = behind_bubbles[..., None]
-    return (weight * seen + (1.0 - weight) * gradient).astype(np.float32)
+    return seen, behind, gradient

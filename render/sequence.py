@@ -43,6 +43,8 @@ from bubble_render.render.shutter import (
     shutter_times,
     state_offsets,
     state_seed,
+    state_spread,
+    state_velocities,
     to_mitsuba,
 )
 from bubble_render.render.tracing import (
@@ -51,6 +53,7 @@ from bubble_render.render.tracing import (
     Crop,
     JitTracing,
     ScalarTracing,
+    StateMotion,
     TracedState,
     Tracing,
 )
@@ -245,6 +248,8 @@ class SequenceRenderer:
         #: the scene point Mitsuba's origin is (its ray offset grows with the distance to it)
         self.origin = np.array(camera.target, dtype=np.float64)
         self.times = shutter_times(scene.shutter, settings.motion_blur.steps)
+        #: frame intervals each state's samples spread over (JIT variants; 0: closed shutter)
+        self.spread = state_spread(scene.shutter, settings.motion_blur.steps) if self.jit else 0.0
         #: samples per pixel of each sub-frame state: one count for all, so one kernel
         self.state_spp = math.ceil(settings.spp / len(self.times))  # `_load` rounds it
         self._view = self._camera_view(scene, camera)
@@ -620,14 +625,18 @@ class SequenceRenderer:
         start = time.perf_counter()
         states = []
         for index, moment in enumerate(self.times):
-            offsets = None
+            offsets = state_motion = None
             if moment != 0 and meshes and motion is not None:
                 offsets = state_offsets(moment, motion.backward, motion.forward)
+            if self.spread > 0 and meshes and motion is not None:
+                velocities = state_velocities(moment, motion.backward, motion.forward)
+                state_motion = StateMotion(velocities * self.scale, self.spread)
             if index == 0:
                 self.set_bubbles(meshes, offsets)
             else:
                 self._move_bubbles(offsets)
-            states.append(self._tracing.trace(self.footprint(offsets), state_seed(seed, index)))
+            footprint = self.footprint(offsets, state_motion)
+            states.append(self._tracing.trace(footprint, state_seed(seed, index), state_motion))
         image, slots, slot_coverage, samples = _averaged(states, self.seen_plate)
         vectors = self._vectors(image, slots[..., 0], motion)
         image[..., FRAME_CHANNELS.index("Z")] /= self.scale  # depth back in scene units
@@ -656,16 +665,23 @@ class SequenceRenderer:
             vectors[..., start : start + 2] = moved
         return vectors
 
-    def footprint(self, offsets: np.ndarray | None = None) -> Footprint:
+    def footprint(
+        self, offsets: np.ndarray | None = None, motion: StateMotion | None = None
+    ) -> Footprint:
         """What each bubble of the current frame, moved by its row of `offsets` (scene units),
         can reach: its screen rectangle (`footprint.bubble_rectangles`) and bounding sphere,
-        in Mitsuba units."""
+        in Mitsuba units; with `motion`, wherever it is during the state's spread of time."""
         lows, highs = self._bounds
         if offsets is not None:
             lows, highs = lows + offsets, highs + offsets
         lows, highs = self._to_mitsuba(lows), self._to_mitsuba(highs)
+        radii = self._radii * self.scale
+        if motion is not None:
+            sweep = np.abs(np.asarray(motion.velocities)) * motion.spread / 2
+            lows, highs = lows - sweep, highs + sweep
+            radii = radii + np.linalg.norm(sweep, axis=1)
         rectangles = bubble_rectangles(lows, highs, self._pinhole)
-        return Footprint(rectangles, ((lows + highs) / 2, self._radii * self.scale))
+        return Footprint(rectangles, ((lows + highs) / 2, radii))
 
 
 def _averaged(

@@ -3,8 +3,13 @@
 A frame is the average of `steps` sub-frame states, at times spread evenly over a shutter
 centred on the frame, so a streak's centre is where the simulation put the bubble at the frame
 (the data layers, like the colour, are averaged over the streak). Within the shutter each bubble
-moves in a straight line along its own motion: backwards to the previous frame before the
-centre, forwards to the next after it. Each state gets an equal share of the samples.
+moves along the parabola through where the simulation put it at the previous frame, this one
+and the next (`state_offsets`): a smooth curve through its own path, without a kink at the
+frame. Each state gets an equal share of the samples, and each of its samples its own time
+within the state's share of the shutter (`state_spread`): the JIT tracer carries the sample's
+camera ray into the state's geometry by the motion of the bubble the pixel sees
+(`state_velocities` over the time between them), so a highlight draws a continuous line, not a
+row of dots, whatever the number of states.
 """
 
 from __future__ import annotations
@@ -13,7 +18,15 @@ import numpy as np
 
 from bubble_render.scene import Scene
 
-__all__ = ["mitsuba_scale", "shutter_times", "state_offsets", "state_seed", "to_mitsuba"]
+__all__ = [
+    "mitsuba_scale",
+    "shutter_times",
+    "state_offsets",
+    "state_seed",
+    "state_spread",
+    "state_velocities",
+    "to_mitsuba",
+]
 
 
 def shutter_times(shutter: float, steps: int) -> np.ndarray:
@@ -33,8 +46,22 @@ def shutter_times(shutter: float, steps: int) -> np.ndarray:
     return shutter * ((np.arange(steps) + 0.5) / steps - 0.5)
 
 
+def state_spread(shutter: float, steps: int) -> float:
+    """The time each sub-frame state's samples spread over, frame intervals: its share of the
+    shutter (0 when it is closed).
+
+    Examples
+    --------
+    >>> state_spread(0.5, 4), state_spread(0.0, 8)
+    (0.125, 0.0)
+    """
+    return shutter / steps if shutter > 0 else 0.0
+
+
 def state_offsets(time: float, backward: np.ndarray, forward: np.ndarray) -> np.ndarray:
-    """(N, 3) displacement of each bubble at sub-frame `time` (frame intervals from the frame).
+    """(N, 3) displacement of each bubble at sub-frame `time` (frame intervals from the frame):
+    on the parabola through its places at the previous frame (``-backward``), this one (0) and
+    the next (``forward``).
 
     Parameters
     ----------
@@ -42,8 +69,27 @@ def state_offsets(time: float, backward: np.ndarray, forward: np.ndarray) -> np.
     backward, forward : (N, 3) float
         Each bubble's motion from the previous frame to this one, and from this one to the
         next, in scene units.
+
+    Examples
+    --------
+    >>> back, ahead = np.array([[1.0, 0, 0]]), np.array([[3.0, 0, 0]])
+    >>> [float(state_offsets(t, back, ahead)[0, 0]) for t in (-1.0, 0.0, 1.0)]
+    [-1.0, 0.0, 3.0]
     """
-    return time * (backward if time < 0 else forward)
+    return time * (backward + forward) / 2 + time * time * (forward - backward) / 2
+
+
+def state_velocities(time: float, backward: np.ndarray, forward: np.ndarray) -> np.ndarray:
+    """(N, 3) each bubble's velocity at sub-frame `time`, scene units per frame interval: the
+    derivative of `state_offsets`' parabola.
+
+    Examples
+    --------
+    >>> back, ahead = np.array([[1.0, 0, 0]]), np.array([[3.0, 0, 0]])
+    >>> [float(state_velocities(t, back, ahead)[0, 0]) for t in (-0.5, 0.0, 0.5)]
+    [1.0, 2.0, 3.0]
+    """
+    return (backward + forward) / 2 + time * (forward - backward)
 
 
 def state_seed(seed: int, index: int) -> int:

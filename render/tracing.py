@@ -29,6 +29,7 @@ from bubble_render.render.footprint import (
     Pinhole,
     footprint_pixels,
     merged_rectangles,
+    pixel_owners,
 )
 from bubble_render.render.integrator import CHANNELS, SLOTS, PixelTracer
 
@@ -39,6 +40,7 @@ __all__ = [
     "LUMINANCE",
     "JitTracing",
     "ScalarTracing",
+    "StateMotion",
     "TracedState",
     "Tracing",
 ]
@@ -83,6 +85,19 @@ class TracedState(NamedTuple):
     samples: np.ndarray | float
 
 
+class StateMotion(NamedTuple):
+    """How a sub-frame state's bubbles move while its samples are taken.
+
+    velocities : (N, 3) float
+        Each bubble's, in the camera's (Mitsuba's) units per frame interval.
+    spread : float
+        Frame intervals the state's samples spread over, about its own time.
+    """
+
+    velocities: np.ndarray
+    spread: float
+
+
 class Tracing(Protocol):
     """What `SequenceRenderer` asks of a strategy."""
 
@@ -90,8 +105,12 @@ class Tracing(Protocol):
         """(faces,) float32 each face's slot (0: spare room) for the frame's mesh."""
         ...
 
-    def trace(self, footprint: Footprint, seed: int) -> TracedState:
-        """The pixels of `footprint`, traced with `seed`."""
+    def trace(
+        self, footprint: Footprint, seed: int, motion: StateMotion | None = None
+    ) -> TracedState:
+        """The pixels of `footprint`, traced with `seed`; with `motion`, each sample at its own
+        time within the state's spread (the JIT tracer: `integrator.PixelTracer.trace`; the
+        scalar variant renders each state at its own time)."""
         ...
 
 
@@ -120,10 +139,18 @@ class JitTracing:
 
         self._tracer.face_slots = mi.Float(face_slots)
 
-    def trace(self, footprint: Footprint, seed: int) -> TracedState:
+    def trace(
+        self, footprint: Footprint, seed: int, motion: StateMotion | None = None
+    ) -> TracedState:
         # the pixels whose rays can meet a bubble's sphere: a rectangle's corners cannot
         pixels = footprint_pixels(footprint, self._camera)
-        traced = self._tracer.trace(pixels, seed, self._noise)
+        velocities, spread = None, 0.0
+        if motion is not None and motion.spread > 0 and len(pixels):
+            owners = pixel_owners(footprint, self._camera, pixels)
+            velocities = np.asarray(motion.velocities, dtype=np.float64)[np.maximum(owners, 0)]
+            velocities[owners < 0] = 0.0
+            spread = motion.spread
+        traced = self._tracer.trace(pixels, seed, self._noise, velocities, spread)
 
         def channels(*names):
             return traced[:, [CHANNELS.index(name) for name in names]]
@@ -227,7 +254,9 @@ class ScalarTracing:
     def set_face_slots(self, face_slots: np.ndarray) -> None:
         self._face_slots = face_slots
 
-    def trace(self, footprint: Footprint, seed: int) -> TracedState:
+    def trace(
+        self, footprint: Footprint, seed: int, motion: StateMotion | None = None
+    ) -> TracedState:
         # film crops: whole rectangles (a crop of Mitsuba's film cannot skip its corners)
         pieces = [
             (_rectangle_pixels(rectangle, self._width), *self._crop(seed, tuple(rectangle)))

@@ -2,8 +2,10 @@
 # filmed at 24 fps from 9 cm away. Realistic mode (metres, seconds): released from rest, they
 # accelerate to Tomiyama's terminal velocity, the larger ones oblate, wobbling and zigzagging;
 # touching pairs merge once the film between them drains. A 180-degree shutter blurs their
-# motion, a thin lens focused 1 cm in front of them softens their edges, and the light comes
-# from the plate itself. bubble-render scenes/realistic-lake.yaml
+# motion, a thin lens focused 1 cm in front of them softens their edges, and daylight lights
+# them: the sky and the sun through Snell's window a metre up, through water as murky as
+# Jerlov's coastal type 9C, the plate's own colours for the light the lake scatters.
+# bubble-render scenes/realistic-lake.yaml
 # Plate: scenes/plates/murky-lake.jpg (8-bit, read as sRGB); see scenes/plates/README.md.
 version: 1
 seed: 11
@@ -36,8 +38,7 @@ render:
     aperture: 0.0012
     focus_distance: 0.08
   motion_blur: {shutter: 0.5, steps: 32}
-  environment: {image: plate}
-  water: {absorption: true}
+  water: {absorption: true, depth: 1.0, type: 9C}
 output:
   directory: renders/realistic-lake
   name: bubbles.####

@@ -45,3 +45,18 @@ def refract(direction: np.ndarray, normal: np.ndarray, ratio: float) -> np.ndarr
     Only for rays that pass: past the critical angle the square root is of a negative number."""
     cosine = -normal @ direction
     return ratio * direction + (ratio * cosine - np.sqrt(1 - ratio**2 * (1 - cosine**2))) * normal
+
+
+#: Jerlov's diffuse attenuation coefficient of downwelling irradiance (per metre) as printed
+#: in N. G. Jerlov, "Marine Optics" (Elsevier, 1976), Table XXVII, for the clearest oceanic type
+#: in common use (IB) and the murkiest coastal one (9C), at the wavelengths printed (nm)
+JERLOV_WAVELENGTHS = (450, 475, 500, 525, 550, 575, 600, 625, 650)
+JERLOV_KD = {
+    "IB": (0.036, 0.033, 0.042, 0.054, 0.072, 0.099, 0.245, 0.315, 0.375),
+    "9C": (1.6, 1.23, 0.99, 0.78, 0.63, 0.58, 0.6, 0.65, 0.76),
+}
+#: the dominant wavelengths (nm) of the Rec.709 red, green and blue primaries against D65
+REC709_DOMINANT = (611, 549, 464)
+#: the irradiance reflectance Eu / Ed of natural waters lies within about 1 to 10 per cent
+#: (Mobley, "Light and Water", 1994: a few per cent in the open ocean, more in turbid water)
+IRRADIANCE_REFLECTANCE = (0.01, 0.1)

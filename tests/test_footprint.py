@@ -147,7 +147,7 @@ def _default_frame(variant, frame=26, **overrides):
 def _everywhere(renderer):
     """The renderer made to trace every pixel, whatever its bubbles."""
     whole = Footprint(np.array([[0, 0, *renderer.settings.resolution]]))
-    renderer.footprint = lambda offsets=None: whole
+    renderer.footprint = lambda offsets=None, motion=None: whole
     return renderer
 
 

@@ -1,0 +1,165 @@
+"""Daylight under water (`render.environment.image: daylight`) against published optics.
+
+Snell's window and the sun's refracted direction follow from the index of water (1.333) by
+Snell's law written out here; the water's colour filter from Jerlov's printed table
+(`published.JERLOV_KD`) read at the Rec.709 primaries' dominant wavelengths; the light from
+below from the irradiance reflectance natural waters have. Then through a render: a bubble lit
+by daylight shows a highlight whiter than the water, as real bubbles do.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+from conftest import scene_file
+from published import (
+    IRRADIANCE_REFLECTANCE,
+    JERLOV_KD,
+    JERLOV_WAVELENGTHS,
+    N_WATER,
+    REC709_DOMINANT,
+)
+
+from bubble_render.output import frame_paths
+from bubble_render.pipeline import run
+from bubble_render.render import daylight
+from bubble_render.render.images import read_exr, srgb_to_linear
+from bubble_render.scene import load_scene
+
+SIZE = (512, 256)  # 0.7 degrees a texel
+
+
+def _light(elevation=60.0, azimuth=30.0, depth=2.0, water="IB") -> daylight.Daylight:
+    kd = tuple(float(np.interp(w, JERLOV_WAVELENGTHS, JERLOV_KD[water])) for w in REC709_DOMINANT)
+    return daylight.Daylight(elevation, azimuth, depth, kd)
+
+
+def _zenith_angles(height: int) -> np.ndarray:
+    return (np.arange(height) + 0.5) / height * 180.0
+
+
+def test_the_water_types_attenuate_as_jerlov_printed():
+    for water in JERLOV_KD:
+        expected = [np.interp(w, JERLOV_WAVELENGTHS, JERLOV_KD[water]) for w in REC709_DOMINANT]
+        assert daylight.jerlov_attenuation(water) == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_sky_shows_only_within_snells_window():
+    window = daylight.daylight_sky(_light(), *SIZE)
+    zenith = _zenith_angles(SIZE[1])
+    critical = np.degrees(np.arcsin(1.0 / N_WATER))  # 48.6: the window is 97.2 degrees across
+    texel = 180.0 / SIZE[1]
+    lit = window.max(axis=(1, 2)) > 0
+    assert lit[zenith < critical - texel].all()
+    assert not lit[zenith > critical + texel].any()
+
+
+@pytest.mark.parametrize("elevation", [20.0, 45.0, 70.0])
+def test_the_sun_shows_where_snells_law_refracts_it(elevation):
+    light = _light(elevation=elevation, azimuth=-40.0)
+    window = daylight.daylight_sky(light, *SIZE)
+    directions = daylight.directions(*SIZE)
+    brightest = window.sum(axis=2)
+    sun = brightest > 0.5 * brightest.max()
+    edges = np.radians(np.linspace(0.0, 180.0, SIZE[1] + 1))
+    solid = np.broadcast_to((np.cos(edges[:-1]) - np.cos(edges[1:]))[:, None], sun.shape)
+    centre = (directions[sun] * (brightest * solid)[sun][:, None]).sum(axis=0)
+    centre /= np.linalg.norm(centre)
+    # Snell: the sun at `elevation` in air is asin(cos(elevation) / n) from the zenith in water
+    expected_zenith = np.degrees(np.arcsin(np.cos(np.radians(elevation)) / N_WATER))
+    assert np.degrees(np.arccos(centre[1])) == pytest.approx(expected_zenith, abs=0.5)
+    # azimuth from -z towards +x
+    assert np.degrees(np.arctan2(centre[0], -centre[2])) == pytest.approx(-40.0, abs=0.5)
+
+
+def test_the_window_dims_by_jerlovs_attenuation_along_the_way_down():
+    shallow = daylight.daylight_sky(_light(depth=0.0, water="9C"), *SIZE)
+    deep = daylight.daylight_sky(_light(depth=3.0, water="9C"), *SIZE)
+    kd = [np.interp(w, JERLOV_WAVELENGTHS, JERLOV_KD["9C"]) for w in REC709_DOMINANT]
+    zenith = np.radians(_zenith_angles(SIZE[1]))
+    row = 20  # about 7 degrees from the zenith, away from the sun (60 degrees up, 21 off it)
+    column = 0
+    ratio = deep[row, column] / shallow[row, column]
+    assert ratio == pytest.approx(np.exp(-np.array(kd) * 3.0 / np.cos(zenith[row])), rel=1e-4)
+    # murky coastal water passes green and red, and takes the blue: yellow light
+    assert ratio[2] < 0.5 * min(ratio[0], ratio[1])
+
+
+def test_light_from_below_is_a_few_per_cent_of_the_light_from_above():
+    light = _light()
+    window = daylight.daylight_sky(light, *SIZE)
+    everything = window + daylight.scattered_light(light, window)
+    directions = daylight.directions(*SIZE)
+    edges = np.radians(np.linspace(0.0, 180.0, SIZE[1] + 1))
+    solid = (2 * np.pi / SIZE[0] * (np.cos(edges[:-1]) - np.cos(edges[1:])))[:, None]
+    cosine = directions[..., 1]
+    luminance = everything @ np.array([0.2126, 0.7152, 0.0722])
+    down = (luminance * np.clip(cosine, 0, None) * solid).sum()
+    up = (luminance * np.clip(-cosine, 0, None) * solid).sum()
+    low, high = IRRADIANCE_REFLECTANCE
+    assert low <= up / down <= high
+
+
+def test_scattered_light_falls_from_the_horizon_to_the_nadir():
+    light = _light()
+    scattered = daylight.scattered_light(light, daylight.daylight_sky(light, *SIZE))
+    zenith = _zenith_angles(SIZE[1])
+    rows = scattered.mean(axis=(1, 2))[zenith > 50.0]
+    assert np.all(np.diff(rows) < 0)
+    assert rows[-1] < rows[0] / 3  # the nadir far darker than the window's edge
+
+
+def test_the_sun_can_come_from_the_plates_brightest_region():
+    plate = np.full((90, 160, 3), 0.1)
+    plate[5:20, 120:150] = 2.0  # a glow at the top right
+    forward, up, tangent = np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]), 0.5
+    azimuth, elevation = daylight.sun_from_plate(plate, forward, up, tangent)
+    # the glow's centre, in tangent units, right of the view's centre: towards +x
+    x = ((135 + 0.5) / 160 * 2 - 1) * tangent
+    assert azimuth == pytest.approx(np.degrees(np.arctan2(x, 1.0)), abs=3.0)
+    assert elevation is None  # a camera looking level sees no part of Snell's window
+
+    looking_up = np.array([0.0, 1.0, -0.2])
+    _, elevation = daylight.sun_from_plate(plate, looking_up, np.array([0.0, 0.0, -1.0]), tangent)
+    assert elevation is not None and 0.0 < elevation <= 90.0
+
+
+REALISTIC = """
+    version: 1
+    seed: 3
+    frames: {count: 1}
+    bubbles: {placed: [{center: [0, 0], radius: 0.002}]}
+    simulation: {mode: realistic}
+    render:
+      resolution: [96, 64]
+      spp: 32
+      camera: {fov: 40, position: [0, 0, 0.03], target: [0, 0, 0]}
+      motion_blur: {shutter: 0}
+      water: {depth: 1.0, type: IB}
+    output: {directory: OUT, formats: [exr, png], meshes: false}
+"""
+
+
+def _saturation(colour: np.ndarray) -> float:
+    encoded = np.clip(colour, 0.0, None) ** (1 / 2.2)
+    return float((encoded.max() - encoded.min()) / max(encoded.max(), 1e-9))
+
+
+def test_a_bubble_in_daylight_has_a_highlight_whiter_than_the_water(tmp_path):
+    scene = load_scene(scene_file(tmp_path, REALISTIC))
+    assert scene.environment_image == "daylight"
+    list(run(scene, [1], "all", "llvm_ad_rgb"))
+    _, channels = read_exr(frame_paths(scene, 1)["exr"])
+    coverage = channels["A"]
+    element = np.dstack([channels[c] for c in "RGB"])  # the bubble's own light
+    bubble = coverage > 0.9
+    luminance = element @ np.array([0.2126, 0.7152, 0.0722])
+    brightest = np.unravel_index(np.argmax(np.where(bubble, luminance, 0)), luminance.shape)
+    png = oiio.ImageBuf(str(frame_paths(scene, 1)["png"])).get_pixels(oiio.FLOAT)[..., :3]
+    water = srgb_to_linear(png[~(coverage > 0)]).mean(axis=0)
+    highlight = srgb_to_linear(png[brightest])
+    assert _saturation(highlight) < 0.6 * _saturation(water)
+    assert highlight @ np.array([0.2126, 0.7152, 0.0722]) > 2 * (
+        water @ np.array([0.2126, 0.7152, 0.0722])
+    )
