@@ -28,9 +28,18 @@ luminance of the EXR's beauty within the bubble, over the rows that hold at leas
 its widest row's coverage. Its coefficient of variation about its own running mean over
 `STREAK_SMOOTHING` rows (the spread of what is left once the slow change along the streak is
 taken out, over the line's mean) is printed, median over the bubbles, for each scene's frame as
-shipped and with the shutter closed (the same bubbles rendered sharp), and their ratio: a row
-of dots, or speckle, where a highlight should draw a line varies from row to row far more than
-the sharp bubble's rim does.
+shipped, as shipped with each sample at its state's time (the states alone, as before each
+sample had its own time; "states"), and with the shutter closed (the same bubbles rendered
+sharp), and the first over the last: a row of dots, or speckle, where a highlight should draw a
+line varies from row to row far more than the sharp bubble's rim does.
+
+``--noise``: each frame's noise over its bubbles at the scene's own samples per pixel, as the
+picture shows it: the RMS difference of the PNG composite (through the scene's display
+transform, 0-1) from a render of 8 times the samples, over the pixels a bubble covers (A over
+0.05), corrected for the reference's own noise (an eighth of the variance). Measured on the
+picture rather than the linear EXR because the sun's glints, hundreds of times the water's
+radiance, dominate any linear measure while the display's shoulder shows them white either way;
+noise goes as one over the square root of the samples, which gives the time at equal noise.
 """
 
 from __future__ import annotations
@@ -47,8 +56,10 @@ import numpy as np
 import OpenImageIO as oiio
 from scipy import ndimage
 
+from bubble_render import pipeline
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
+from bubble_render.render import sequence
 from bubble_render.render.images import srgb_to_linear
 from bubble_render.scene import load_scene, with_overrides
 
@@ -63,7 +74,7 @@ PHOTO_RANGE = {
     "peak/bg": (1.7, 6.6),
     "mean/bg": (1.5, 3.0),
 }
-SCENES = ("realistic-lake.yaml", "stream-airstone.yaml")
+SCENES = ("realistic-lake.yaml", "stream-airstone.yaml", "sunlit-pool.yaml")
 #: rows of the running mean a streak's brightest line varies about
 STREAK_SMOOTHING = 5
 FRAMES = (8, 20, 32, 44)
@@ -170,16 +181,6 @@ def read_picture(path: Path) -> np.ndarray:
     return srgb_to_linear(pixels)
 
 
-def read_coverage(path: Path) -> np.ndarray:
-    """The EXR's A over the whole display window."""
-    buffer = oiio.ImageBuf(str(path))
-    spec = buffer.spec()
-    full = np.zeros((spec.full_height, spec.full_width), np.float32)
-    alpha = buffer.get_pixels(oiio.FLOAT)[..., spec.channelnames.index("A")]
-    full[spec.y : spec.y + spec.height, spec.x : spec.x + spec.width] = alpha
-    return full
-
-
 def render_looks(
     scene_path: Path, frame: int, overrides: dict, keep: Path | None = None
 ) -> list[BubbleLook]:
@@ -198,7 +199,7 @@ def render_looks(
         )
         list(run(scene, [frame], "all", "llvm_ad_rgb", True))
         paths = frame_paths(scene, frame)
-        return measure(read_picture(paths["png"]), read_coverage(paths["exr"]))
+        return measure(read_picture(paths["png"]), _exr_pixels(paths["exr"])[..., 3])
 
 
 def streak_variation(beauty: np.ndarray, coverage: np.ndarray) -> list[float]:
@@ -234,12 +235,42 @@ def render_streaks(scene_path: Path, frame: int, overrides: dict) -> float:
             {"output.directory": folder, "output.formats": ["exr"], "output.meshes": False},
         )
         list(run(scene, [frame], "all", "llvm_ad_rgb", True))
-        buffer = oiio.ImageBuf(str(frame_paths(scene, frame)["exr"]))
-        spec = buffer.spec()
-        pixels = np.zeros((spec.full_height, spec.full_width, 4), np.float32)
-        window = np.s_[spec.y : spec.y + spec.height, spec.x : spec.x + spec.width]
-        pixels[window] = buffer.get_pixels(oiio.FLOAT)[..., :4]
+        pixels = _exr_pixels(frame_paths(scene, frame)["exr"])
     return statistics.median(streak_variation(pixels[..., :3], pixels[..., 3]))
+
+
+def _exr_pixels(path: Path) -> np.ndarray:
+    """(h, w, 4) linear RGBA of an EXR over its whole display window."""
+    buffer = oiio.ImageBuf(str(path))
+    spec = buffer.spec()
+    pixels = np.zeros((spec.full_height, spec.full_width, 4), np.float32)
+    window = np.s_[spec.y : spec.y + spec.height, spec.x : spec.x + spec.width]
+    pixels[window] = buffer.get_pixels(oiio.FLOAT)[..., :4]
+    return pixels
+
+
+def render_noise(scene_path: Path, frame: int, overrides: dict) -> float:
+    """The noise over a frame's bubbles as the picture shows it (``--noise``)."""
+    scene = with_overrides(load_scene(scene_path), overrides)
+    pictures, coverage = {}, None
+    for factor in (1, 8):
+        with tempfile.TemporaryDirectory() as folder:
+            changed = with_overrides(
+                scene,
+                {
+                    "output.directory": folder,
+                    "output.formats": ["exr", "png"],
+                    "output.meshes": False,
+                    "render.spp": scene.render.spp * factor,
+                },
+            )
+            list(run(changed, [frame], "all", "llvm_ad_rgb", True))
+            paths = frame_paths(changed, frame)
+            pictures[factor] = oiio.ImageBuf(str(paths["png"])).get_pixels(oiio.FLOAT)[..., :3]
+            coverage = _exr_pixels(paths["exr"])[..., 3]
+    bubbles = coverage > 0.05
+    difference = (pictures[1] - pictures[8])[bubbles]
+    return float(np.sqrt((difference**2).mean() / (1 + 1 / 8)))
 
 
 def summary(looks: list[BubbleLook]) -> dict[str, float]:
@@ -267,6 +298,7 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], help="KEY=VALUE for every scene")
     parser.add_argument("--keep", type=Path, help="render into this folder and keep the frames")
     parser.add_argument("--streaks", action="store_true", help="streak continuity instead")
+    parser.add_argument("--noise", action="store_true", help="noise over the bubbles instead")
     arguments = parser.parse_args()
     overrides = {}
     for item in arguments.set:
@@ -279,15 +311,32 @@ def main() -> None:
         for scene, _, frame in (shot.rpartition(":") for shot in arguments.shots)
     ] or [(scene, frame) for scene in SCENES for frame in FRAMES]
 
+    if arguments.noise:
+        print(f"{'frame':34s} {'noise':>8s} (RMS over the bubbles, display values 0-1)")
+        for scene, frame in shots:
+            noise = render_noise(ROOT / "scenes" / scene, frame, overrides)
+            print(f"{scene + ':' + str(frame):34s} {noise:8.4f}", flush=True)
+        return
     if arguments.streaks:
-        print(f"{'frame':34s} {'blurred':>8s} {'sharp':>8s} {'ratio':>6s} (target: at most 1.5)")
+        print(
+            f"{'frame':34s} {'blurred':>8s} {'states':>8s} {'sharp':>8s} {'ratio':>6s} "
+            "(ratio: blurred over sharp, target at most 1.5)"
+        )
         for scene, frame in shots:
             path = ROOT / "scenes" / scene
             blurred = render_streaks(path, frame, overrides)
+            states = float("nan")
+            if hasattr(sequence, "state_spread"):  # samples at their states' times only
+                spread, sequence.state_spread = sequence.state_spread, lambda *_: 0.0
+                pipeline._KEPT.clear()  # a renderer made with the spread is kept between runs
+                try:
+                    states = render_streaks(path, frame, overrides)
+                finally:
+                    sequence.state_spread = spread
+                    pipeline._KEPT.clear()
             sharp = render_streaks(path, frame, {**overrides, "render.motion_blur.shutter": 0.0})
-            print(
-                f"{scene + ':' + str(frame):34s} {blurred:8.3f} {sharp:8.3f} {blurred / sharp:6.2f}"
-            )
+            name = f"{scene}:{frame}"
+            print(f"{name:34s} {blurred:8.3f} {states:8.3f} {sharp:8.3f} {blurred / sharp:6.2f}")
         return
     header = " ".join(f"{key:>10s}" for key in PHOTO_RANGE)
     print(f"{'image':34s} {'count':>5s} {header}")

@@ -46,6 +46,7 @@ __all__ = [
     "refracted_zenith",
     "scattered_light",
     "sun_from_plate",
+    "view_axes",
 ]
 
 #: refractive index of water (fresh water, 20 C, visible light)
@@ -69,7 +70,7 @@ JERLOV_KD = {
 }
 #: the sun's irradiance over the sky's on a level surface, a clear day's (direct over diffuse)
 SUN_TO_SKY = 6.0
-#: the angular radius the sun is spread over under a wavy surface, degrees
+#: the angle, degrees, at which the sun's glow under a wavy surface falls to 1/e of its centre
 SUN_SPREAD_DEGREES = 8.0
 #: how much brighter the scattered light is at the window's edge than at the nadir
 EDGE_TO_NADIR = 10.0
@@ -92,15 +93,12 @@ class Daylight:
         Metres of water above the bubbles.
     attenuation : (3,) float
         Per metre, each channel (`jerlov_attenuation` of a water type).
-    sky_brightness : float
-        Multiplies the window and the sun.
     """
 
     sun_elevation: float
     sun_azimuth: float
     depth: float
     attenuation: tuple[float, float, float]
-    sky_brightness: float = 1.0
 
 
 def jerlov_attenuation(water_type: str) -> tuple[float, float, float]:
@@ -153,6 +151,15 @@ def directions(width: int, height: int) -> np.ndarray:
     )
 
 
+def view_axes(forward: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A camera's unit right, up and forward directions from its viewing direction and an up
+    vector (not parallel to it)."""
+    forward = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    return right, np.cross(right, forward), forward
+
+
 def _sun_direction(light: Daylight, zenith: float) -> np.ndarray:
     """(3,) unit direction towards the sun at `zenith` degrees from +y, at the azimuth."""
     z, a = np.radians(zenith), np.radians(light.sun_azimuth)
@@ -185,8 +192,7 @@ def _solid_angles(width: int, height: int) -> np.ndarray:
 
 def daylight_sky(light: Daylight, width: int = 1024, height: int = 512) -> np.ndarray:
     """The window and the sun under water, and nothing else: (height, width, 3) float32 linear
-    radiance in Mitsuba's ``envmap`` layout, the sky's zenith radiance in air being
-    `light.sky_brightness`."""
+    radiance in Mitsuba's ``envmap`` layout, the sky's zenith radiance in air being 1."""
     direction = directions(width, height)
     cos_water = direction[..., 1]
     inside = cos_water > np.cos(np.radians(critical_angle()))
@@ -214,7 +220,10 @@ def daylight_sky(light: Daylight, width: int = 1024, height: int = 512) -> np.nd
     sun_zenith = refracted_zenith(light.sun_elevation)
     sun = _sun_direction(light, sun_zenith)
     spread = np.radians(SUN_SPREAD_DEGREES)
-    disc = (np.arccos(np.clip(direction @ sun, -1.0, 1.0)) < spread).astype(np.float64)
+    # a soft glow rather than a hard-edged disc: a glint's edge then crosses a pixel gradually
+    # (less noise where part of a pixel sees it), as the glitter of a wavy surface fades out
+    off_sun = np.arccos(np.clip(direction @ sun, -1.0, 1.0))
+    disc = np.exp(-((off_sun / spread) ** 2)) * inside
     disc_solid_angle = float((disc * _solid_angles(width, height)).sum())
     cos_sun_water = np.cos(np.radians(sun_zenith))
     # irradiance on a plane facing the beam, through the surface: the beam narrows on refraction
@@ -228,8 +237,7 @@ def daylight_sky(light: Daylight, width: int = 1024, height: int = 512) -> np.nd
     )
     sun_remaining = np.exp(-np.asarray(light.attenuation) * light.depth / cos_sun_water)
     sun_radiance = beam / max(disc_solid_angle, 1e-12) * np.asarray(SUN_COLOUR) * sun_remaining
-    sky = window + disc[..., None] * sun_radiance
-    return (light.sky_brightness * sky).astype(np.float32)
+    return (window + disc[..., None] * sun_radiance).astype(np.float32)
 
 
 def _sky_irradiance(light: Daylight, samples: int = 256) -> float:
@@ -242,17 +250,10 @@ def _sky_irradiance(light: Daylight, samples: int = 256) -> float:
     return float((luminance * cos_zenith * solid).sum())
 
 
-def scattered_light(
-    light: Daylight, window: np.ndarray, colour: np.ndarray | None = None
-) -> np.ndarray:
+def scattered_light(light: Daylight, window: np.ndarray) -> np.ndarray:
     """The light the water scatters, outside Snell's window, for the `window` of
-    `daylight_sky`: (height, width, 3) float32, in the same layout.
-
-    Parameters
-    ----------
-    colour : (3,) float, optional
-        Its colour at the window's edge (a plate's); by default the daylight left at the depth
-        over the attenuation, the water's own colour.
+    `daylight_sky`: (height, width, 3) float32, in the same layout, of the water's own colour
+    (the daylight left at the depth over the attenuation).
     """
     height, width = window.shape[:2]
     direction = directions(width, height)
@@ -264,9 +265,9 @@ def scattered_light(
     solid = _solid_angles(width, height)
     upper, lower = cos_theta > 0, cos_theta < 0
     downwelling = ((window * (cos_theta * upper)[..., None]) * solid[..., None]).sum(axis=(0, 1))
-    if colour is None:
-        colour = downwelling / np.asarray(light.attenuation)
-    colour = np.asarray(colour, dtype=np.float64) / max(float(np.mean(colour)), 1e-12)
+    # water that attenuates nothing in a channel scatters it as a mm-per-metre water would
+    colour = downwelling / np.maximum(np.asarray(light.attenuation), 1e-3)
+    colour = colour / max(float(np.mean(colour)), 1e-12)
     # Eu = R Ed, the scattered light's own share of Ed included: solve for its scale
     shape_down = float((shape * cos_theta * upper * solid).sum())
     shape_up = float((shape * -cos_theta * lower * solid).sum())
@@ -280,8 +281,8 @@ def sun_from_plate(
 ) -> tuple[float, float | None]:
     """The sun's azimuth, degrees, towards the plate's brightest region (the centre of the blocks
     of a 32nd of the plate's width whose mean luminance is within a tenth of the brightest's),
-    and its elevation in air where that
-    region lies inside Snell's window (else None: light scattered there says nothing of it).
+    and its elevation in air where that region lies inside Snell's window (else None: light
+    scattered there says nothing of it).
 
     Parameters
     ----------
@@ -304,10 +305,7 @@ def sun_from_plate(
     col = float((bright * block_cols).sum() / bright.sum())
     x = ((col + 0.5) * block / cols) * 2.0 - 1.0
     y = 1.0 - ((row + 0.5) * block / rows) * 2.0
-    forward = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
-    right = np.cross(forward, up)
-    right /= np.linalg.norm(right)
-    upward = np.cross(right, forward)
+    right, upward, forward = view_axes(forward, up)
     ray = forward + x * tangent * right + y * tangent * rows / cols * upward
     ray /= np.linalg.norm(ray)
     azimuth = float(np.degrees(np.arctan2(ray[0], -ray[2])))

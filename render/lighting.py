@@ -58,7 +58,14 @@ def environment_pixels(scene: Scene, plate: np.ndarray, camera: Camera) -> np.nd
     if image == DAYLIGHT_ENVIRONMENT:
         light = daylight_of(scene, plate, forward, up, tangent)
         with_plate = scene.render.background != BUILTIN_BACKGROUND
-        return _daylight_environment(light, plate if with_plate else None, forward, up, tangent)
+        return _daylight_environment(
+            light,
+            scene.render.environment.sky_brightness,
+            plate if with_plate else None,
+            forward,
+            up,
+            tangent,
+        )
     pixels, linear = read_image(scene.resolve_input(image))
     return np.ascontiguousarray(pixels if linear else srgb_to_linear(pixels), dtype=np.float32)
 
@@ -74,40 +81,38 @@ def daylight_of(
         elevation = seen_elevation if seen_elevation is not None else elevation
     attenuation = water.attenuation or jerlov_attenuation(water.type or DEFAULT_WATER_TYPE)
     return Daylight(
-        sun_elevation=elevation,
-        sun_azimuth=azimuth,
-        depth=water.depth,
-        attenuation=attenuation,
-        sky_brightness=environment.sky_brightness,
+        sun_elevation=elevation, sun_azimuth=azimuth, depth=water.depth, attenuation=attenuation
     )
 
 
 def _daylight_environment(
     light: Daylight,
+    sky_brightness: float,
     plate: np.ndarray | None,
     forward: np.ndarray,
     up: np.ndarray,
     tangent: float,
 ) -> np.ndarray:
-    """Daylight's map: the window and the sun, and the scattered light; with a plate, the
-    scattered light is the plate's (itself behind the bubbles, its colours by elevation
-    elsewhere), and the window and the sun are scaled so that the model's scattered light
-    where the camera looks would be the plate's brightness there."""
+    """Daylight's map: the window and the sun, times `sky_brightness`, and the light the water
+    scatters from them. With a plate, the scattered light is the plate's (itself behind the
+    bubbles, its colours by elevation elsewhere), and the window and the sun are scaled so that
+    the model's scattered light where the camera looks would be the plate's brightness there."""
     width, height = DAYLIGHT_SIZE
     window = daylight_sky(light, width, height)
     scattered = scattered_light(light, window)
     if plate is None:
-        return (window + scattered).astype(np.float32)
+        return (sky_brightness * window + scattered).astype(np.float32)
     seen, behind, gradient = plate_light(plate, forward, up, tangent, width, height)
     luminance = np.array([0.2126, 0.7152, 0.0722])
     ahead = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
+    direction = directions(width, height)
     row = int(np.clip(np.arccos(ahead[1]) / np.pi * height, 0, height - 1))
-    column = int(np.argmax(directions(width, height)[row] @ ahead))
+    column = int(np.argmax(direction[row] @ ahead))
     model_there = float(scattered[row, column] @ luminance)
     plate_there = float(gradient[row, column] @ luminance)
-    outside = np.degrees(np.arccos(directions(width, height)[..., 1])) > critical_angle()
+    outside = np.degrees(np.arccos(direction[..., 1])) > critical_angle()
     weight = behind[..., None]
-    sky = plate_there / max(model_there, 1e-12) * window
+    sky = sky_brightness * plate_there / max(model_there, 1e-12) * window
     light_map = weight * seen + (1.0 - weight) * (gradient * outside[..., None] + sky)
     return light_map.astype(np.float32)
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from bubble_render.render.daylight import directions
+from bubble_render.render.daylight import directions, view_axes
 from bubble_render.render.images import display_to_linear, pixels_of, read_image
 
 __all__ = [
@@ -241,10 +241,7 @@ def plate_light(
     rows, cols = plate.shape[:2]
     small = _resized(plate, PLATE_LIGHT_WIDTH, max(1, round(PLATE_LIGHT_WIDTH * rows / cols)))
     direction = directions(width, height)
-    forward = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
-    right = np.cross(forward, up)
-    right /= np.linalg.norm(right)
-    upward = np.cross(right, forward)
+    right, upward, forward = view_axes(forward, up)
     depth = direction @ forward
     ahead = np.where(depth > 1e-6, depth, 1e-6)
     x = direction @ right / ahead / tangent

@@ -3,7 +3,7 @@
 # accelerate to Tomiyama's terminal velocity, the larger ones oblate, wobbling and zigzagging;
 # touching pairs merge once the film between them drains. A 180-degree shutter blurs their
 # motion, a thin lens focused 1 cm in front of them softens their edges, and daylight lights
-# them: the sky and the sun through Snell's window a metre up, through water as murky as
+# them: the sky and the sun through Snell's window 1.2 m up, through water as murky as
 # Jerlov's coastal type 9C, the plate's own colours for the light the lake scatters.
 # bubble-render scenes/realistic-lake.yaml
 # Plate: scenes/plates/murky-lake.jpg (8-bit, read as sRGB); see scenes/plates/README.md.
@@ -37,8 +37,8 @@ render:
     target: [0, 0, 0]
     aperture: 0.0012
     focus_distance: 0.08
-  motion_blur: {shutter: 0.5, steps: 32}
-  water: {absorption: true, depth: 1.0, type: 9C}
+  motion_blur: {shutter: 0.5, steps: 8}
+  water: {absorption: true, depth: 1.2, type: 9C}
 output:
   directory: renders/realistic-lake
   name: bubbles.####

@@ -1,7 +1,7 @@
 # An air stone in a tank: a steady column of 2 mm bubbles rises from a 12 mm disc on the
 # bottom, forty a second, at their true speed (realistic mode: metres, seconds), wobbling and
 # zigzagging as they accelerate; they burst at the surface above the frame. Sizes are
-# log-normal, as an air stone's are. Daylight from a metre above, through water as murky as
+# log-normal, as an air stone's are. Daylight from 1.2 m above, through water as murky as
 # Jerlov's coastal type 9C, lights them. bubble-render scenes/stream-airstone.yaml
 # Plate: scenes/plates/murky-lake.jpg (8-bit, read as sRGB); see scenes/plates/README.md.
 version: 1
@@ -33,8 +33,8 @@ render:
     fov: 40
     position: [0, 0, 0.22]
     target: [0, 0, 0]
-  motion_blur: {shutter: 0.5, steps: 16}
-  water: {absorption: true, depth: 1.0, type: 9C}
+  motion_blur: {shutter: 0.5, steps: 8}
+  water: {absorption: true, depth: 1.2, type: 9C}
 output:
   directory: renders/stream-airstone
   name: bubbles.####

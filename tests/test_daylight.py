@@ -25,6 +25,7 @@ from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
 from bubble_render.render import daylight
 from bubble_render.render.images import read_exr, srgb_to_linear
+from bubble_render.render.lighting import environment_pixels
 from bubble_render.scene import load_scene
 
 SIZE = (512, 256)  # 0.7 degrees a texel
@@ -55,7 +56,7 @@ def test_the_sky_shows_only_within_snells_window():
     assert not lit[zenith > critical + texel].any()
 
 
-@pytest.mark.parametrize("elevation", [20.0, 45.0, 70.0])
+@pytest.mark.parametrize("elevation", [35.0, 50.0, 70.0])
 def test_the_sun_shows_where_snells_law_refracts_it(elevation):
     light = _light(elevation=elevation, azimuth=-40.0)
     window = daylight.daylight_sky(light, *SIZE)
@@ -78,8 +79,8 @@ def test_the_window_dims_by_jerlovs_attenuation_along_the_way_down():
     deep = daylight.daylight_sky(_light(depth=3.0, water="9C"), *SIZE)
     kd = [np.interp(w, JERLOV_WAVELENGTHS, JERLOV_KD["9C"]) for w in REC709_DOMINANT]
     zenith = np.radians(_zenith_angles(SIZE[1]))
-    row = 20  # about 7 degrees from the zenith, away from the sun (60 degrees up, 21 off it)
-    column = 0
+    row = 20  # about 7 degrees from the zenith, on the side away from the sun (29 degrees off)
+    column = SIZE[0] // 2
     ratio = deep[row, column] / shallow[row, column]
     assert ratio == pytest.approx(np.exp(-np.array(kd) * 3.0 / np.cos(zenith[row])), rel=1e-4)
     # murky coastal water passes green and red, and takes the blue: yellow light
@@ -163,3 +164,23 @@ def test_a_bubble_in_daylight_has_a_highlight_whiter_than_the_water(tmp_path):
     assert highlight @ np.array([0.2126, 0.7152, 0.0722]) > 2 * (
         water @ np.array([0.2126, 0.7152, 0.0722])
     )
+
+
+def test_sky_brightness_brightens_the_window_and_the_sun_against_the_plate(tmp_path):
+    plate = np.full((40, 64, 3), 0.2, dtype=np.float32)
+    plate[:, :, 2] = 0.35
+    skies = []
+    for brightness in (1.0, 2.0):
+        text = REALISTIC.replace(
+            "water: {depth: 1.0, type: IB}",
+            f"water: {{depth: 1.0, type: IB}}\n      environment: {{sky_brightness: {brightness}}}",
+        )
+        scene = load_scene(scene_file(tmp_path, text))
+        scene = scene.model_copy(
+            update={"render": scene.render.model_copy(update={"background": "plate.exr"})}
+        )
+        skies.append(environment_pixels(scene, plate, scene.render.camera))
+    zenith = _zenith_angles(skies[0].shape[0])
+    window, below = zenith < 45.0, zenith > 120.0
+    np.testing.assert_allclose(skies[1][window], 2.0 * skies[0][window], rtol=1e-5)
+    np.testing.assert_array_equal(skies[1][below], skies[0][below])  # the plate's own light

@@ -209,7 +209,11 @@ def test_motion_blur_stretches_alpha_by_shutter_times_travel_and_keeps_its_area(
             render={"motion_blur": {"shutter": shutter, "steps": steps}, "spp": 32},
         )
         blurred = _render(data, variant, 2)
-        travel = shutter * rise * (steps - 1) / steps * pixels_per_unit
+        # the JIT tracer spreads each state's samples over its share of the shutter: the whole
+        # shutter's travel; the scalar variant renders the states' own times, the first and
+        # the last half a state in from the shutter's ends
+        covered = 1.0 if variant != "scalar_rgb" else (steps - 1) / steps
+        travel = shutter * rise * covered * pixels_per_unit
         assert abs(_support(blurred["A"], 1) - (_support(sharp["A"], 1) + travel)) <= 1.5
         assert _support(blurred["A"], 0) == _support(sharp["A"], 0)  # nothing sideways
         # the shutter is centred on the frame: the streak's centre is the bubble's position
@@ -218,6 +222,36 @@ def test_motion_blur_stretches_alpha_by_shutter_times_travel_and_keeps_its_area(
         sharp_centre = (sharp["A"].sum(axis=1) * rows).sum() / sharp["A"].sum()
         assert abs(centre - sharp_centre) < 0.3
         assert abs(blurred["A"].sum() / sharp["A"].sum() - 1) < 0.03
+
+
+@pytest.mark.parametrize("steps", [1, 4])
+def test_a_streak_is_continuous_whatever_the_number_of_states(tmp_path, steps):
+    """A bubble travelling several times its diameter while the shutter is open draws one even
+    streak: its coverage, row by row along the travel, is the same wherever the whole width
+    of the disc has swept past, as a disc moved continuously gives (`steps` copies of a
+    sharp disc would leave gaps between them). JIT variants: each sample has its own time."""
+    rise = 3.0  # paper units a step, one step a frame; the bubble's diameter is 1
+    data = _scene(
+        tmp_path,
+        simulation={"rise_speed": rise, "swing_sigma": 0},
+        render={"motion_blur": {"shutter": 1.0, "steps": steps}, "spp": 64, "max_depth": 4},
+    )
+    data["render"]["camera"] = {"fov": 60, "position": [0, 0, 16], "target": [0, 0, 0]}
+    alpha = _render(data, "llvm_ad_rgb", 2)["A"]
+    sharp_data = copy.deepcopy(data)
+    sharp_data["render"]["motion_blur"] = {"shutter": 0.0}
+    sharp_data["output"]["directory"] = str(tmp_path / "sharp")
+    sharp = _render(sharp_data, "llvm_ad_rgb", 2)["A"]
+    diameter = _support(sharp, 1)
+    rows = alpha.sum(axis=1)
+    covered = np.flatnonzero(rows > 1e-3)
+    # a continuous sweep: flat where the whole disc has passed, between a diameter in from
+    # each end of the streak
+    middle = rows[covered[0] + diameter + 1 : covered[-1] - diameter]
+    assert len(middle) >= 4
+    assert middle.std() / middle.mean() < 0.08
+    # and the same coverage in all: the disc's area
+    assert abs(alpha.sum() / sharp.sum() - 1) < 0.03
 
 
 def test_a_closed_shutter_ignores_the_steps_and_renders_the_sharp_frame(tmp_path, variant):

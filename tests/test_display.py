@@ -1,0 +1,96 @@
+"""How the PNG shows the scene-linear render: a shoulder in realistic mode, the plain curve by
+name, and a plate that shows as it was either way.
+
+A display transform with a shoulder keeps highlights apart that a clip at 1 makes one flat
+value; an 8-bit plate is display-referred footage, so it is linearised through the inverse of
+the PNG's own transform and comes back out of the PNG as it went in.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+from conftest import scene_file
+
+from bubble_render.output import frame_paths
+from bubble_render.pipeline import run
+from bubble_render.render.images import read_exr, write_png
+from bubble_render.scene import load_scene
+
+ACES = ("sRGB - Display", "ACES 2.0 - SDR 100 nits (Rec.709)")
+
+SCENE = """
+    version: 1
+    seed: 2
+    frames: {count: 1}
+    bubbles: {placed: [{center: [0, 0], radius: 0.002}]}
+    simulation: {mode: MODE}
+    render:
+      resolution: [64, 40]
+      spp: 8
+      background: plate.png
+      camera: {fov: 40, position: [0, 0, 0.04], target: [0, 0, 0]}
+      motion_blur: {shutter: 0}
+    output: {directory: OUT, formats: [exr, png], meshes: false}
+"""
+
+
+def _png(path) -> np.ndarray:
+    return oiio.ImageBuf(str(path)).get_pixels(oiio.UINT8)[..., :3].astype(int)
+
+
+@pytest.mark.parametrize(
+    ("mode", "display", "expected"),
+    [
+        ("realistic", None, ACES),
+        ("paper", None, None),
+        ("realistic", "clip", None),
+    ],
+)
+def test_the_png_transform_follows_the_mode_and_gives_way_to_the_scene(
+    tmp_path, mode, display, expected
+):
+    text = SCENE.replace("MODE", mode).replace("background: plate.png", "max_depth: 16")
+    if display is not None:
+        text = text.replace("meshes: false}", f"meshes: false, display: {display}}}")
+    assert load_scene(scene_file(tmp_path, text)).display_transform == expected
+
+
+def test_a_shoulder_keeps_apart_the_highlights_a_clip_flattens(tmp_path):
+    greys = np.array([0.5, 1.0, 2.0, 4.0, 8.0], dtype=np.float32)
+    ramp = np.repeat(greys[None, :, None], 3, axis=2)
+    write_png(tmp_path / "aces.png", ramp, None, *ACES)
+    write_png(tmp_path / "clip.png", ramp)
+    shoulder, clipped = _png(tmp_path / "aces.png")[0, :, 1], _png(tmp_path / "clip.png")[0, :, 1]
+    assert (clipped[1:] == 255).all()  # everything from 1 up is one flat white
+    assert np.all(np.diff(shoulder) > 0)  # each stop brighter than the last
+    assert (shoulder[:4] < 255).all()  # up to 4 times the diffuse white, not yet clipped
+
+
+def test_a_bright_tinted_highlight_rolls_off_towards_white_not_a_flat_tint(tmp_path):
+    # a highlight brighter than 1 in every channel, green-tinted by the water
+    highlight = np.array([[[3.0, 4.5, 3.2], [12.0, 18.0, 12.8]]], dtype=np.float32)
+    write_png(tmp_path / "aces.png", highlight, None, *ACES)
+    write_png(tmp_path / "clip.png", highlight)
+    assert (_png(tmp_path / "clip.png") == 255).all()  # both flattened to the same white
+    shown = _png(tmp_path / "aces.png")[0]
+    assert shown[0, 1] < 255 and shown[0].min() < shown[1].min()  # brighter is whiter
+    assert shown[1].max() - shown[1].min() <= shown[0].max() - shown[0].min()
+
+
+@pytest.mark.parametrize("mode", ["realistic", "paper"])
+def test_the_plate_comes_out_of_the_png_as_it_went_in(tmp_path, mode):
+    rows, columns = np.mgrid[0:40, 0:64]
+    plate = np.dstack([columns * 4, rows * 6, 255 - columns * 3]).astype(np.uint8)
+    buffer = oiio.ImageBuf(oiio.ImageSpec(64, 40, 3, oiio.UINT8))
+    buffer.set_pixels(oiio.ROI(0, 64, 0, 40, 0, 1, 0, 3), plate)
+    assert buffer.write(str(tmp_path / "plate.png"))
+    scene = load_scene(scene_file(tmp_path, SCENE.replace("MODE", mode)))
+    list(run(scene, [1], "all", "llvm_ad_rgb"))
+    paths = frame_paths(scene, 1)
+    alpha = read_exr(paths["exr"])[1]["A"]
+    away = alpha == 0
+    assert away.mean() > 0.5
+    difference = np.abs(_png(paths["png"])[away] - plate[away].astype(int))
+    assert difference.max() <= 1  # the 8-bit round trip, at most one code value
