@@ -548,16 +548,6 @@ class Environment(_Model):
         "scattered light (the plate's, with a plate)",
     )
 
-    @model_validator(mode="after")
-    def _plate_follows_the_camera(self) -> Environment:
-        if self.image in (PLATE_ENVIRONMENT, DAYLIGHT_ENVIRONMENT) and self.rotation != 0:
-            raise ValueError(
-                f"rotation turns an image environment; {self.image!r} light is laid out from the "
-                "camera's view and cannot turn: leave rotation out (daylight turns with "
-                "sun_azimuth)"
-            )
-        return self
-
 
 DELTA_LIGHTS = ("point", "directional", "spot")
 Colour = tuple[Intensity, Intensity, Intensity]
@@ -713,9 +703,11 @@ class Render(_Model):
     )
     background: InputPath = Field(
         BUILTIN_BACKGROUND,
-        description="the plate: `builtin:underwater` (generated, the same pixels everywhere) or "
-        "any image OpenImageIO reads (PNG, JPEG, EXR, HDR; 8-bit files are taken as sRGB, float "
-        "files as linear); cropped to the render's aspect ratio as `render.background_framing` "
+        description="the plate: `builtin:underwater` (generated, the same display values "
+        "everywhere) or any image OpenImageIO reads (PNG, JPEG, EXR, HDR; 8-bit files are taken "
+        "as display-referred, linearised through the inverse of the PNG's display transform, "
+        "`output.display`, so that the PNG shows them as they were; float files as linear); "
+        "cropped to the render's aspect ratio as `render.background_framing` "
         "says. Directly seen pixels are the plate itself",
     )
     background_distance: Length | None = Field(
@@ -1269,11 +1261,29 @@ def _scene_error(error: ValidationError, document: Any, name: str) -> SceneError
 def _check(scene: Scene, document: Any, name: str) -> None:
     """The checks that span keys or look outside the file, cheapest first."""
     _check_in_water(scene, document, name)
+    _check_rotation(scene, document, name)
     _check_output(scene, document, name)
     _check_budget(scene, document, name)
     _check_display(scene, document, name)
     _check_colorspace(scene, document, name)
     _check_images(scene, document, name)
+
+
+def _check_rotation(scene: Scene, document: Any, name: str) -> None:
+    """Refuse a rotation of light laid out from the camera's view (`plate`, `daylight`, the
+    mode's default included)."""
+    image = scene.environment_image
+    if image in (PLATE_ENVIRONMENT, DAYLIGHT_ENVIRONMENT) and scene.render.environment.rotation:
+        given = "" if scene.render.environment.image is not None else " (the mode's default)"
+        line, col = _position(document, ("render", "environment", "rotation"))
+        raise SceneError(
+            f"rotation turns an image environment; {image!r}{given} light is laid out from the "
+            "camera's view and cannot turn: leave rotation out (daylight turns with sun_azimuth)",
+            name,
+            line,
+            col,
+            "render.environment.rotation",
+        )
 
 
 def _check_in_water(scene: Scene, document: Any, name: str) -> None:

@@ -226,7 +226,8 @@ def daylight_sky(light: Daylight, width: int = 1024, height: int = 512) -> np.nd
     disc = np.exp(-((off_sun / spread) ** 2)) * inside
     disc_solid_angle = float((disc * _solid_angles(width, height)).sum())
     cos_sun_water = np.cos(np.radians(sun_zenith))
-    # irradiance on a plane facing the beam, through the surface: the beam narrows on refraction
+    # irradiance on a plane facing the beam, through the surface: the beam widens on refraction
+    # (its cross-section by cos_water / cos_air), which spreads the same power thinner
     beam = (
         SUN_TO_SKY
         * sky_irradiance
@@ -278,11 +279,11 @@ def scattered_light(light: Daylight, window: np.ndarray) -> np.ndarray:
 
 def sun_from_plate(
     plate: np.ndarray, forward: np.ndarray, up: np.ndarray, tangent: float
-) -> tuple[float, float | None]:
+) -> tuple[float | None, float | None]:
     """The sun's azimuth, degrees, towards the plate's brightest region (the centre of the blocks
     of a 32nd of the plate's width whose mean luminance is within a tenth of the brightest's),
     and its elevation in air where that region lies inside Snell's window (else None: light
-    scattered there says nothing of it).
+    scattered there says nothing of it); both None for a black plate, which shows no sun.
 
     Parameters
     ----------
@@ -295,9 +296,11 @@ def sun_from_plate(
     """
     rows, cols = plate.shape[:2]
     block = max(1, cols // 32)
-    luminance = plate[..., :3] @ np.array([0.2126, 0.7152, 0.0722])
+    luminance = np.maximum(plate[..., :3], 0.0) @ np.array([0.2126, 0.7152, 0.0722])
     trimmed = luminance[: rows // block * block, : cols // block * block]
     blocks = trimmed.reshape(rows // block, block, cols // block, block).mean(axis=(1, 3))
+    if not blocks.max() > 0:
+        return None, None
     # the centre of the blocks within a tenth of the brightest, weighted by their luminance
     bright = np.where(blocks >= 0.9 * blocks.max(), blocks, 0.0)
     block_rows, block_cols = np.indices(blocks.shape)

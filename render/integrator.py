@@ -259,10 +259,10 @@ class PixelTracer:
             ray, _ = self.sensor.sample_ray_differential(0.0, 0.0, position, aperture)
             ray = mi.Ray3f(ray)
             if motion is not None:
-                velocity, spread = motion
+                velocity, time_spread = motion
                 # the geometry at the sample's time is the state's moved by velocity * time:
                 # the ray moved back by as much meets it there
-                ray.o -= velocity * ((sampler.next_1d() - 0.5) * spread)
+                ray.o -= velocity * ((sampler.next_1d() - 0.5) * time_spread)
             values, slot = self._sample(sampler, ray)
             sums = {name: sums[name] + values[name] for name in sums}
             slots = _counted(slots, slot)

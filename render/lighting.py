@@ -30,7 +30,7 @@ from bubble_render.scene import (
 
 __all__ = ["daylight_of", "environment_pixels", "exposure_scale", "mitsuba_lights"]
 
-#: size of the daylight map: 0.35 degrees a texel, so the sun's disc spans some 17 texels across
+#: size of the daylight map: 0.35 degrees a texel, so the sun's glow spans some 46 texels across
 DAYLIGHT_SIZE = (1024, 512)
 #: Jerlov's type the daylight crosses when the scene names neither a type nor an attenuation
 DEFAULT_WATER_TYPE = "IB"
@@ -77,7 +77,8 @@ def daylight_of(
     environment, water = scene.render.environment, scene.render.water
     azimuth, elevation = environment.sun_azimuth, environment.sun_elevation
     if environment.sun_from_plate:
-        azimuth, seen_elevation = sun_from_plate(plate, forward, up, tangent)
+        seen_azimuth, seen_elevation = sun_from_plate(plate, forward, up, tangent)
+        azimuth = seen_azimuth if seen_azimuth is not None else azimuth
         elevation = seen_elevation if seen_elevation is not None else elevation
     attenuation = water.attenuation or jerlov_attenuation(water.type or DEFAULT_WATER_TYPE)
     return Daylight(
@@ -106,7 +107,10 @@ def _daylight_environment(
     luminance = np.array([0.2126, 0.7152, 0.0722])
     ahead = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
     direction = directions(width, height)
-    row = int(np.clip(np.arccos(ahead[1]) / np.pi * height, 0, height - 1))
+    # where the camera looks, or below the window's edge when it looks up into the window,
+    # where the model scatters no light to compare the plate's with
+    zenith = max(np.degrees(np.arccos(np.clip(ahead[1], -1.0, 1.0))), critical_angle() + 5.0)
+    row = int(np.clip(zenith / 180.0 * height, 0, height - 1))
     column = int(np.argmax(direction[row] @ ahead))
     model_there = float(scattered[row, column] @ luminance)
     plate_there = float(gradient[row, column] @ luminance)

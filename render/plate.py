@@ -1,6 +1,7 @@
 """Background plates and the environment light: the built-in underwater look, or image files.
 
-The built-in plate and sky are generated, not shipped: the same pixels on every machine.
+The built-in plate and sky are generated, not shipped: the same values on every machine (the
+plate's display values: linearised through the PNG's display transform, as an 8-bit plate is).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from bubble_render.render.daylight import directions, view_axes
+from bubble_render.render.daylight import critical_angle, directions, view_axes
 from bubble_render.render.images import display_to_linear, pixels_of, read_image
 
 __all__ = [
@@ -23,7 +24,7 @@ __all__ = [
 ]
 
 #: the critical angle of water: light from above the surface arrives within this cone
-SNELL_WINDOW_DEGREES = 48.6
+SNELL_WINDOW_DEGREES = critical_angle()
 #: how much brighter than the plate's top the light from above is in a plate environment
 #: (daylight through the surface; 10 lights the built-in plate's bubbles as the built-in sky)
 WINDOW_GAIN = 10.0
@@ -239,7 +240,11 @@ def plate_light(
         The plate's mean rows from top to bottom by elevation: up sees the top, down the bottom.
     """
     rows, cols = plate.shape[:2]
-    small = _resized(plate, PLATE_LIGHT_WIDTH, max(1, round(PLATE_LIGHT_WIDTH * rows / cols)))
+    # no light is negative: an 8-bit plate's saturated colours may decode below 0 through the
+    # inverse of a display transform with gamut compression (ACES 2.0's), and the resize's
+    # filter rings a little below 0 at sharp edges
+    shape = (PLATE_LIGHT_WIDTH, max(1, round(PLATE_LIGHT_WIDTH * rows / cols)))
+    small = np.maximum(_resized(np.maximum(plate, 0.0), *shape), 0.0)
     direction = directions(width, height)
     right, upward, forward = view_axes(forward, up)
     depth = direction @ forward

@@ -301,7 +301,9 @@ class SequenceRenderer:
         if sigma is not None:
             self._emission = self._water_transmittance(sigma, self._view, width, height)
         self._margin = self._lens_margin()
-        self._plate = self._texture(self.seen_plate)
+        # what the plate emits (seen through the bubbles) is never negative, though an 8-bit
+        # plate's saturated colours may decode below 0 through a display transform's inverse
+        self._plate = self._texture(np.maximum(self.seen_plate, 0.0))
 
     def _load(self, scene: Scene, sky: np.ndarray, sigma: np.ndarray | None):
         """Load the Mitsuba scene (`scene`, `params`): the sensor, the plate, the water (scalar:

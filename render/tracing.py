@@ -146,9 +146,9 @@ class JitTracing:
         pixels = footprint_pixels(footprint, self._camera)
         velocities, spread = None, 0.0
         if motion is not None and motion.spread > 0 and len(pixels):
+            # every footprint pixel lies in some bubble's rectangle: each has an owner
             owners = pixel_owners(footprint, self._camera, pixels)
-            velocities = np.asarray(motion.velocities, dtype=np.float64)[np.maximum(owners, 0)]
-            velocities[owners < 0] = 0.0
+            velocities = np.asarray(motion.velocities, dtype=np.float64)[owners]
             spread = motion.spread
         traced = self._tracer.trace(pixels, seed, self._noise, velocities, spread)
 

@@ -6,7 +6,8 @@
 # them: the sky and the sun through Snell's window 1.2 m up, through water as murky as
 # Jerlov's coastal type 9C, the plate's own colours for the light the lake scatters.
 # bubble-render scenes/realistic-lake.yaml
-# Plate: scenes/plates/murky-lake.jpg (8-bit, read as sRGB); see scenes/plates/README.md.
+# Plate: scenes/plates/murky-lake.jpg (8-bit, display-referred: read through the inverse of
+# the PNG's display transform, so the PNG shows it as it was); see scenes/plates/README.md.
 version: 1
 seed: 11
 frames:

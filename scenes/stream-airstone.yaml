@@ -3,7 +3,8 @@
 # zigzagging as they accelerate; they burst at the surface above the frame. Sizes are
 # log-normal, as an air stone's are. Daylight from 1.2 m above, through water as murky as
 # Jerlov's coastal type 9C, lights them. bubble-render scenes/stream-airstone.yaml
-# Plate: scenes/plates/murky-lake.jpg (8-bit, read as sRGB); see scenes/plates/README.md.
+# Plate: scenes/plates/murky-lake.jpg (8-bit, display-referred: read through the inverse of
+# the PNG's display transform, so the PNG shows it as it was); see scenes/plates/README.md.
 version: 1
 seed: 5
 frames:

@@ -4,7 +4,8 @@
 # shutter. Daylight through 1.5 m of water as clear as Jerlov's oceanic type IB lights them: the
 # sky and a high sun through Snell's window mirrored in their tops and rims, the plate's blue for
 # the light the water scatters. bubble-render scenes/sunlit-pool.yaml
-# Plate: scenes/plates/sunlit-pool.jpg (8-bit, read as sRGB), made by docs/make_pool_plate.py.
+# Plate: scenes/plates/sunlit-pool.jpg (8-bit, display-referred: read through the inverse of
+# the PNG's display transform), made by docs/make_pool_plate.py.
 version: 1
 seed: 24
 frames:

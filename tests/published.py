@@ -48,11 +48,19 @@ def refract(direction: np.ndarray, normal: np.ndarray, ratio: float) -> np.ndarr
 
 
 #: Jerlov's diffuse attenuation coefficient of downwelling irradiance (per metre) as printed
-#: in N. G. Jerlov, "Marine Optics" (Elsevier, 1976), Table XXVII, for the clearest oceanic type
-#: in common use (IB) and the murkiest coastal one (9C), at the wavelengths printed (nm)
+#: in N. G. Jerlov, "Marine Optics" (Elsevier, 1976), Table XXVII, for his ten water types at
+#: the wavelengths printed (nm)
 JERLOV_WAVELENGTHS = (450, 475, 500, 525, 550, 575, 600, 625, 650)
 JERLOV_KD = {
+    "I": (0.019, 0.018, 0.027, 0.043, 0.063, 0.089, 0.235, 0.305, 0.36),
+    "IA": (0.026, 0.025, 0.032, 0.048, 0.067, 0.094, 0.24, 0.31, 0.37),
     "IB": (0.036, 0.033, 0.042, 0.054, 0.072, 0.099, 0.245, 0.315, 0.375),
+    "II": (0.068, 0.062, 0.07, 0.076, 0.089, 0.115, 0.26, 0.335, 0.4),
+    "III": (0.135, 0.116, 0.115, 0.116, 0.12, 0.148, 0.295, 0.375, 0.445),
+    "1C": (0.25, 0.17, 0.14, 0.13, 0.12, 0.15, 0.3, 0.37, 0.45),
+    "3C": (0.39, 0.29, 0.22, 0.2, 0.19, 0.21, 0.33, 0.4, 0.46),
+    "5C": (0.56, 0.43, 0.36, 0.31, 0.3, 0.33, 0.4, 0.48, 0.54),
+    "7C": (0.89, 0.71, 0.58, 0.49, 0.46, 0.46, 0.48, 0.54, 0.63),
     "9C": (1.6, 1.23, 0.99, 0.78, 0.63, 0.58, 0.6, 0.65, 0.76),
 }
 #: the dominant wavelengths (nm) of the Rec.709 red, green and blue primaries against D65

@@ -23,7 +23,8 @@ from published import (
 
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
-from bubble_render.render import daylight
+from bubble_render.render import daylight, lighting
+from bubble_render.render.camera import up_vector
 from bubble_render.render.images import read_exr, srgb_to_linear
 from bubble_render.render.lighting import environment_pixels
 from bubble_render.scene import load_scene
@@ -121,9 +122,25 @@ def test_the_sun_can_come_from_the_plates_brightest_region():
     assert azimuth == pytest.approx(np.degrees(np.arctan2(x, 1.0)), abs=3.0)
     assert elevation is None  # a camera looking level sees no part of Snell's window
 
-    looking_up = np.array([0.0, 1.0, -0.2])
-    _, elevation = daylight.sun_from_plate(plate, looking_up, np.array([0.0, 0.0, -1.0]), tangent)
-    assert elevation is not None and 0.0 < elevation <= 90.0
+    # a camera tilted 60 degrees up (up vector as the camera takes it) sees into the window
+    looking_up = np.array([0.0, np.sin(np.radians(60)), -np.cos(np.radians(60))])
+    up_tilted = np.array(up_vector((0.0, 0.0, 0.0), tuple(looking_up)))
+    azimuth, elevation = daylight.sun_from_plate(plate, looking_up, up_tilted, tangent)
+    right, upward, ahead = daylight.view_axes(looking_up, up_tilted)
+    y = (1.0 - ((12 + 0.5) / 90) * 2.0) * tangent * 90 / 160  # the glow's centre row
+    ray = ahead + x * right + y * upward
+    ray /= np.linalg.norm(ray)
+    in_water = np.degrees(np.arccos(ray[1]))
+    expected = 90.0 - np.degrees(np.arcsin(N_WATER * np.sin(np.radians(in_water))))
+    assert in_water < np.degrees(np.arcsin(1 / N_WATER))  # inside the window
+    assert elevation == pytest.approx(expected, abs=3.0)
+    assert azimuth == pytest.approx(np.degrees(np.arctan2(ray[0], -ray[2])), abs=3.0)
+
+
+def test_a_black_plate_shows_no_sun_and_the_scene_keeps_its_own():
+    forward, up = np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0])
+    black = np.zeros((90, 160, 3))
+    assert daylight.sun_from_plate(black, forward, up, 0.5) == (None, None)
 
 
 REALISTIC = """
@@ -184,3 +201,24 @@ def test_sky_brightness_brightens_the_window_and_the_sun_against_the_plate(tmp_p
     window, below = zenith < 45.0, zenith > 120.0
     np.testing.assert_allclose(skies[1][window], 2.0 * skies[0][window], rtol=1e-5)
     np.testing.assert_array_equal(skies[1][below], skies[0][below])  # the plate's own light
+
+
+@pytest.mark.parametrize("tilt", [0.0, 60.0, 90.0])
+def test_daylight_over_a_plate_stays_bounded_whichever_way_the_camera_looks(tilt):
+    """However far up the camera looks (into the window, where the water scatters nothing to
+    compare the plate with), the window is scaled as when it looks level; and a plate whose
+    8-bit colours decode below 0 gives no negative light."""
+    plate = np.full((40, 64, 3), 0.2, dtype=np.float32)
+    plate[:, :10, 0] = -0.5  # a saturated cyan through ACES 2.0's inverse
+    light = _light()
+    up = np.array([0.0, 1.0, 0.0]) if tilt < 90 else np.array([0.0, 0.0, -1.0])
+    forward = np.array([0.0, np.sin(np.radians(tilt)), -np.cos(np.radians(tilt))])
+    tilted = lighting._daylight_environment(light, 1.0, plate, forward, up, 0.36)
+    level = lighting._daylight_environment(
+        light, 1.0, plate, np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]), 0.36
+    )
+    assert tilted.min() >= 0.0
+    zenith = _zenith_angles(tilted.shape[0])
+    window = zenith < 40.0
+    # the window's brightness against the plate's within the plate gradient's change of row
+    assert tilted[window].max() < 3.0 * level[window].max()
