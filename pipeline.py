@@ -19,6 +19,7 @@ import os
 import shutil
 import tempfile
 import time
+from collections import deque
 from collections.abc import Callable, Generator, Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
@@ -52,6 +53,7 @@ from bubble_render.sim.trajectory import FrameMotion
 
 if TYPE_CHECKING:  # the render stage's modules load only when a run renders
     from bubble_render.render.sequence import FrameRender
+    from bubble_render.sim.bubble_mesh import BubbleMesh
 
 #: one frame's simulated state: its number, its bubbles and their motion about it
 FrameState = tuple[int, Bubbles, FrameMotion]
@@ -556,6 +558,7 @@ def _render(
     """
     from bubble_render.render.colour import convert
     from bubble_render.render.lighting import environment_pixels
+    from bubble_render.render.shutter import shutter_times
     from bubble_render.sim.mesh import build_meshes
 
     working = scene.output.colorspace
@@ -591,12 +594,25 @@ def _render(
             ThreadPoolExecutor(max_workers=1) as mesher,
             ThreadPoolExecutor(max_workers=1) as writer,
         ):
-            upcoming = mesher.submit(meshed, next(frames, None))
+            # an open shutter changes each bubble's shape towards the next frame's: its meshes
+            # are wanted before the frame renders, so the mesher works two frames ahead
+            states = len(shutter_times(scene.shutter, scene.render.motion_blur.steps))
+            ahead = 2 if states > 1 else 1
+            upcoming: deque = deque()
+
+            def look_ahead() -> None:
+                while len(upcoming) < ahead:
+                    upcoming.append(mesher.submit(meshed, next(frames, None)))
+
+            look_ahead()
             pending = None
+            # the frame before's meshes, for the shapes across the shutter
+            previous_meshes: list[BubbleMesh] | None = None
             start = time.perf_counter()
-            while (current := upcoming.result()) is not None:
+            while (current := upcoming.popleft().result()) is not None:
                 frame, bubbles, motion, meshes, mesh_seconds = current
-                upcoming = mesher.submit(meshed, next(frames, None))
+                look_ahead()
+                before, previous_meshes = previous_meshes, meshes
                 if frame not in todo:  # only meshed, for the USD stage
                     if usd_stage is not None:
                         usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
@@ -605,7 +621,11 @@ def _render(
                 if renderer is None:
                     renderer = _renderer(scene, camera, plate, sky, variant)
                 seed = render_seed(scene, frame)
-                result = renderer.render(meshes, seed=seed, motion=motion)
+                neighbours = None
+                if ahead > 1:
+                    following = upcoming[0].result()  # built while the frame before rendered
+                    neighbours = (before, following[3] if following is not None else None)
+                result = renderer.render(meshes, seed=seed, motion=motion, neighbours=neighbours)
                 if usd_stage is not None:
                     usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
                 timings = {

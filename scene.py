@@ -629,7 +629,8 @@ class MotionBlur(_Model):
         le=64,
         description="sub-frame states across the shutter: each moves every bubble to its place at "
         "that time, on the smooth curve through where the simulation put it at the previous frame, "
-        "this one and the next, and renders an equal share of the samples. In the JIT variants "
+        "this one and the next, its shape changed towards the previous or the next frame's, and "
+        "renders an equal share of the samples. In the JIT variants "
         "each sample also takes its own time within its state's share of the shutter (its ray "
         "follows the bubble it sees), so a highlight draws a continuous streak even with one step; "
         "more steps follow a curving path more closely. Each step adds a geometry update and a "

@@ -275,6 +275,11 @@ class SequenceRenderer:
         self._bounds = (np.zeros((0, 3)), np.zeros((0, 3)))
         #: each bubble's bounding sphere about the box's centre, scene units: its (N,) radii
         self._radii = np.zeros(0)
+        #: the bounds and radii of the frame's own shapes, before any change of shape
+        self._frame_bounds = (self._bounds, self._radii)
+        #: each bubble's first vertex, and the vertices the bubbles use (the rest are spare)
+        self._starts = np.zeros(0, dtype=np.int64)
+        self._used_vertices = 0
         dr.eval()  # the set-up's pending work runs now, not fused into the first frame's kernel
 
     def _footprint_camera(self) -> Pinhole:
@@ -571,6 +576,12 @@ class SequenceRenderer:
     def set_bubbles(self, meshes: list[BubbleMesh], offsets: np.ndarray | None = None) -> None:
         """Make this frame's bubbles the scene's, each moved by its row of the (N, 3) `offsets`
         (scene units) if given."""
+        self._lay_out(meshes)
+        self._move_bubbles(offsets)
+
+    def _lay_out(self, meshes: list[BubbleMesh]) -> None:
+        """This frame's bubbles as the mesh's faces, and their vertices to be placed
+        (`_move_bubbles`)."""
         counts = [len(mesh.vertices) for mesh in meshes]
         starts = np.cumsum([0, *counts])
         used_vertices, used_faces = int(starts[-1]), sum(len(mesh.faces) for mesh in meshes)
@@ -599,12 +610,20 @@ class SequenceRenderer:
         self._assign("bubbles.faces", faces.astype(np.uint32))
         self._tracing.set_face_slots(face_slots)
         self._bubble_ids = np.array([mesh.bubble_id for mesh in meshes], dtype=np.float64)
-        self._bounds, self._radii = _bounding(self._vertices[:used_vertices], starts[:-1])
-        self._move_bubbles(offsets)
+        self._starts, self._used_vertices = starts[:-1], used_vertices
+        self._frame_bounds = _bounding(self._vertices[:used_vertices], self._starts)
+        self._bounds, self._radii = self._frame_bounds
 
-    def _move_bubbles(self, offsets: np.ndarray | None) -> None:
-        """Put each bubble at its frame position moved by its row of `offsets`."""
+    def _move_bubbles(self, offsets: np.ndarray | None, shape: np.ndarray | None = None) -> None:
+        """Put each bubble at its frame position moved by its row of `offsets`, its vertices
+        moved by `shape` ((V, 3) scene units: its change of shape) if given; the bounds follow
+        the shape."""
         vertices = self._vertices
+        self._bounds, self._radii = self._frame_bounds
+        if shape is not None:
+            vertices = vertices + shape
+            used = self._used_vertices
+            self._bounds, self._radii = _bounding(vertices[:used], self._starts)
         if offsets is not None:
             vertices = vertices + np.vstack([offsets, np.zeros(3)])[self._vertex_owner]
         self._assign("bubbles.vertex_positions", self._to_mitsuba(vertices))
@@ -613,30 +632,44 @@ class SequenceRenderer:
         self.params.update()
 
     def render(
-        self, meshes: list[BubbleMesh], seed: int, motion: FrameMotion | None = None
+        self,
+        meshes: list[BubbleMesh],
+        seed: int,
+        motion: FrameMotion | None = None,
+        neighbours: tuple[list[BubbleMesh] | None, list[BubbleMesh] | None] | None = None,
     ) -> FrameRender:
         """Beauty and bubble layers of one frame: the average of its sub-frame states.
 
-        `motion` (needed when the shutter is open) moves each bubble across the shutter. Each
-        state traces only the pixels its bubbles can reach (`footprint`); every other pixel is
-        the plate, exactly. What follows the states (their average, the slots' ranking) runs
-        on the pixels some state traced only, so its cost follows the bubbles too.
+        `motion` (needed when the shutter is open) moves each bubble across the shutter;
+        `neighbours`, the previous and the next frame's meshes, change each bubble's shape on
+        the way, from its own towards theirs (`shape_changes`). Each state traces only the
+        pixels its bubbles can reach (`footprint`); every other pixel is the plate, exactly.
+        What follows the states (their average, the slots' ranking) runs on the pixels some
+        state traced only, so its cost follows the bubbles too.
         """
         if motion is None and len(self.times) > 1 and meshes:
             raise ValueError("an open shutter needs the bubbles' motion")
         start = time.perf_counter()
+        self._lay_out(meshes)
+        changes: list[np.ndarray | None] = [None, None]
+        if neighbours is not None and len(self.times) > 1 and meshes:
+            spare = np.zeros((self._capacity[0] - self._used_vertices, 3))
+            changes = [
+                None if other is None else np.vstack([shape_changes(meshes, other), spare])
+                for other in neighbours
+            ]
         states = []
         for index, moment in enumerate(self.times):
-            offsets = state_motion = None
+            offsets = state_motion = shape = None
             if moment != 0 and meshes and motion is not None:
                 offsets = state_offsets(moment, motion.backward, motion.forward)
             if self.spread > 0 and meshes and motion is not None:
                 velocities = state_velocities(moment, motion.backward, motion.forward)
                 state_motion = StateMotion(velocities * self.scale, self.spread)
-            if index == 0:
-                self.set_bubbles(meshes, offsets)
-            else:
-                self._move_bubbles(offsets)
+            towards = changes[0] if moment < 0 else changes[1]
+            if towards is not None and moment != 0:
+                shape = abs(moment) * towards
+            self._move_bubbles(offsets, shape)
             footprint = self.footprint(offsets, state_motion)
             states.append(self._tracing.trace(footprint, state_seed(seed, index), state_motion))
         image, slots, slot_coverage, samples = _averaged(states, self.seen_plate)
@@ -684,6 +717,41 @@ class SequenceRenderer:
             radii = radii + np.linalg.norm(sweep, axis=1)
         rectangles = bubble_rectangles(lows, highs, self._pinhole)
         return Footprint(rectangles, ((lows + highs) / 2, radii))
+
+
+#: the largest change of shape, over the bubble's radius, that is taken for one: beyond it the
+#: two meshes are not the same bubble's vertex for vertex (its axis of revolution turned)
+SHAPE_CHANGE_LIMIT = 0.4
+
+
+def shape_changes(meshes: list[BubbleMesh], others: list[BubbleMesh]) -> np.ndarray:
+    """(V, 3): how far each vertex of `meshes` moves, about its bubble's centre, to take the
+    shape of the same bubble in `others` (another frame's meshes); 0 for a bubble that `others`
+    lacks, meshes with other vertices (another level of detail), or vertices more than
+    `SHAPE_CHANGE_LIMIT` of its radius apart on average.
+
+    Examples
+    --------
+    >>> square = np.array([[1.0, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], np.float32)
+    >>> here = BubbleMesh(7, square, np.zeros((0, 3), np.int32), square)
+    >>> there = BubbleMesh(7, square * [1.2, 0.8, 1.0] + 5, here.faces, square)
+    >>> shape_changes([here], [there])[:2].round(2).tolist()
+    [[0.2, 0.0, 0.0], [0.0, -0.2, 0.0]]
+    """
+    others_by_id = {other.bubble_id: other for other in others}
+    changes = []
+    for mesh in meshes:
+        change = np.zeros((len(mesh.vertices), 3))
+        other = others_by_id.get(mesh.bubble_id)
+        if other is not None and len(other.vertices) == len(mesh.vertices):
+            own = mesh.vertices - mesh.vertices.mean(axis=0)
+            theirs = other.vertices - other.vertices.mean(axis=0)
+            radius = float(np.linalg.norm(own, axis=1).max())
+            difference = theirs - own
+            if np.linalg.norm(difference, axis=1).mean() <= SHAPE_CHANGE_LIMIT * radius:
+                change = difference
+        changes.append(change)
+    return np.vstack(changes) if changes else np.zeros((0, 3))
 
 
 def _averaged(

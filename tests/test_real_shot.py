@@ -296,6 +296,50 @@ def _frame_render(data: dict, plate: np.ndarray, variant: str):
     return renderer.render(meshes, seed=1)
 
 
+def test_a_bubble_changes_its_shape_across_the_shutter_towards_its_neighbouring_frames(tmp_path):
+    """A round bubble that was 1.6 times as wide a frame before, and is round again a frame after,
+    shows the width it passes through: the streak's trailing end (the earlier times, below, as
+    it rises) is wider than its leading end; given no neighbours, both ends are alike."""
+    from bubble_render.render.lighting import environment_pixels
+    from bubble_render.render.sequence import SequenceRenderer
+    from bubble_render.sim.bubble_mesh import BubbleMesh
+    from bubble_render.sim.mesh import build_meshes
+    from bubble_render.sim.simulate import initial_bubbles
+    from bubble_render.sim.trajectory import FrameMotion
+
+    data = _scene(tmp_path, render={"motion_blur": {"shutter": 1.0, "steps": 8}, "spp": 32})
+    data["render"]["camera"] = {"fov": 40, "position": [0, 0, 9], "target": [0, 0, 0]}
+    scene = Scene.model_validate(data)
+    plate = np.full((HEIGHT, WIDTH, 3), 0.3, dtype=np.float32)
+    camera = scene.render.camera
+    renderer = SequenceRenderer(
+        scene, camera, plate, environment_pixels(scene, plate, camera), "llvm_ad_rgb"
+    )
+    [mesh] = build_meshes(initial_bubbles(scene, np.random.default_rng(0)), 45, 36)
+    centre = mesh.vertices.mean(axis=0)
+    wide = BubbleMesh(
+        mesh.bubble_id,
+        (centre + (mesh.vertices - centre) * np.array([1.6, 1.0, 1.0])).astype(np.float32),
+        mesh.faces,
+        mesh.normals,
+    )
+    rising = FrameMotion(np.array([[0.0, 2.0, 0.0]]), np.array([[0.0, 2.0, 0.0]]))
+
+    def widths(neighbours):
+        alpha = renderer.render([mesh], seed=3, motion=rising, neighbours=neighbours).coverage
+        rows = np.flatnonzero(alpha.max(axis=1) > 1e-3)
+        quarter = (rows[-1] - rows[0]) // 4
+        # rows grow downwards: the last rows are the streak's lower, earlier end
+        leading = alpha[rows[0] : rows[0] + quarter].sum(axis=1).max()
+        trailing = alpha[rows[-1] - quarter : rows[-1] + 1].sum(axis=1).max()
+        return leading, trailing
+
+    leading, trailing = widths(([wide], [mesh]))
+    assert trailing > 1.15 * leading  # at -7/16 of a frame, 1 + 0.6 * 7/16 = 1.26 times
+    leading, trailing = widths(None)
+    assert trailing == pytest.approx(leading, rel=0.1)
+
+
 @pytest.mark.parametrize("water", [False, True])
 def test_thin_lens_softens_the_bubble_edge_and_keeps_the_plate_sharp(tmp_path, variant, water):
     plate = np.random.default_rng(1).uniform(0.1, 0.9, (HEIGHT, WIDTH, 3)).astype(np.float32)
