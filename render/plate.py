@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from bubble_render.render.daylight import critical_angle, directions, view_axes
+from bubble_render.render.daylight import directions, view_axes
 from bubble_render.render.images import display_to_linear, pixels_of, read_image
 
 __all__ = [
@@ -23,8 +23,10 @@ __all__ = [
     "underwater_sky",
 ]
 
-#: the critical angle of water: light from above the surface arrives within this cone
-SNELL_WINDOW_DEGREES = critical_angle()
+#: the critical angle of water as published, 48.6 degrees: light from above the surface arrives
+#: within this cone (`daylight.critical_angle` gives it unrounded; the built-in sky and the
+#: plate's light keep the rounded edge they were made with, so their frames stay as they were)
+SNELL_WINDOW_DEGREES = 48.6
 #: how much brighter than the plate's top the light from above is in a plate environment
 #: (daylight through the surface; 10 lights the built-in plate's bubbles as the built-in sky)
 WINDOW_GAIN = 10.0
