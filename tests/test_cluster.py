@@ -54,7 +54,7 @@ def test_workers_render_the_bytes_of_one_process(write_scene, tmp_path, referenc
 
 
 def test_a_worker_killed_mid_run_has_its_frames_rendered_elsewhere(
-    write_scene, tmp_path, reference
+    write_scene, tmp_path, reference, capsys
 ):
     from distributed import Client, LocalCluster
 
@@ -80,8 +80,14 @@ def test_a_worker_killed_mid_run_has_its_frames_rendered_elsewhere(
                 if (out / MANIFEST).exists() and len(checksums(out)) >= 3:
                     busy = [address for address, keys in client.processing().items() if keys]
                     if busy:  # a worker holding a chunk
+                        # the frames committed so far, and when their files were written
+                        committed = {
+                            out / name: (out / name).stat().st_mtime_ns
+                            for files in checksums(out).values()
+                            for name in files
+                        }
                         os.kill(pids[busy[0]], signal.SIGKILL)
-                        killed.append((pids[busy[0]], len(checksums(out))))
+                        killed.append((pids[busy[0]], len(checksums(out)), committed))
                         return
                 time.sleep(0.02)
 
@@ -93,6 +99,12 @@ def test_a_worker_killed_mid_run_has_its_frames_rendered_elsewhere(
         assert killed[0][0] not in client.run(os.getpid).values()  # the nanny started another
     assert checksums(out) == reference
     assert whole(out)
+    # each frame reported done once, and no frame committed before the kill rendered again
+    reports = [line.split()[:3] for line in capsys.readouterr().out.splitlines()]
+    done = sorted(int(words[1]) for words in reports if words[:1] == ["FRAME"])
+    assert done == list(range(1, 17))
+    committed = killed[0][2]
+    assert {path: path.stat().st_mtime_ns for path in committed} == committed
 
 
 def test_the_usd_stage_is_refused_on_a_cluster(write_scene, capsys):

@@ -333,3 +333,20 @@ def test_the_kernel_ranks_a_pixels_bubbles_as_cryptomatte_does(jit_variant, rng)
     assert len(np.unique(met[:, 600:].T, axis=0)) > 1000  # many kinds of pixel
     np.testing.assert_array_equal(kernel_slots, expected_slots)
     np.testing.assert_array_equal(kernel_coverage.astype(np.float32), expected_coverage)
+
+
+@pytest.mark.parametrize("centre_z", [-0.5, 0.0, 0.8])
+def test_a_sphere_reaching_the_cameras_plane_keeps_every_pixel_of_its_rectangle(centre_z):
+    """A bubble's bounding sphere that reaches the plane of the camera (here one holding the
+    camera itself, in front of, level with or behind it) is seen, in part, from every pixel of
+    its rectangle: none may be dropped by the sphere test, which holds for spheres wholly in
+    front only."""
+    camera = Pinhole(
+        np.zeros(3), np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]), 1.0, 120, 120
+    )
+    centre, radius = np.array([[0.0, 0.0, centre_z]]), np.array([1.0])
+    lows, highs = centre - radius[:, None], centre + radius[:, None]
+    rectangles = bubble_rectangles(lows, highs, camera)
+    assert rectangles.tolist() == [[0, 0, 120, 120]]  # a box reaching behind: the whole image
+    pixels = footprint_pixels(Footprint(rectangles, (centre, radius)), camera)
+    np.testing.assert_array_equal(pixels, np.arange(120 * 120))

@@ -260,3 +260,14 @@ def test_touching_bubbles_merge_after_prince_and_blanchs_drainage_time():
     equivalent = 0.5 / (1 / radii[0] + 1 / radii[1])
     drainage = np.sqrt(equivalent**3 * RHO / (16 * SIGMA)) * np.log(1e-4 / 1e-8)
     assert abs(merged / fps - drainage) <= 1.0 / fps
+
+
+@pytest.mark.parametrize("diameter_mm", [20, 25])
+def test_spherical_caps_hold_the_last_ellipse(diameter_mm):
+    """Above Eo = 40 (about 17 mm) bubbles are spherical caps, which Wellek's ellipses do not
+    describe (the notes; Clift, Grace and Weber): their contour keeps the aspect ratio Wellek
+    gives at Eo = 40 rather than flattening on with the formula."""
+    cap = np.sqrt(40.0 * SIGMA / ((RHO - RHO_AIR) * G))  # Eo = 40
+    aspect, _ = _history(diameter_mm * 1e-3, "contaminated")
+    assert aspect.mean() == pytest.approx(_wellek(cap, "contaminated"), abs=0.01)
+    assert aspect.mean() > _wellek(diameter_mm * 1e-3, "contaminated") + 0.02

@@ -97,6 +97,59 @@ def test_a_new_look_renders_again_and_a_damaged_frame_alone_is_redone(
     assert whole(out)
 
 
+def test_a_frame_corrupted_in_place_at_the_same_size_is_redone(write_scene, tmp_path, capsys):
+    """A frame whose bytes changed but not its size (a bad block, a stray write) is not whole:
+    its checksum, not only its size, is held to the manifest's."""
+    scene = write_scene(SCENE)
+    out = tmp_path / "out"
+    assert run([str(scene), "--frames", "1-2"]) == 0
+    damaged = out / "bubbles.0002.exr"
+    data = bytearray(damaged.read_bytes())
+    data[len(data) // 2] ^= 0xFF  # one byte flipped, the size kept
+    damaged.write_bytes(bytes(data))
+    capsys.readouterr()
+    assert run([str(scene), "--frames", "1-2"]) == 0
+    printed = capsys.readouterr().out
+    assert "FRAME 1 SKIPPED" in printed and "FRAME 2 DONE" in printed
+    assert whole(out)
+
+
+def test_every_file_of_a_frame_reaches_the_disk_before_it_is_renamed_into_place(
+    write_scene, tmp_path, monkeypatch
+):
+    """A frame's files are flushed to disk (fsync) before any rename puts them in place, so a
+    crash after the rename never leaves a named file whose bytes were still in the page cache:
+    for each file the frame's manifest lists, the chain of renames that put it there starts
+    from a file fsync'ed before the first of them."""
+    events: list[tuple] = []
+    fsync, replace = os.fsync, os.replace
+
+    def recording_fsync(handle):
+        events.append(("fsync", os.path.realpath(f"/proc/self/fd/{handle}")))
+        return fsync(handle)
+
+    def recording_replace(source, target):
+        events.append(("replace", os.path.realpath(source), os.path.realpath(target)))
+        return replace(source, target)
+
+    monkeypatch.setattr(os, "fsync", recording_fsync)
+    monkeypatch.setattr(os, "replace", recording_replace)
+    scene = write_scene(SCENE)
+    assert run([str(scene), "--frames", "1"]) == 0
+    out = tmp_path / "out"
+    listed = [out / name for name in _manifest(out)["1"]["files"]]
+    assert len(listed) >= 3  # the EXR, the PNG, the mesh
+    for final in listed:
+        path, first_rename = os.path.realpath(final), None
+        for index in range(len(events) - 1, -1, -1):  # back along the renames that made it
+            event = events[index]
+            if event[0] == "replace" and event[2] == path:
+                path, first_rename = event[1], index
+        assert first_rename is not None, final
+        flushed = [i for i, event in enumerate(events) if event == ("fsync", path)]
+        assert flushed and flushed[0] < first_rename, final
+
+
 def test_files_without_their_manifest_entry_are_not_a_whole_frame(write_scene, tmp_path, capsys):
     """A run killed between a frame's renames and its entry leaves files and no entry."""
     scene = write_scene(SCENE)

@@ -517,6 +517,24 @@ def test_the_refusal_names_the_largest_part(small_machine, addition, key, advice
     assert error.key == key and advice in error.message
 
 
+def test_the_bubbles_sources_will_release_are_held_to_the_budget(small_machine):
+    """A scene that starts with no bubble but releases ten thousand a step for a thousand
+    frames holds ten million bubbles by its end: refused before it runs, as the same number
+    placed or random would be."""
+    source = (
+        "{name: flood, shape: box, center: [0, -5], size: [8, 1], rate: 10000, "
+        "radius: {distribution: uniform, range: [0.01, 0.02]}}"
+    )
+    text = (
+        f"version: 1\nframes: {{count: 1000}}\nbubbles:\n  sources: [{source}]\n"
+        "simulation: {contour_points: 512, bottom: -6, surface: 1000}\n"
+        "mesh: {level_of_detail: true}\n"
+    )
+    error = _refused(text)
+    assert error.key == "bubbles" and "use fewer bubbles" in error.message
+    assert "10000000 bubbles" in error.message  # 10 000 a step over the 1000 steps of the frames
+
+
 def test_overrides_are_held_to_the_budget(small_machine):
     with pytest.raises(SceneError, match=r"^command line: render.resolution: needs about"):
         with_overrides(parse_scene(ONE), {"render.resolution": [16384, 16384]})

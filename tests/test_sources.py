@@ -167,3 +167,55 @@ def test_a_stream_of_200_frames_renders_with_one_tracer_kernel(jit_variant, tmp_
         dr.set_flag(dr.JitFlag.KernelHistory, False)
     assert max(live) > 2 * live[0]  # the stream grew while it rendered
     assert len(tracers) == 1
+
+
+def test_a_source_stops_releasing_after_its_stop_frame():
+    """`stop` is the last frame a source releases in (README: "released evenly from frame
+    `start` to `stop`"): its births by each step follow the rate to that frame, then none."""
+    stop = 6
+    states = _states(_scene({**AIRSTONE, "stop": stop}))
+    born_by = np.array(
+        [sum(1 for step, *_ in _births(states).values() if step <= k) for k in range(len(states))]
+    )
+    # paper mode, one step a frame: the burst, then half a bubble a step through frame `stop`
+    steps = np.minimum(np.arange(len(states)), stop - 1)
+    np.testing.assert_array_equal(born_by, 3 + np.floor(0.5 * (steps + 1)))
+
+
+def test_a_realistic_source_releases_its_rate_a_second_whatever_the_steps_a_frame():
+    """In realistic mode `rate` is bubbles a second: 48 a second over twelve frames at 24 a
+    second is 22 to 24 bubbles, however many steps a frame simulates (read as bubbles a step,
+    it would be 48 a step)."""
+    data = {
+        "version": 1,
+        "seed": 4,
+        "frames": {"count": 12, "fps": 24},
+        "bubbles": {
+            "sources": [
+                {
+                    "name": "stone",
+                    "shape": "box",
+                    "center": [0.0, -0.08],
+                    "size": [0.06, 0.01],
+                    "rate": 48,
+                    "radius": {"distribution": "uniform", "range": [0.0008, 0.001]},
+                }
+            ]
+        },
+        "simulation": {"mode": "realistic", "contour_points": 24, "bottom": -0.1, "surface": 0.5},
+    }
+    for steps in (1, 4):
+        changed = {**data, "simulation": {**data["simulation"], "steps_per_frame": steps}}
+        states = _states(Scene.model_validate(changed))
+        # every bubble without parents seen in some frame (none reaches the surface so soon)
+        released = len(
+            {
+                bubble_id
+                for bubbles in states
+                for bubble_id, parents in zip(bubbles.ids.tolist(), bubbles.parents, strict=True)
+                if not parents
+            }
+        )
+        # 48 a second over the 11/24 s from the first frame to the twelfth is 22, and up to a
+        # frame's (2) more as a step releases what its whole interval is owed at its start
+        assert 22 <= released <= 24, (steps, released)
