@@ -37,6 +37,7 @@ import numpy as np
 __all__ = [
     "CHANNEL_WAVELENGTHS",
     "JERLOV_KD",
+    "LUMINANCE",
     "WATER_INDEX",
     "Daylight",
     "critical_angle",
@@ -49,6 +50,8 @@ __all__ = [
     "view_axes",
 ]
 
+#: Rec.709 luminance weights of linear R, G, B
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 #: refractive index of water (fresh water, 20 C, visible light)
 WATER_INDEX = 1.333
 #: nanometres each Rec.709 channel stands for: the dominant wavelength of its primary
@@ -296,7 +299,7 @@ def sun_from_plate(
     """
     rows, cols = plate.shape[:2]
     block = max(1, cols // 32)
-    luminance = np.maximum(plate[..., :3], 0.0) @ np.array([0.2126, 0.7152, 0.0722])
+    luminance = np.maximum(plate[..., :3], 0.0) @ LUMINANCE
     trimmed = luminance[: rows // block * block, : cols // block * block]
     blocks = trimmed.reshape(rows // block, block, cols // block, block).mean(axis=(1, 3))
     if not blocks.max() > 0:

@@ -9,6 +9,7 @@ import numpy as np
 
 from bubble_render.render.camera import up_vector
 from bubble_render.render.daylight import (
+    LUMINANCE,
     Daylight,
     critical_angle,
     daylight_sky,
@@ -104,7 +105,6 @@ def _daylight_environment(
     if plate is None:
         return (sky_brightness * window + scattered).astype(np.float32)
     seen, behind, gradient = plate_light(plate, forward, up, tangent, width, height)
-    luminance = np.array([0.2126, 0.7152, 0.0722])
     ahead = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
     direction = directions(width, height)
     # where the camera looks, or below the window's edge when it looks up into the window,
@@ -112,8 +112,8 @@ def _daylight_environment(
     zenith = max(np.degrees(np.arccos(np.clip(ahead[1], -1.0, 1.0))), critical_angle() + 5.0)
     row = int(np.clip(zenith / 180.0 * height, 0, height - 1))
     column = int(np.argmax(direction[row] @ ahead))
-    model_there = float(scattered[row, column] @ luminance)
-    plate_there = float(gradient[row, column] @ luminance)
+    model_there = float(scattered[row, column] @ LUMINANCE)
+    plate_there = float(gradient[row, column] @ LUMINANCE)
     outside = np.degrees(np.arccos(direction[..., 1])) > critical_angle()
     weight = behind[..., None]
     sky = sky_brightness * plate_there / max(model_there, 1e-12) * window
