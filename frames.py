@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["expand_template", "parse_frame_range"]
+__all__ = ["expand_template", "has_frame_number", "parse_frame_range"]
 
 #: ``N``, ``A-B`` or ``A-BxS``, and ``A-B:S`` as Open Job Description writes a stepped range
 _RANGE = re.compile(r"^(\d{1,12})(?:-(\d{1,12})(?:[x:](\d{1,12}))?)?$")
@@ -71,6 +71,19 @@ def _quoted(item: str, limit: int = 40) -> str:
     if len(item) > limit:
         item = f"{item[: limit // 2]}...{item[-limit // 2 :]}"
     return repr(item)
+
+
+def has_frame_number(template: str) -> bool:
+    """Whether `template` names a sequence: it holds ``#`` or printf ``%0Nd`` padding.
+
+    Examples
+    --------
+    >>> has_frame_number("plates/shot.####.exr"), has_frame_number("plate_%04d.png")
+    (True, True)
+    >>> has_frame_number("plates/still.exr")
+    False
+    """
+    return "#" in template or bool(_PRINTF.search(template))
 
 
 def expand_template(template: str, frame: int) -> str:

@@ -41,10 +41,8 @@ from bubble_render.output import (
     write_element,
 )
 from bubble_render.scene import (
-    BUILTIN_BACKGROUND,
     DAYLIGHT_ENVIRONMENT,
     PLATE_ENVIRONMENT,
-    Camera,
     Scene,
 )
 from bubble_render.sim import records, trajectory
@@ -52,7 +50,9 @@ from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.trajectory import FrameMotion
 
 if TYPE_CHECKING:  # the render stage's modules load only when a run renders
+    from bubble_render.render.camera import FrameCamera
     from bubble_render.render.sequence import FrameRender
+    from bubble_render.render.shot import Shot
     from bubble_render.sim.bubble_mesh import BubbleMesh
 
 #: one frame's simulated state: its number, its bubbles and their motion about it
@@ -195,9 +195,12 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
                 key="output",
             )
     if named.renders and scene.render.camera is not None:
+        from bubble_render.render.camera import frame_cameras
         from bubble_render.render.water import check_water
 
-        check_water(scene, scene.render.camera)
+        # a track is read, and each frame's camera checked, before anything is written
+        for camera in set(frame_cameras(scene, _with_neighbours(frames)).values()):
+            check_water(scene, camera)
     if named.renders and scene.render.denoise:
         from bubble_render.render.images import check_denoiser
 
@@ -393,18 +396,6 @@ def _recorded(scene: Scene, frames: list[int]) -> list[FrameState]:
     return recorded
 
 
-def _plate(scene: Scene) -> np.ndarray:
-    from bubble_render.render.plate import load_plate, underwater_plate
-
-    width, height = scene.render.resolution
-    transform = scene.display_transform
-    if scene.render.background == BUILTIN_BACKGROUND:
-        return underwater_plate(width, height, transform)
-    framing = scene.render.background_framing
-    path = scene.resolve_input(scene.render.background)
-    return load_plate(path, width, height, framing.offset, framing.scale, transform)
-
-
 @dataclass(frozen=True)
 class Prepared:
     """A run whose frames, inputs and outputs have been checked (`prepare`): nothing written."""
@@ -412,8 +403,9 @@ class Prepared:
     scene: Scene
     frames: list[int]
     stage: Stage
-    #: the frames' bubbles and motion read from their files (``render`` stage), else None
-    recorded: list[FrameState] | None
+    #: the frames' bubbles and motion where `prepare` has them: read from their files
+    #: (``render`` stage), or simulated to check a moving camera against them; else None
+    states: list[FrameState] | None
 
     def run(self, variant: str = "", overwrite: bool = False) -> Generator[FrameDone]:
         """The frames, each yielded when done; `variant` (a Mitsuba variant) is needed by the
@@ -433,29 +425,58 @@ class Prepared:
 
     def _rendered(self, todo: set[int], variant: str) -> Generator[FrameDone]:
         """The `todo` frames rendered (of the run's, the others meshed for the USD stage)."""
+        from bubble_render.render.camera import default_camera, frame_cameras
+        from bubble_render.render.shot import Shot
+        from bubble_render.render.water import check_water
+
         scene, stage, wanted = self.scene, self.stage, set(self.frames)
         camera = scene.render.camera
         source: Iterable[FrameState]
-        if stage.reads_records:
-            assert self.recorded is not None, "prepare reads the simulation files"
-            source = self.recorded
+        if self.states is not None:
+            source = self.states
         else:  # the default camera frames the whole sequence, whichever frames a run renders
+            assert not stage.reads_records, "prepare reads the simulation files"
             source = _simulated(scene, self.frames if camera else _every_frame(scene))
+        needed = _with_neighbours(self.frames)
         if camera is None:
             states = list(source)
-            from bubble_render.render.camera import default_camera
-
-            camera = default_camera(scene, [bubbles for _, bubbles, _ in states])
+            framing = default_camera(scene, [bubbles for _, bubbles, _ in states])
             source = states
-            from bubble_render.render.water import check_water
-
-            check_water(scene, camera)  # as `preflight` does a placed camera's: before writing
+            check_water(scene, framing)  # as `preflight` does a placed camera's: before writing
+            cameras = dict.fromkeys(needed, framing)
+        else:
+            cameras = frame_cameras(scene, needed)
         source = (item for item in source if item[0] in wanted)
         if stage.records:
             source = _recording(scene, source)
         if not scene.output.usd:
             source = (item for item in source if item[0] in todo)
-        return _render(scene, source, camera, variant, todo)
+        return _render(scene, source, Shot(scene, cameras), variant, todo)
+
+
+def _with_neighbours(frames: Iterable[int]) -> list[int]:
+    """`frames`, the frames either side of each (their motion) and frame 1 (the reference
+    camera's)."""
+    return sorted({1} | {frame + step for frame in frames for step in (-1, 0, 1)})
+
+
+def _check_camera_outside(scene: Scene, states: list[FrameState], cameras: dict) -> None:
+    """Refuse a moving camera that stands inside a bubble at some frame (it would see the
+    bubble's inside only)."""
+    for frame, bubbles, _ in states:
+        if not len(bubbles):
+            continue
+        centres = np.column_stack([bubbles.centers, bubbles.depths])
+        reach = np.linalg.norm(bubbles.control_points - bubbles.centers[:, None], axis=2).max(1)
+        distance = np.linalg.norm(centres - np.asarray(cameras[frame].position), axis=1)
+        inside = np.flatnonzero(distance <= reach)
+        if len(inside):
+            raise SceneError(
+                f"at frame {frame} the camera stands inside bubble {bubbles.ids[inside[0]]} "
+                f"(at {np.round(centres[inside[0]], 4).tolist()}): move the camera or the bubbles",
+                source="" if scene.source is None else str(scene.source),
+                key="render.camera",
+            )
 
 
 def _chain(*parts) -> Generator:
@@ -491,11 +512,18 @@ def prepare(scene: Scene, frames: list[int], stage: str) -> Prepared:
     file the ``render`` stage reads, then the outputs (`preflight`)."""
     named = _named(stage)
     frames = check_frames(scene, frames)
-    recorded = None
+    states = None
+    camera = scene.render.camera
     if named.reads_records:  # inputs first; the default camera frames the whole sequence
-        recorded = _recorded(scene, frames if scene.render.camera else _every_frame(scene))
+        states = _recorded(scene, frames if camera else _every_frame(scene))
     preflight(scene, frames, stage)
-    return Prepared(scene, frames, named, recorded)
+    if named.renders and camera is not None and (camera.keys or camera.track):
+        from bubble_render.render.camera import frame_cameras
+
+        # a moving camera may fly into a bubble: each frame is checked before any is written
+        states = states if states is not None else list(_simulated(scene, frames))
+        _check_camera_outside(scene, states, frame_cameras(scene, frames))
+    return Prepared(scene, frames, named, states)
 
 
 def _named(stage: str) -> Stage:
@@ -546,25 +574,19 @@ def _digest(settings: dict) -> str:
     return hashlib.sha256(json.dumps(settings, sort_keys=True).encode("utf-8")).hexdigest()
 
 
-def _render(
-    scene: Scene, source, camera: Camera, variant: str, todo: set[int]
-) -> Generator[FrameDone]:
+def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> Generator[FrameDone]:
     """Render the `todo` frames of `source`, three stages deep; the others of `source` are
     meshed for the USD stage only.
 
     While Mitsuba renders frame N (it releases the GIL), one worker builds frame N+1's meshes
-    (pymeshlab releases it too) and another writes frame N-1's files, so a frame costs little
-    more than its render. A frame is reported done once its files are on disk.
+    (pymeshlab releases it too) and reads its plate, and another writes frame N-1's files, so
+    a frame costs little more than its render. A frame is reported done once its files are on
+    disk.
     """
-    from bubble_render.render.colour import convert
-    from bubble_render.render.lighting import environment_pixels
+    from bubble_render.render.shot import meshes_in_view, motion_in_view
     from bubble_render.render.shutter import shutter_times
     from bubble_render.sim.mesh import build_meshes
 
-    working = scene.output.colorspace
-    plate = _plate(scene)
-    sky = convert(environment_pixels(scene, plate, camera), "rec709", working)
-    plate = convert(plate, "rec709", working)
     frames = iter(source)
     renderer = None
     usd_stage = None
@@ -579,7 +601,7 @@ def _render(
             return None
         frame, bubbles, motion = item
         start = time.perf_counter()
-        resolutions = mesh_resolutions(scene, camera, bubbles)
+        resolutions = mesh_resolutions(scene, shot.cameras[frame], bubbles)
         meshes = build_meshes(
             bubbles,
             scene.mesh.profile_points,
@@ -587,7 +609,9 @@ def _render(
             resolutions=resolutions,
             cache=cache,
         )
-        return frame, bubbles, motion, meshes, time.perf_counter() - start
+        # a plate sequence's frame, and a moving camera's light, read and made here too
+        inputs = shot.inputs(frame) if shot.changes and frame in todo else None
+        return frame, bubbles, motion, meshes, inputs, time.perf_counter() - start
 
     try:
         with (
@@ -608,9 +632,10 @@ def _render(
             pending = None
             # the frame before's meshes, for the shapes across the shutter
             previous_meshes: list[BubbleMesh] | None = None
+            plate = np.zeros((0, 0, 3), np.float32)  # the renderer's, once it is made
             start = time.perf_counter()
             while (current := upcoming.popleft().result()) is not None:
-                frame, bubbles, motion, meshes, mesh_seconds = current
+                frame, bubbles, motion, meshes, inputs, mesh_seconds = current
                 look_ahead()
                 before, previous_meshes = previous_meshes, meshes
                 if frame not in todo:  # only meshed, for the USD stage
@@ -619,13 +644,30 @@ def _render(
                     continue
                 render_start = time.perf_counter()
                 if renderer is None:
-                    renderer = _renderer(scene, camera, plate, sky, variant)
+                    plate, sky = shot.first(frame)
+                    renderer = _renderer(scene, shot.reference, plate, sky, variant)
+                if inputs is not None:
+                    plate = inputs.plate
+                    if shot.plate_sequence:
+                        renderer.set_plate(plate)
+                    rotation, translation = inputs.view or (np.eye(3), np.zeros(3))
+                    renderer.set_view(inputs.sky, rotation, translation)
                 seed = render_seed(scene, frame)
+                views = (shot.view(frame - 1), shot.view(frame), shot.view(frame + 1))
                 neighbours = None
                 if ahead > 1:
                     following = upcoming[0].result()  # built while the frame before rendered
-                    neighbours = (before, following[3] if following is not None else None)
-                result = renderer.render(meshes, seed=seed, motion=motion, neighbours=neighbours)
+                    neighbours = (
+                        None if before is None else meshes_in_view(before, views[0]),
+                        None if following is None else meshes_in_view(following[3], views[2]),
+                    )
+                centres = trajectory.positions(bubbles)
+                result = renderer.render(
+                    meshes_in_view(meshes, views[1]),
+                    seed=seed,
+                    motion=motion_in_view(centres, motion, views),
+                    neighbours=neighbours,
+                )
                 if usd_stage is not None:
                     usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
                 timings = {
@@ -656,14 +698,14 @@ _KEPT: dict = {}
 atexit.register(_KEPT.clear)
 
 
-def _renderer(scene: Scene, camera: Camera, plate: np.ndarray, sky: np.ndarray, variant: str):
+def _renderer(scene: Scene, camera: FrameCamera, plate: np.ndarray, sky: np.ndarray, variant: str):
     """The `SequenceRenderer` of this scene, camera, plate, environment and variant: the one
     kept from an earlier run when it is of them, else a new one, kept in its place."""
     from bubble_render.render.sequence import SequenceRenderer
 
     key = (
         render_hash(scene, variant),
-        camera.model_dump_json(),
+        repr(camera),
         hashlib.sha256(plate.tobytes() + sky.tobytes()).hexdigest(),
     )
     if key not in _KEPT:
@@ -764,7 +806,7 @@ def adaptive_sampling_warning(scene: Scene, variant: str) -> str | None:
 
 
 def mesh_resolutions(
-    scene: Scene, camera: Camera, bubbles: Bubbles
+    scene: Scene, camera: FrameCamera, bubbles: Bubbles
 ) -> list[tuple[int, int]] | None:
     """Per-bubble mesh resolutions from their size on screen, when the scene asks for them."""
     if not scene.mesh.level_of_detail:

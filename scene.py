@@ -48,7 +48,7 @@ from ruamel.yaml.reader import ReaderError
 
 from bubble_render import budget
 from bubble_render.errors import SceneError
-from bubble_render.frames import expand_template
+from bubble_render.frames import expand_template, has_frame_number
 
 __all__ = [
     "BUILTIN_BACKGROUND",
@@ -277,6 +277,14 @@ class Frames(_Model):
         description="frames in the sequence; frame 1 is the initial state",
     )
     fps: Real = Field(24.0, ge=1e-3, le=1e6, description="frame rate, written into the EXR header")
+    shot_start: Integer = Field(
+        1,
+        ge=0,
+        le=1_000_000,
+        description="the shot's frame number of frame 1: a plate sequence's files and a camera "
+        "track are numbered in the shot's frames (`1001`: frame 1 renders over plate 1001 with "
+        "the track's frame 1001)",
+    )
 
 
 class PlacedBubble(_Model):
@@ -485,28 +493,168 @@ def _check_apart(position: tuple[float, ...], target: tuple[float, ...]) -> None
         raise ValueError(f"position and target must differ (by {MIN_LENGTH:g} or more)")
 
 
+#: sensor width and height in mm of common cameras (`render.camera.filmback`), from their
+#: makers' data sheets; the width sets the field of view
+FILMBACKS: dict[str, tuple[float, float]] = {
+    "full-frame": (36.0, 24.0),
+    "super-35": (24.89, 18.66),  # 4-perf full aperture
+    "alexa-mini-lf": (36.70, 25.54),  # open gate
+    "alexa-35": (27.99, 19.22),  # open gate
+    "micro-four-thirds": (17.3, 13.0),
+}
+Filmback = Literal["full-frame", "super-35", "alexa-mini-lf", "alexa-35", "micro-four-thirds"]
+#: what a camera with neither `fov` nor `focal_length` sees, degrees across
+DEFAULT_FOV = 40.0
+#: where a camera with neither a place nor keys nor a track stands, and what it looks at
+DEFAULT_POSITION = (0.0, 0.0, 14.0)
+DEFAULT_TARGET = (0.0, 0.0, 0.0)
+#: Euler orders a Nuke ``.chan`` file's rotations may be in (`render.camera.track_rotation_order`)
+RotationOrder = Literal["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
+
+
+class CameraKey(_Model):
+    frame: Annotated[Integer, Field(ge=1, le=100_000)]
+    position: Point3
+    target: Point3
+
+    @model_validator(mode="after")
+    def _apart(self) -> CameraKey:
+        _check_apart(self.position, self.target)
+        return self
+
+
 class Camera(_Model):
-    fov: Real = Field(40.0, gt=1, lt=179, description="horizontal field of view, degrees")
-    position: Point3 = (0.0, 0.0, 14.0)
-    target: Point3 = (0.0, 0.0, 0.0)
-    aperture: Extent = Field(
-        0.0,
+    fov: Real | None = Field(
+        None,
+        gt=1,
+        lt=179,
+        description="horizontal field of view, degrees; or give `focal_length`",
+        json_schema_extra={"readme_default": f"{DEFAULT_FOV:g}"},
+    )
+    focal_length: Annotated[Real, Field(gt=0, le=10_000)] | None = Field(
+        None,
+        description="the lens' focal length, mm: the horizontal field of view is "
+        "`2 atan(sensor_width / (2 focal_length))` (the sensor's width sets it, as Nuke's and "
+        "USD's cameras do; the render's aspect ratio gives the height). Refused with `fov`",
+    )
+    sensor_width: Annotated[Real, Field(gt=0, le=1000)] | None = Field(
+        None,
+        description="the filmback's width, mm (with `focal_length`); or a `filmback`",
+        json_schema_extra={"readme_default": "36"},
+    )
+    filmback: Filmback | None = Field(
+        None,
+        description="a common camera's sensor: `full-frame` (36 x 24 mm), `super-35` "
+        "(24.89 x 18.66), `alexa-mini-lf` (36.70 x 25.54, open gate), `alexa-35` (27.99 x 19.22, "
+        "open gate), `micro-four-thirds` (17.3 x 13.0); refused with `sensor_width`",
+    )
+    position: Point3 | None = Field(None, json_schema_extra={"readme_default": "[0, 0, 14]"})
+    target: Point3 | None = Field(None, json_schema_extra={"readme_default": "[0, 0, 0]"})
+    aperture: Extent | None = Field(
+        None,
         description="depth of field: the radius of a thin lens, in scene units (`0`: a pinhole, "
-        "everything sharp). From an f-number N and a horizontal field of view on a 36 mm-wide "
-        "sensor, the lens radius in metres is `0.018 / tan(fov / 2) / (2 N)`: f/2.8 at a 40-degree "
-        "field of view is 8.8 mm. The plate stays as sharp as the footage it is; the bubbles, and "
-        "what they refract, blur",
+        "everything sharp); or give `f_stop`. The plate stays as sharp as the footage it is; the "
+        "bubbles, and what they refract, blur",
+        json_schema_extra={"readme_default": "0"},
+    )
+    f_stop: Annotated[Real, Field(ge=0.5, le=1000)] | None = Field(
+        None,
+        description="depth of field from the lens' f-number N (with `focal_length`, the scene's "
+        "or a USD track's): a lens "
+        "radius of `focal_length / (2 N)`, in metres converted to scene units "
+        "(`render.water.metres_per_unit`). Refused with `aperture`",
     )
     focus_distance: Length | None = Field(
         None,
         description="distance from the camera that is in focus, scene units",
         json_schema_extra={"readme_default": "(the target's)"},
     )
+    keys: list[CameraKey] = Field(
+        default_factory=list,
+        max_length=100_000,
+        description="an animated camera: `[{frame, position, target}, ...]`, at each key's "
+        "`frame` standing at its `position` and looking at its `target`; between the keys a "
+        "natural cubic spline through them (each coordinate), held before the first key and "
+        "after the last; up stays +y. Refused with `position`, `target` or `track`",
+    )
+    track: InputPath | None = Field(
+        None,
+        description="a matchmoved camera from a file: a USD stage (`.usd`, `.usda`, `.usdc`, "
+        "`.usdz`) holding one `UsdGeom.Camera` (its transform, `focalLength`, "
+        "`horizontalAperture`, `focusDistance` and `fStop` by time sample, the time codes being "
+        "the shot's frames), or a Nuke `.chan` file (columns: frame, translation x y z, "
+        "rotation x y z in degrees, vertical field of view in degrees). Both: y up, the camera "
+        "looking along its -z. It must cover every frame (`frames.shot_start` on). Refused "
+        "with `position`, `target`, `keys`",
+    )
+    track_metres_per_unit: Annotated[Real, Field(ge=1e-6, le=1e3)] | None = Field(
+        None,
+        description="metres per unit of the track's positions; the scene's own unit "
+        "(`render.water.metres_per_unit`) converts them. Left out: a USD stage's "
+        "`metersPerUnit`, and the scene's own unit for a `.chan` file",
+    )
+    track_rotation_order: RotationOrder = Field(
+        "ZXY",
+        description="the order a `.chan` file's rotations apply in, first to last about the "
+        "fixed axes (Nuke's default `ZXY`: the matrix is Ry Rx Rz)",
+    )
 
     @model_validator(mode="after")
     def _apart(self) -> Camera:
-        _check_apart(self.position, self.target)
+        given = {name for name, value in self if value not in (None, [])}
+        placed = sorted(given & {"position", "target"})
+        animated = [name for name in ("keys", "track") if name in given]
+        if len(animated) > 1 or (animated and placed):
+            raise ValueError(
+                f"give one of position and target, keys or track, not {placed + animated}"
+            )
+        refused = [
+            ("fov", "focal_length"),
+            ("sensor_width", "filmback"),
+            ("aperture", "f_stop"),
+        ]
+        for first, second in refused:
+            if first in given and second in given:
+                raise ValueError(f"give {first} or {second}, not both")
+        if self.focal_length is None:
+            for needs in ("sensor_width", "filmback"):
+                if needs in given:
+                    raise ValueError(f"{needs} needs a focal_length")
+            if self.f_stop is not None and self.track is None:
+                raise ValueError("f_stop needs a focal_length (or a track that gives one)")
+        if self.keys:
+            frames = [key.frame for key in self.keys]
+            if frames != sorted(set(frames)):
+                raise ValueError("keys must be in order of frame, one a frame")
+        _check_apart(self.placed_position, self.placed_target)
         return self
+
+    @property
+    def placed_position(self) -> tuple[float, float, float]:
+        """Where a camera without keys or a track stands: `position`, or on +z."""
+        return self.position if self.position is not None else DEFAULT_POSITION
+
+    @property
+    def placed_target(self) -> tuple[float, float, float]:
+        """What a camera without keys or a track looks at: `target`, or the origin."""
+        return self.target if self.target is not None else DEFAULT_TARGET
+
+    @property
+    def lens_fov(self) -> float | None:
+        """The horizontal field of view the scene gives (`fov`, or from `focal_length`), in
+        degrees; None where a track's own lens decides."""
+        if self.focal_length is not None:
+            return math.degrees(2 * math.atan(self.filmback_width / (2 * self.focal_length)))
+        if self.fov is not None:
+            return self.fov
+        return None if self.track else DEFAULT_FOV
+
+    @property
+    def filmback_width(self) -> float:
+        """The sensor's width, mm: `sensor_width`, the `filmback`'s, or full frame's."""
+        if self.sensor_width is not None:
+            return self.sensor_width
+        return FILMBACKS[self.filmback or "full-frame"][0]
 
 
 class Environment(_Model):
@@ -709,7 +857,11 @@ class Render(_Model):
         "as display-referred, linearised through the inverse of the PNG's display transform, "
         "`output.display`, so that the PNG shows them as they were; float files as linear); "
         "cropped to the render's aspect ratio as `render.background_framing` "
-        "says. Directly seen pixels are the plate itself",
+        "says. Directly seen pixels are the plate itself. A plate sequence is a name with the "
+        "frame number as `####` or `%04d` (`plates/shot.####.exr`), numbered in the shot's frames "
+        "(`frames.shot_start`): each frame renders over its own plate, and light made from the "
+        "plate follows it; every frame's plate is checked (there, readable, one size) before "
+        "anything renders",
     )
     background_distance: Length | None = Field(
         None,
@@ -721,12 +873,25 @@ class Render(_Model):
     camera: Camera | None = Field(
         None,
         description="`{fov, position, target, aperture, focus_distance}`: horizontal field of view "
-        "in degrees (default 40), camera position, the point it looks at (up is +y). Left out: the "
-        "camera looks along -z at the region the bubbles cover over the rendered frames, from as "
-        "far as it takes to show it all at the plate's aspect, with a tenth to spare on each side",
+        "in degrees (default 40), camera position, the point it looks at (up is +y); the rows "
+        "below give a real lens, an animated camera (`keys`) or a matchmoved one (`track`). Left "
+        "out: the camera looks along -z at the region the bubbles cover over the rendered frames, "
+        "from as far as it takes to show it all at the plate's aspect, with a tenth to spare on "
+        "each side",
         json_schema_extra={
             "readme_default": "(framing)",
-            "readme_field_rows": ["aperture", "focus_distance"],
+            "readme_field_rows": [
+                "focal_length",
+                "sensor_width",
+                "filmback",
+                "aperture",
+                "f_stop",
+                "focus_distance",
+                "keys",
+                "track",
+                "track_metres_per_unit",
+                "track_rotation_order",
+            ],
         },
     )
     environment: Environment = Environment()
@@ -882,6 +1047,18 @@ class Scene(_Model):
             return None
         return display, view
 
+    def shot_frame(self, frame: int) -> int:
+        """The shot's number of `frame` (`frames.shot_start` for frame 1)."""
+        return frame - 1 + self.frames.shot_start
+
+    def plate_file(self, frame: int) -> Path:
+        """The plate file of `frame`: `render.background` resolved, its frame number put in
+        when it names a sequence (not for the built-in plate)."""
+        background = self.render.background
+        if has_frame_number(background):
+            background = expand_template(background, self.shot_frame(frame))
+        return self.resolve_input(background)
+
     def resolve_input(self, path: str) -> Path:
         """An input path as written in the scene (``~`` expanded), resolved against the scene
         file's folder."""
@@ -940,7 +1117,11 @@ EXTENDS_DESCRIPTION = (
     "is refused"
 )
 #: the keys that hold an input file, relative to the scene file that names them
-_INPUT_KEYS = (("render", "background"), ("render", "environment", "image"))
+_INPUT_KEYS = (
+    ("render", "background"),
+    ("render", "environment", "image"),
+    ("render", "camera", "track"),
+)
 
 
 def _extended(document: Any, name: str, source: Path | None, seen: tuple[str, ...]) -> dict:
@@ -1406,11 +1587,39 @@ def _check_images(scene: Scene, document: Any, name: str) -> None:
             continue
         if image.startswith("builtin:"):
             problem = f"unknown built-in image {_quoted(image)}, must be {BUILTIN_BACKGROUND!r}"
+        elif loc[-1] == "background" and has_frame_number(image):
+            problem = _sequence_problem(scene)
         else:
             problem = _image_problem(scene.resolve_input(image))
         if problem:
             line, col = _position(document, loc)
             raise SceneError(problem, name, line, col, ".".join(loc))
+
+
+def _sequence_problem(scene: Scene) -> str:
+    """Why the plate sequence cannot serve every frame of the scene, or '' when it can: each
+    frame's file as `_image_problem` checks it, all of one size."""
+    import OpenImageIO as oiio
+
+    first_size: tuple[int, int] | None = None
+    for frame in range(1, scene.frames.count + 1):
+        path = scene.plate_file(frame)
+        problem = _image_problem(path)
+        if problem:
+            return f"frame {frame}'s plate (shot frame {scene.shot_frame(frame)}): {problem}"
+        with _quiet_stderr():
+            image = oiio.ImageInput.open(str(path))
+            assert image is not None, "_image_problem opened it"
+            size = (image.spec().width, image.spec().height)
+            image.close()
+        first_size = first_size or size
+        if size != first_size:
+            return (
+                f"frame {frame}'s plate {_quoted(str(path), limit=200)} is {size[0]}x{size[1]} "
+                f"pixels, frame 1's {first_size[0]}x{first_size[1]}: a plate sequence is of one "
+                "size"
+            )
+    return ""
 
 
 def _image_problem(path: Path) -> str:

@@ -202,22 +202,24 @@ def _default_frame(frame: int):
 
 def _plate_and_sky(scene):
     """The built-in plate at the render's size and the environment, as `pipeline` makes them."""
+    from bubble_render.render.camera import camera_at
     from bubble_render.render.lighting import environment_pixels
     from bubble_render.render.plate import underwater_plate
 
     width, height = scene.render.resolution
     plate = underwater_plate(width, height)
-    return plate, environment_pixels(scene, plate, scene.render.camera)
+    return plate, environment_pixels(scene, plate, camera_at(scene))
 
 
 def _renderer(scene, spp: int):
     import drjit as dr
 
+    from bubble_render.render.camera import camera_at
     from bubble_render.render.sequence import SequenceRenderer
     from bubble_render.scene import with_overrides
 
     scene = with_overrides(scene, {"render.spp": spp, "render.noise": None})  # a fixed spp
-    renderer = SequenceRenderer(scene, scene.render.camera, *_plate_and_sky(scene), "llvm_ad_rgb")
+    renderer = SequenceRenderer(scene, camera_at(scene), *_plate_and_sky(scene), "llvm_ad_rgb")
     dr.set_thread_count(2)  # as Cycles, whatever the machine has
     return renderer
 
@@ -254,10 +256,11 @@ def _export(scene, meshes, folder: Path, ladder, repeats: int) -> None:
     the camera, the plate's corners and the render settings (JSON)."""
     import OpenImageIO as oiio
 
+    from bubble_render.render.camera import camera_at
     from bubble_render.render.shutter import mitsuba_scale, to_mitsuba
 
     plate, sky = _plate_and_sky(scene)
-    camera = scene.render.camera
+    camera = camera_at(scene)
     origin, scale = np.asarray(camera.target, dtype=np.float64), mitsuba_scale(scene)
     position = to_mitsuba(camera.position, origin, scale)
     target_distance = float(np.linalg.norm(position))

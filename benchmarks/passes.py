@@ -36,6 +36,7 @@ import numpy as np
 from scipy.ndimage import map_coordinates
 
 from bubble_render.pipeline import run
+from bubble_render.render.camera import camera_at
 from bubble_render.render.images import read_image
 from bubble_render.render.plate import fit_to_view, underwater_plate
 from bubble_render.render.sequence import SequenceRenderer
@@ -100,7 +101,7 @@ def stmap(variant: str) -> None:
     frames = {}
     for name, plate in plates.items():
         plate = np.ascontiguousarray(plate, dtype=np.float32)
-        renderer = SequenceRenderer(scene, scene.render.camera, plate, sky, variant)
+        renderer = SequenceRenderer(scene, camera_at(scene), plate, sky, variant)
         frames[name] = (plate, renderer.render(meshes, seed=26))
     _, passes = frames["built-in (rendered over)"]
     covered = passes.coverage > 0

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from bubble_render.pipeline import render_seed, run
+from bubble_render.render.camera import camera_at
 from bubble_render.render.footprint import Footprint
 from bubble_render.render.lighting import environment_pixels
 from bubble_render.render.plate import underwater_plate
@@ -68,8 +69,8 @@ def _frames(scene, wanted):
 def _renderer(scene, variant):
     width, height = scene.render.resolution
     plate = underwater_plate(width, height)
-    sky = environment_pixels(scene, plate, scene.render.camera)
-    return SequenceRenderer(scene, scene.render.camera, plate, sky, variant)
+    sky = environment_pixels(scene, plate, camera_at(scene))
+    return SequenceRenderer(scene, camera_at(scene), plate, sky, variant)
 
 
 def overhead(variant: str) -> None:

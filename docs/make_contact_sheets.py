@@ -29,6 +29,7 @@ SHEETS = {
     "stream-airstone": (24, 48, 72, 96),
     "sunlit-pool": (8, 20, 32, 44),
     "crowd-10k": (1, 16, 32, 48),
+    "tracked-reef": (6, 12, 18, 24),
 }
 TILE = (480, 270)
 

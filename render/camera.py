@@ -1,14 +1,70 @@
-"""The scene file's camera as geometry: its up vector, what it sees of a bubble, and the camera
-a scene without one gets."""
+"""The scene file's camera as geometry, frame by frame: where it is and looks, its lens, what it
+sees of a bubble, the camera a scene without one gets, and how a moving camera's frame maps
+into the view the renderer keeps (`view_transform`)."""
 
 from __future__ import annotations
 
-import numpy as np
+import math
+from dataclasses import dataclass
 
-from bubble_render.scene import Camera, Scene
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from bubble_render.errors import SceneError
+from bubble_render.render.track import Track, TrackError, read_track
+from bubble_render.scene import DEFAULT_FOV, Camera, Scene
 from bubble_render.sim.bubbles import Bubbles
 
-__all__ = ["default_camera", "pixel_cosines", "pixels_across", "up_vector"]
+__all__ = [
+    "FrameCamera",
+    "camera_at",
+    "default_camera",
+    "frame_cameras",
+    "pixel_cosines",
+    "pixels_across",
+    "up_vector",
+    "view_transform",
+]
+
+
+@dataclass(frozen=True)
+class FrameCamera:
+    """The camera of one frame, in scene units.
+
+    Attributes
+    ----------
+    position, target : (3,) float
+        Its centre, and the point it looks at (the plate stands
+        `render.background_distance` behind it).
+    up : (3,) float
+        The image's up direction (any vector off the view axis; its part across it is used).
+    fov : float
+        Horizontal field of view, degrees.
+    aperture : float
+        Lens radius (0: a pinhole).
+    focus_distance : float or None
+        None: the target's distance.
+    """
+
+    position: tuple[float, ...]
+    target: tuple[float, ...]
+    up: tuple[float, ...]
+    fov: float
+    aperture: float = 0.0
+    focus_distance: float | None = None
+
+    def axes(self) -> np.ndarray:
+        """(3, 3) camera to world: the columns are its right, up and back (it looks along
+        minus the third), as `Track.rotations`."""
+        forward = np.subtract(self.target, self.position)
+        forward = forward / np.linalg.norm(forward)
+        right = np.cross(forward, self.up)
+        right = right / np.linalg.norm(right)
+        return np.column_stack([right, np.cross(right, forward), -forward])
+
+    def lens(self) -> tuple[float, float, float | None]:
+        """(fov, aperture, focus_distance): what a sequence keeps fixed."""
+        return self.fov, self.aperture, self.focus_distance
 
 
 def up_vector(position, target) -> list[float]:
@@ -18,14 +74,16 @@ def up_vector(position, target) -> list[float]:
     return [0.0, 1.0, 0.0] if abs(view[1]) < 0.999 * np.linalg.norm(view) else [0.0, 0.0, 1.0]
 
 
-def pixels_across(centers: np.ndarray, radii: np.ndarray, camera: Camera, width: int) -> np.ndarray:
+def pixels_across(
+    centers: np.ndarray, radii: np.ndarray, camera: FrameCamera, width: int
+) -> np.ndarray:
     """On-screen diameter in pixels of spheres seen by the pinhole camera.
 
     Parameters
     ----------
     centers : (N, 3) float
     radii : (N,) float
-    camera : Camera
+    camera : FrameCamera
     width : int
         Image width: the field of view is horizontal.
 
@@ -42,28 +100,210 @@ def pixels_across(centers: np.ndarray, radii: np.ndarray, camera: Camera, width:
     return np.where(depth > 0, 2.0 * radii * focal / np.where(depth > 0, depth, 1.0), np.inf)
 
 
-def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> Camera:
+def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> FrameCamera:
     """A camera that frames the region the bubbles cover over the frames, at the plate's aspect.
 
     It looks along -z at the centre of that region, from as far as the horizontal field of view
     needs to show the region with a tenth of its size to spare on each side.
     """
-    fov = Camera().fov
     points = [b.control_points.reshape(-1, 2) for b in bubbles_per_frame if len(b)]
     if not points:
-        return Camera()
+        return _placed(Camera(), scene)
     every = np.concatenate(points)
     low, high = every.min(axis=0), every.max(axis=0)
     center = (low + high) / 2
     half = (high - low) / 2 * 1.2 + 1e-9
     width, height = scene.render.resolution
-    tangent = np.tan(np.radians(fov) / 2)
+    tangent = np.tan(np.radians(DEFAULT_FOV) / 2)
     distance = max(half[0] / tangent, half[1] * width / height / tangent)
     target = (float(center[0]), float(center[1]), 0.0)
-    # derived, not written by anyone: it may stand past the limits a scene file's camera keeps
-    return Camera.model_construct(
-        fov=fov, position=(target[0], target[1], float(distance)), target=target
+    position = (target[0], target[1], float(distance))
+    return FrameCamera(position, target, tuple(up_vector(position, target)), DEFAULT_FOV)
+
+
+def frame_cameras(scene: Scene, frames) -> dict[int, FrameCamera]:
+    """The scene's camera (``render.camera``, which must be given) at each of `frames`: where it
+    stands and looks (still, by its `keys` or by its `track`), and its lens.
+
+    Raises
+    ------
+    SceneError
+        A track that cannot be read or lacks some of the shot's frames; a track without a
+        distance to look at; a lens that changes over the frames (a zoom or a focus pull).
+    """
+    camera = scene.render.camera
+    assert camera is not None, "a scene without a camera gets default_camera"
+    frames = sorted(set(frames))
+    if camera.track is not None:
+        cameras = _tracked(scene, camera, frames)
+    elif camera.keys:
+        cameras = _keyed(scene, camera, frames)
+    else:
+        still = _placed(camera, scene)
+        cameras = {frame: still for frame in frames}
+    lenses = {frame: shot.lens() for frame, shot in cameras.items()}
+    first_frame = min(lenses)
+    first = lenses[first_frame]
+    for frame, lens in lenses.items():
+        if np.allclose(lens[:2], first[:2]) and lens[2] == first[2]:
+            continue
+        raise _camera_error(
+            scene,
+            "track" if camera.track else "keys",
+            f"the lens changes over the frames (frame {frame}: a field of view of {lens[0]:.4g} "
+            f"degrees, a lens radius of {lens[1]:.4g}, focus at {lens[2]}; frame {first_frame}: "
+            f"{first[0]:.4g}, {first[1]:.4g}, {first[2]}): a zoom or a focus pull is not "
+            "supported; give render.camera.fov or focal_length, and focus_distance, to hold it",
+        )
+    return cameras
+
+
+def camera_at(scene: Scene, frame: int = 1) -> FrameCamera:
+    """The scene's camera (``render.camera``, which must be given) at one frame."""
+    return frame_cameras(scene, [frame])[frame]
+
+
+def _placed(camera: Camera, scene: Scene) -> FrameCamera:
+    """A camera standing still where the scene file places it."""
+    fov = camera.lens_fov
+    assert fov is not None, "a placed camera has a field of view"
+    position, target = camera.placed_position, camera.placed_target
+    return FrameCamera(
+        position,
+        target,
+        tuple(up_vector(position, target)),
+        fov,
+        _lens_radius(camera, scene),
+        camera.focus_distance,
     )
+
+
+def _lens_radius(camera: Camera, scene: Scene, focal_length: float | None = None) -> float:
+    """The lens radius in scene units: `aperture`, or from `f_stop` and the focal length (the
+    scene's, else `focal_length` in mm)."""
+    if camera.f_stop is None:
+        return camera.aperture or 0.0
+    focal = camera.focal_length if camera.focal_length is not None else focal_length
+    if focal is None:
+        raise _camera_error(scene, "f_stop", "needs a focal_length (the scene's or the track's)")
+    return focal / 1000.0 / (2.0 * camera.f_stop) / scene.metres_per_unit
+
+
+def _keyed(scene: Scene, camera: Camera, frames: list[int]) -> dict[int, FrameCamera]:
+    """The camera through its keys: a natural cubic spline through each coordinate, held
+    before the first key and after the last."""
+    fov = camera.lens_fov
+    assert fov is not None, "keys take the scene's lens"
+    key_frames = np.array([key.frame for key in camera.keys], dtype=np.float64)
+    poses = np.array([[*key.position, *key.target] for key in camera.keys], dtype=np.float64)
+    held = np.clip(np.asarray(frames, dtype=np.float64), key_frames[0], key_frames[-1])
+    if len(key_frames) > 1:
+        values = CubicSpline(key_frames, poses, bc_type="natural")(held)
+    else:
+        values = np.repeat(poses, len(frames), axis=0)
+    aperture = _lens_radius(camera, scene)
+    cameras = {}
+    for frame, row in zip(frames, values, strict=True):
+        position, target = tuple(row[:3].tolist()), tuple(row[3:].tolist())
+        if math.dist(position, target) < 1e-5:
+            raise _camera_error(
+                scene, "keys", f"at frame {frame} the spline brings the camera onto its target"
+            )
+        up = tuple(up_vector(position, target))
+        cameras[frame] = FrameCamera(position, target, up, fov, aperture, camera.focus_distance)
+    return cameras
+
+
+def read_scene_track(scene: Scene) -> Track:
+    """`render.camera.track` read for the shot's frames of the whole sequence.
+
+    Raises
+    ------
+    SceneError
+        Naming the file and its problem.
+    """
+    camera = scene.render.camera
+    assert camera is not None and camera.track is not None
+    path = scene.resolve_input(camera.track)
+    shot = range(scene.shot_frame(1), scene.shot_frame(scene.frames.count) + 1)
+    width, height = scene.render.resolution
+    try:
+        return read_track(path, shot, camera.track_rotation_order, width / height)
+    except TrackError as error:
+        raise _camera_error(scene, "track", f"{str(path)!r} {error}") from None
+
+
+def _tracked(scene: Scene, camera: Camera, frames: list[int]) -> dict[int, FrameCamera]:
+    """The matchmoved camera at `frames`, in scene units: its lens the scene's where the scene
+    gives one, else the track's."""
+    track = read_scene_track(scene)
+    unit = camera.track_metres_per_unit or track.metres_per_unit or scene.metres_per_unit
+    to_scene = unit / scene.metres_per_unit
+    rows = [track.at(scene.shot_frame(frame)) for frame in frames]
+    first_row = track.at(scene.shot_frame(1))
+    distance = camera.focus_distance
+    if distance is None and track.focus_distances is not None:
+        distance = float(track.focus_distances[first_row]) * to_scene
+    if distance is None:
+        raise _camera_error(
+            scene,
+            "track",
+            "gives no focus distance: give render.camera.focus_distance, the distance from the "
+            "camera to the bubbles (the plate stands render.background_distance behind them)",
+        )
+    fov = camera.lens_fov
+    if fov is None and track.fovs is None:
+        fov = DEFAULT_FOV
+    cameras = {}
+    for frame, row in zip(frames, rows, strict=True):
+        axes = track.rotations[row]
+        position = track.positions[row] * to_scene
+        target = position - axes[:, 2] * distance
+        focal = None if track.focal_lengths is None else float(track.focal_lengths[row])
+        aperture = _lens_radius(camera, scene, focal)
+        scene_lens = camera.f_stop is not None or camera.aperture is not None
+        if not scene_lens and track.f_stops is not None and focal is not None:
+            stop = float(track.f_stops[row])
+            aperture = focal / 1000.0 / (2.0 * stop) / scene.metres_per_unit
+        focus = camera.focus_distance
+        if focus is None and track.focus_distances is not None:
+            focus = float(track.focus_distances[row]) * to_scene
+        cameras[frame] = FrameCamera(
+            tuple(position.tolist()),
+            tuple(target.tolist()),
+            tuple(axes[:, 1].tolist()),
+            float(fov if fov is not None else track.fovs[row]),  # type: ignore[index]
+            aperture,
+            focus if focus is not None else distance,
+        )
+    return cameras
+
+
+def _camera_error(scene: Scene, key: str, message: str) -> SceneError:
+    return SceneError(
+        message,
+        source="" if scene.source is None else str(scene.source),
+        key=f"render.camera.{key}",
+    )
+
+
+def view_transform(reference: FrameCamera, camera: FrameCamera) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid motion that shows the world as `camera` sees it to a camera standing where
+    `reference` does: (3, 3) rotation R and (3,) translation t, a point p going to R p + t.
+
+    A sequence renders with one camera (its first frame's); each frame's bubbles, their motion
+    and the environment are moved by this, which is the identity when the camera stands still.
+
+    Examples
+    --------
+    >>> still = FrameCamera((0.0, 0.0, 5.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0), 40.0)
+    >>> moved = FrameCamera((1.0, 0.0, 5.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), 40.0)
+    >>> rotation, translation = view_transform(still, moved)
+    >>> (rotation @ [1.0, 0.0, 0.0] + translation).tolist()  # dead ahead of the moved camera
+    [0.0, 0.0, 0.0]
+    """
+    rotation = reference.axes() @ camera.axes().T
+    return rotation, np.asarray(reference.position, dtype=np.float64) - rotation @ camera.position
 
 
 def pixel_cosines(tangent: float, width: int, height: int) -> np.ndarray:

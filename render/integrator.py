@@ -159,7 +159,7 @@ class PixelTracer:
         self.sampler = sampler
         self.sample_emitters = bool(sample_emitters)
         self.shape_kinds = mi.Float(np.asarray(shape_kinds, dtype=np.float32))
-        self.plate_luminance = mi.Float(np.ascontiguousarray(plate_luminance, np.float32).ravel())
+        self.set_plate_luminance(plate_luminance)
         #: the bubble slot + 1 of each face of the bubbles' mesh (0: a spare face); set per frame
         self.face_slots = mi.Float(0.0)
         self._position = mi.ScalarPoint3f(*np.asarray(view.position, dtype=float))
@@ -177,6 +177,11 @@ class PixelTracer:
             center = np.asarray(view.water_center, dtype=float)
             self._box_min = mi.ScalarPoint3f(*(center - view.water_half))
             self._box_max = mi.ScalarPoint3f(*(center + view.water_half))
+
+    def set_plate_luminance(self, plate_luminance: np.ndarray) -> None:
+        """(h, w) the plate's luminance, for the noise estimate of samples that see it."""
+        flat = np.ascontiguousarray(plate_luminance, np.float32).ravel()
+        self.plate_luminance = self._mi.Float(flat)
 
     def trace(
         self,

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bubble_render.render.camera import up_vector
+from bubble_render.render.camera import FrameCamera, up_vector
 from bubble_render.render.daylight import (
     LUMINANCE,
     Daylight,
@@ -25,11 +25,19 @@ from bubble_render.scene import (
     BUILTIN_BACKGROUND,
     DAYLIGHT_ENVIRONMENT,
     PLATE_ENVIRONMENT,
-    Camera,
+    Light,
+    Render,
     Scene,
 )
 
-__all__ = ["daylight_of", "environment_pixels", "exposure_scale", "mitsuba_lights"]
+__all__ = [
+    "daylight_of",
+    "environment_pixels",
+    "environment_transform",
+    "exposure_scale",
+    "light_transform",
+    "mitsuba_lights",
+]
 
 #: size of the daylight map: 0.35 degrees a texel, so the sun's glow spans some 46 texels across
 DAYLIGHT_SIZE = (1024, 512)
@@ -42,7 +50,7 @@ def exposure_scale(scene: Scene) -> float:
     return float(2.0**scene.render.exposure)
 
 
-def environment_pixels(scene: Scene, plate: np.ndarray, camera: Camera) -> np.ndarray:
+def environment_pixels(scene: Scene, plate: np.ndarray, camera: FrameCamera) -> np.ndarray:
     """The equirectangular environment, linear (h, w, 3) float32, before intensity and exposure.
 
     `plate` (the view's linear plate) and `camera` make it when the scene asks for light from
@@ -52,7 +60,7 @@ def environment_pixels(scene: Scene, plate: np.ndarray, camera: Camera) -> np.nd
     if image == BUILTIN_BACKGROUND:
         return underwater_sky()
     forward = np.subtract(camera.target, camera.position)
-    up = np.array(up_vector(camera.position, camera.target))
+    up = np.array(camera.up)
     tangent = float(np.tan(np.radians(camera.fov) / 2))
     if image == PLATE_ENVIRONMENT:
         return plate_environment(plate, forward, up, tangent)
@@ -141,20 +149,13 @@ def mitsuba_lights(
             "type": "envmap",
             "bitmap": mi.Bitmap(np.ascontiguousarray(sky, dtype=np.float32)),
             "scale": settings.environment.intensity * scale,
-            "to_world": mi.ScalarTransform4f().rotate(
-                [0.0, 1.0, 0.0], settings.environment.rotation
-            ),
+            "to_world": environment_transform(settings),
         }
 
     for index, light in enumerate(settings.lights):
-        to_world = mi.ScalarTransform4f().look_at(
-            origin=to_mitsuba(light.position, origin, length_scale).tolist(),
-            target=to_mitsuba(light.target, origin, length_scale).tolist(),
-            up=up_vector(light.position, light.target),
-        ) @ mi.ScalarTransform4f().scale([length_scale * light.size] * 2 + [1.0])
         entries[f"light_{index}"] = {
             "type": "disk" if light.type == "disc" else "rectangle",
-            "to_world": to_world,
+            "to_world": light_transform(light, origin, length_scale),
             # a light only emits (its back is black), so a path that meets it ends there
             "bsdf": {"type": "conductor", "specular_reflectance": {"type": "rgb", "value": 0.0}},
             "emitter": {
@@ -166,3 +167,39 @@ def mitsuba_lights(
             },
         }
     return entries
+
+
+def environment_transform(settings: Render, rotation: np.ndarray | None = None):
+    """The environment's to_world (variant set): ``render.environment.rotation`` about the
+    vertical, then the (3, 3) `rotation` (a moving camera's view, `camera.view_transform`)."""
+    import mitsuba as mi
+
+    turned = mi.ScalarTransform4f().rotate([0.0, 1.0, 0.0], settings.environment.rotation)
+    if rotation is None:
+        return turned
+    view = np.eye(4)
+    view[:3, :3] = rotation
+    return mi.ScalarTransform4f(view.tolist()) @ turned
+
+
+def light_transform(
+    light: Light,
+    origin=(0.0, 0.0, 0.0),
+    length_scale: float = 1.0,
+    view: tuple[np.ndarray, np.ndarray] | None = None,
+):
+    """An area light's to_world (variant set) in Mitsuba's frame (`mitsuba_lights`), its
+    place and aim first moved by `view`, a moving camera's (rotation, translation)."""
+    import mitsuba as mi
+
+    position, target = np.asarray(light.position, float), np.asarray(light.target, float)
+    up = np.asarray(up_vector(light.position, light.target), float)
+    if view is not None:
+        rotation, translation = view
+        position, target = rotation @ position + translation, rotation @ target + translation
+        up = rotation @ up
+    return mi.ScalarTransform4f().look_at(
+        origin=to_mitsuba(position, origin, length_scale).tolist(),
+        target=to_mitsuba(target, origin, length_scale).tolist(),
+        up=up.tolist(),
+    ) @ mi.ScalarTransform4f().scale([length_scale * light.size] * 2 + [1.0])

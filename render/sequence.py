@@ -32,11 +32,11 @@ from functools import cached_property
 import numpy as np
 
 from bubble_render.render import variant as variants
-from bubble_render.render.camera import pixel_cosines, up_vector
+from bubble_render.render.camera import FrameCamera, pixel_cosines
 from bubble_render.render.cryptomatte import ranked
 from bubble_render.render.footprint import Footprint, Pinhole, bubble_rectangles
 from bubble_render.render.integrator import SLOTS, PixelTracer, TracerView, registry_id
-from bubble_render.render.lighting import mitsuba_lights
+from bubble_render.render.lighting import environment_transform, light_transform, mitsuba_lights
 from bubble_render.render.memory import keep_freed_memory
 from bubble_render.render.shutter import (
     mitsuba_scale,
@@ -50,6 +50,7 @@ from bubble_render.render.shutter import (
 from bubble_render.render.tracing import (
     FRAME_CHANNELS,
     LUMINANCE,
+    PLATE_TEXELS,
     Crop,
     JitTracing,
     ScalarTracing,
@@ -59,7 +60,7 @@ from bubble_render.render.tracing import (
 )
 from bubble_render.render.vectors import motion_vectors
 from bubble_render.render.water import check_water, water_sigma
-from bubble_render.scene import Camera, Scene
+from bubble_render.scene import Scene
 from bubble_render.sim.bubble_mesh import BubbleMesh
 from bubble_render.sim.trajectory import FrameMotion
 
@@ -217,8 +218,9 @@ class SequenceRenderer:
     ----------
     scene : Scene
         The validated scene: render settings, lights, environment.
-    camera : Camera
-        The camera (the scene's, or the default framing).
+    camera : FrameCamera
+        The camera (the scene's first frame's, or the default framing); a moving camera's
+        other frames are brought into its view (`camera.view_transform`).
     plate : (height, width, 3) float32
         Linear plate, already the size of the render.
     sky : (h, w, 3) float32
@@ -230,7 +232,7 @@ class SequenceRenderer:
     def __init__(
         self,
         scene: Scene,
-        camera: Camera,
+        camera: FrameCamera,
         plate: np.ndarray,
         sky: np.ndarray,
         variant: str,
@@ -256,7 +258,7 @@ class SequenceRenderer:
         #: the camera as the footprint projects with it, Mitsuba units
         self._pinhole = self._footprint_camera()
         check_water(scene, camera)
-        sigma = water_sigma(scene)
+        self._sigma = sigma = water_sigma(scene)
         self._take_plate(plate, sigma)
         water = self._load(scene, sky, sigma)
         self._shape_kinds = self._shape_lookup()
@@ -295,6 +297,35 @@ class SequenceRenderer:
             aperture=view.aperture,
             focus_distance=view.focus_distance,
         )
+
+    def set_plate(self, plate: np.ndarray) -> None:
+        """Render the frames from now on over (h, w, 3) linear `plate` (a plate sequence's
+        frame), already the size of the render: it is seen, refracted and reflected."""
+        self._take_plate(plate, self._sigma)
+        self.params[PLATE_TEXELS] = type(self.params[PLATE_TEXELS])(self._plate)
+        self.params.update()
+        self._tracing.set_plate(self.seen_plate, self._plate)
+
+    def set_view(
+        self, sky: np.ndarray | None, rotation: np.ndarray, translation: np.ndarray
+    ) -> None:
+        """Light the frames from now on with the (h, w, 3) linear equirectangular `sky` (None:
+        the one it has; the same size), turned by the (3, 3) `rotation` after the scene's own
+        ``render.environment.rotation``, and the area lights moved by `rotation` and the (3,)
+        `translation`: a moving camera's frame, `camera.view_transform`."""
+        params = self.params
+        if "sky.to_world" in params:
+            params["sky.to_world"] = environment_transform(self.settings, rotation)
+            if sky is not None:
+                # Mitsuba's envmap keeps its texels with a column of wrap-around on each side
+                wrapped = np.concatenate([sky[:, -1:], sky, sky[:, :1]], axis=1)
+                params["sky.data"] = type(params["sky.data"])(wrapped.astype(np.float32))
+        for index, light in enumerate(self.settings.lights):
+            view = (rotation, translation)
+            params[f"light_{index}.to_world"] = light_transform(
+                light, self.origin, self.scale, view
+            )
+        params.update()
 
     def _take_plate(self, plate: np.ndarray, sigma: np.ndarray | None) -> None:
         """The plate as the view sees it, and the texels the plate emits to show it so."""
@@ -388,7 +419,7 @@ class SequenceRenderer:
     def _to_mitsuba(self, points) -> np.ndarray:
         return to_mitsuba(points, self.origin, self.scale)
 
-    def _camera_view(self, scene: Scene, camera: Camera) -> _View:
+    def _camera_view(self, scene: Scene, camera: FrameCamera) -> _View:
         position = self._to_mitsuba(camera.position)
         view = -position  # the target is Mitsuba's origin
         target_distance = float(np.linalg.norm(view))
@@ -400,7 +431,7 @@ class SequenceRenderer:
             tangent=float(np.tan(np.radians(camera.fov) / 2)),
             focus_distance=target_distance if focus is None else focus * self.scale,
             aperture=camera.aperture * self.scale,
-            up=np.array(up_vector(camera.position, camera.target)),
+            up=np.array(camera.up, dtype=np.float64),
             fov=camera.fov,
         )
 

@@ -98,11 +98,20 @@ class StateMotion(NamedTuple):
     spread: float
 
 
+#: the plate emitter's texels among the scene's parameters
+PLATE_TEXELS = "plate.emitter.radiance.data"
+
+
 class Tracing(Protocol):
     """What `SequenceRenderer` asks of a strategy."""
 
     def set_face_slots(self, face_slots: np.ndarray) -> None:
         """(faces,) float32 each face's slot (0: spare room) for the frame's mesh."""
+        ...
+
+    def set_plate(self, seen_plate: np.ndarray, plate_texels: np.ndarray) -> None:
+        """A new plate (a plate sequence's frame), already the scene's: (h, w, 3) as the view
+        sees it, and its texels as the plate emits them."""
         ...
 
     def trace(
@@ -138,6 +147,10 @@ class JitTracing:
         import mitsuba as mi
 
         self._tracer.face_slots = mi.Float(face_slots)
+
+    def set_plate(self, seen_plate: np.ndarray, plate_texels: np.ndarray) -> None:
+        self._seen_plate = seen_plate.reshape(-1, 3)
+        self._tracer.set_plate_luminance(seen_plate @ LUMINANCE)
 
     def trace(
         self, footprint: Footprint, seed: int, motion: StateMotion | None = None
@@ -198,9 +211,6 @@ class ScalarTracing:
         tan(fov / 2) of the horizontal field of view.
     """
 
-    #: the plate emitter's texels among the scene's parameters
-    PLATE_KEY = "plate.emitter.radiance.data"
-
     def __init__(
         self,
         scene,
@@ -253,6 +263,9 @@ class ScalarTracing:
 
     def set_face_slots(self, face_slots: np.ndarray) -> None:
         self._face_slots = face_slots
+
+    def set_plate(self, seen_plate: np.ndarray, plate_texels: np.ndarray) -> None:
+        self._plate_texels = plate_texels
 
     def trace(
         self, footprint: Footprint, seed: int, motion: StateMotion | None = None
@@ -365,7 +378,7 @@ class ScalarTracing:
         return self._crop_sensors[crop]
 
     def _set_plate(self, texels: np.ndarray) -> None:
-        self._params[self.PLATE_KEY] = type(self._params[self.PLATE_KEY])(texels)
+        self._params[PLATE_TEXELS] = type(self._params[PLATE_TEXELS])(texels)
         self._params.update()
 
 

@@ -7,7 +7,8 @@ import math
 import numpy as np
 
 from bubble_render.errors import SceneError
-from bubble_render.scene import Camera, Scene
+from bubble_render.render.camera import FrameCamera
+from bubble_render.scene import Scene
 
 __all__ = ["MAX_OPTICAL_DEPTH", "POPE_FRY", "check_water", "plate_path", "water_sigma"]
 
@@ -26,7 +27,7 @@ def water_sigma(scene: Scene) -> np.ndarray | None:
     return np.array(POPE_FRY) * scene.metres_per_unit
 
 
-def plate_path(scene: Scene, camera: Camera) -> float:
+def plate_path(scene: Scene, camera: FrameCamera) -> float:
     """The longest way from the camera to the plate (to the frame's corner), scene units."""
     distance = math.dist(camera.position, camera.target) + scene.background_distance
     width, height = scene.render.resolution
@@ -34,7 +35,7 @@ def plate_path(scene: Scene, camera: Camera) -> float:
     return distance * math.hypot(1.0, tangent, tangent * height / width)
 
 
-def check_water(scene: Scene, camera: Camera) -> None:
+def check_water(scene: Scene, camera: FrameCamera) -> None:
     """Refuse absorbing water so deep between the camera and the plate that no light of the
     plate would reach the camera (and its compensation would overflow).
 

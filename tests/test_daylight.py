@@ -24,7 +24,7 @@ from published import (
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
 from bubble_render.render import daylight, lighting
-from bubble_render.render.camera import up_vector
+from bubble_render.render.camera import camera_at, up_vector
 from bubble_render.render.images import read_exr, srgb_to_linear
 from bubble_render.render.lighting import environment_pixels
 from bubble_render.scene import load_scene
@@ -196,7 +196,7 @@ def test_sky_brightness_brightens_the_window_and_the_sun_against_the_plate(tmp_p
         scene = scene.model_copy(
             update={"render": scene.render.model_copy(update={"background": "plate.exr"})}
         )
-        skies.append(environment_pixels(scene, plate, scene.render.camera))
+        skies.append(environment_pixels(scene, plate, camera_at(scene)))
     zenith = _zenith_angles(skies[0].shape[0])
     window, below = zenith < 45.0, zenith > 120.0
     np.testing.assert_allclose(skies[1][window], 2.0 * skies[0][window], rtol=1e-5)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from bubble_render.render.camera import camera_at
 from bubble_render.render.footprint import (
     Footprint,
     Pinhole,
@@ -140,7 +141,7 @@ def _default_frame(variant, frame=26, **overrides):
     bubbles = next(state for number, state in states if number == frame)
     plate = underwater_plate(160, 90)
     sky = np.full((16, 32, 3), 0.5, dtype=np.float32)
-    renderer = SequenceRenderer(scene, scene.render.camera, plate, sky, variant)
+    renderer = SequenceRenderer(scene, camera_at(scene), plate, sky, variant)
     return renderer, build_meshes(bubbles, 45, 36), plate
 
 

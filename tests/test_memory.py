@@ -12,6 +12,7 @@ FRAMES = """
 import resource, sys
 import numpy as np
 from bubble_render.render import memory, sequence
+from bubble_render.render.camera import camera_at
 from bubble_render.render.plate import underwater_plate
 from bubble_render.scene import load_scene, with_overrides
 from bubble_render.sim import simulate
@@ -26,7 +27,7 @@ states = simulate.frames(scene, np.random.default_rng(scene.seed))
 meshes = build_meshes(next(state for number, state in states if number == 26), 45, 36)
 sky = np.full((16, 32, 3), 0.5, dtype=np.float32)
 renderer = sequence.SequenceRenderer(
-    scene, scene.render.camera, underwater_plate(320, 180), sky, sys.argv[2]
+    scene, camera_at(scene), underwater_plate(320, 180), sky, sys.argv[2]
 )
 faults = []
 for _ in range(10):

@@ -12,6 +12,7 @@ from published import refract
 
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
+from bubble_render.render.camera import camera_at
 from bubble_render.render.images import read_exr
 from bubble_render.render.plate import fit_to_view, load_plate
 from bubble_render.scene import Scene
@@ -289,7 +290,7 @@ def _frame_render(data: dict, plate: np.ndarray, variant: str):
     from bubble_render.sim.simulate import initial_bubbles
 
     scene = Scene.model_validate(data)
-    camera = scene.render.camera
+    camera = camera_at(scene)
     sky = environment_pixels(scene, plate, camera)
     renderer = SequenceRenderer(scene, camera, plate, sky, variant)
     meshes = build_meshes(initial_bubbles(scene, np.random.default_rng(0)), 45, 36)
@@ -311,7 +312,7 @@ def test_a_bubble_changes_its_shape_across_the_shutter_towards_its_neighbouring_
     data["render"]["camera"] = {"fov": 40, "position": [0, 0, 9], "target": [0, 0, 0]}
     scene = Scene.model_validate(data)
     plate = np.full((HEIGHT, WIDTH, 3), 0.3, dtype=np.float32)
-    camera = scene.render.camera
+    camera = camera_at(scene)
     renderer = SequenceRenderer(
         scene, camera, plate, environment_pixels(scene, plate, camera), "llvm_ad_rgb"
     )

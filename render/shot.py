@@ -1,0 +1,180 @@
+"""What a shot changes from frame to frame besides the bubbles: the plate (a plate sequence's
+frame), the camera, and the light made from them.
+
+A sequence renders with one Mitsuba camera, its first frame's (the reference). A moving camera's
+frame is the world moved by `camera.view_transform` into that camera's view: the bubbles, their
+motion across the shutter, the environment and the lights. The plate, the water and everything
+else the renderer lays out from its camera stay as they are, so a moving camera compiles no new
+kernel, and its motion during the shutter is in the bubbles' (the footprint, the streaks and
+the motion vectors follow it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bubble_render.frames import has_frame_number
+from bubble_render.render.camera import FrameCamera, view_transform
+from bubble_render.render.colour import convert
+from bubble_render.render.lighting import environment_pixels
+from bubble_render.scene import (
+    BUILTIN_BACKGROUND,
+    DAYLIGHT_ENVIRONMENT,
+    PLATE_ENVIRONMENT,
+    Scene,
+)
+from bubble_render.sim.bubble_mesh import BubbleMesh
+from bubble_render.sim.trajectory import FrameMotion
+
+__all__ = ["FrameInputs", "Shot", "View", "meshes_in_view", "motion_in_view"]
+
+#: a rigid motion: (3, 3) rotation R and (3,) translation t, a point p going to R p + t
+View = tuple[np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class FrameInputs:
+    """What one frame renders with besides its bubbles.
+
+    Attributes
+    ----------
+    plate : (h, w, 3) float32
+        The frame's plate, linear, in the working colour space.
+    sky : (h', w', 3) float32 or None
+        The frame's environment in the working colour space; None where it is the sequence's.
+    view : View or None
+        The world as the reference camera shows this frame's (`camera.view_transform`); None
+        where this frame's camera is the reference.
+    """
+
+    plate: np.ndarray
+    sky: np.ndarray | None
+    view: View | None
+
+
+class Shot:
+    """A scene's frames as the renderer takes them: each one's plate, light and view.
+
+    Parameters
+    ----------
+    scene : Scene
+    cameras : dict of int to FrameCamera
+        The camera of every frame rendered and of the frames beside them (their motion), frame
+        1's among them (the reference: what a run renders never changes it).
+    """
+
+    def __init__(self, scene: Scene, cameras: dict[int, FrameCamera]):
+        self.scene = scene
+        self.cameras = cameras
+        self.reference = cameras[1] if 1 in cameras else cameras[min(cameras)]
+        background = scene.render.background
+        #: each frame has a plate file of its own
+        self.plate_sequence = has_frame_number(background)
+        self.moving = any(camera != self.reference for camera in cameras.values())
+        image = scene.environment_image
+        #: the environment is made from the plate or laid out from the camera's view
+        self._light_follows = image == PLATE_ENVIRONMENT or (
+            image == DAYLIGHT_ENVIRONMENT and background != BUILTIN_BACKGROUND
+        )
+        self._still_plate: np.ndarray | None = None
+
+    @property
+    def changes(self) -> bool:
+        """Whether any frame renders with other inputs than the first one rendered."""
+        return self.plate_sequence or self.moving
+
+    def first(self, frame: int) -> tuple[np.ndarray, np.ndarray]:
+        """The plate and the environment (both linear, working colour space) that the renderer
+        is made with, `frame`'s (the first one a run renders)."""
+        plate = self._linear_plate(frame)
+        return self._working(plate), self._sky(plate, frame)
+
+    def inputs(self, frame: int) -> FrameInputs:
+        """`frame`'s plate, and its environment and view where they change."""
+        plate = self._linear_plate(frame)
+        sky = None
+        if self._light_follows and self.changes:
+            sky = self._sky(plate, frame)
+        return FrameInputs(self._working(plate), sky, self.view(frame))
+
+    def view(self, frame: int) -> View | None:
+        """`frame`'s view (`FrameInputs.view`); None for the reference camera's own."""
+        camera = self.cameras[frame]
+        return None if camera == self.reference else view_transform(self.reference, camera)
+
+    def _linear_plate(self, frame: int) -> np.ndarray:
+        from bubble_render.render.plate import load_plate, underwater_plate
+
+        if self._still_plate is not None:
+            return self._still_plate
+        scene = self.scene
+        width, height = scene.render.resolution
+        transform = scene.display_transform
+        if scene.render.background == BUILTIN_BACKGROUND:
+            plate = underwater_plate(width, height, transform)
+        else:
+            framing = scene.render.background_framing
+            path = scene.plate_file(frame)
+            plate = load_plate(path, width, height, framing.offset, framing.scale, transform)
+        if not self.plate_sequence:
+            self._still_plate = plate
+        return plate
+
+    def _working(self, plate: np.ndarray) -> np.ndarray:
+        return convert(plate, "rec709", self.scene.output.colorspace)
+
+    def _sky(self, plate: np.ndarray, frame: int) -> np.ndarray:
+        sky = environment_pixels(self.scene, plate, self.cameras[frame])
+        return convert(sky, "rec709", self.scene.output.colorspace)
+
+
+def meshes_in_view(meshes: list[BubbleMesh], view: View | None) -> list[BubbleMesh]:
+    """`meshes` moved by `view` (vertices and normals); themselves for None."""
+    if view is None:
+        return meshes
+    rotation, translation = view
+    return [
+        BubbleMesh(
+            mesh.bubble_id,
+            (mesh.vertices @ rotation.T + translation).astype(mesh.vertices.dtype),
+            mesh.faces,
+            (mesh.normals @ rotation.T).astype(mesh.normals.dtype),
+        )
+        for mesh in meshes
+    ]
+
+
+def motion_in_view(
+    centres: np.ndarray,
+    motion: FrameMotion,
+    views: tuple[View | None, View | None, View | None],
+) -> FrameMotion:
+    """The motion of bubbles at (N, 3) `centres` (world, this frame) as the reference camera
+    sees it: from where each was in the previous frame's view to where it is in this frame's,
+    and on to the next's. `views` are the previous, this and the next frame's; a moving
+    camera's own motion shows in every bubble's.
+
+    Examples
+    --------
+    >>> still = FrameMotion(np.zeros((1, 3)), np.zeros((1, 3)))
+    >>> panned = (np.eye(3), np.array([0.5, 0.0, 0.0]))  # the world half a unit to the right
+    >>> motion_in_view(np.zeros((1, 3)), still, (None, None, panned)).forward.tolist()
+    [[0.5, 0.0, 0.0]]
+    """
+    if all(view is None for view in views):
+        return motion
+
+    def seen(points: np.ndarray, view: View | None) -> np.ndarray:
+        if view is None:
+            return points
+        rotation, translation = view
+        return points @ rotation.T + translation
+
+    before, here, after = views
+    now = seen(centres, here)
+    return FrameMotion(
+        backward=now - seen(centres - motion.backward, before),
+        forward=seen(centres + motion.forward, after) - now,
+    )

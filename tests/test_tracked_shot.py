@@ -1,0 +1,325 @@
+"""A tracked shot: a real lens, an animated camera, matchmoved cameras from USD and Nuke's
+``.chan``, plate sequences, and the moving camera's own motion in the bubbles'."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+
+from bubble_render.errors import SceneError
+from bubble_render.output import frame_paths
+from bubble_render.pipeline import run
+from bubble_render.render.camera import camera_at, frame_cameras
+from bubble_render.render.images import linear_to_srgb, read_exr, read_image
+from bubble_render.scene import parse_scene
+from bubble_render.sim import simulate
+from bubble_render.sim.mesh import build_meshes
+
+WIDTH, HEIGHT = 160, 90
+FRAMES = 5
+#: where the track's camera looks, and from how far
+LOOK_AT = np.array([0.0, 1.0, 0.0])
+DISTANCE = 12.0
+HORIZONTAL_FOV = 40.0
+
+
+def _scene(folder, camera: str, extra: str = "", count: int = FRAMES, shot_start: int = 1):
+    text = f"""\
+version: 1
+seed: 3
+frames: {{count: {count}, shot_start: {shot_start}}}
+bubbles: {{placed: [{{center: [0.2, 0.5], radius: 0.3}}]}}
+render:
+  resolution: [{WIDTH}, {HEIGHT}]
+  spp: 16
+  camera: {camera}
+{extra}output: {{directory: {folder / "out"}, formats: [exr, png], meshes: false}}
+"""
+    path = folder / "scene.yaml"
+    path.write_text(text)
+    return parse_scene(text, source=path)
+
+
+def _rotation(x: float, y: float, z: float) -> np.ndarray:
+    """Camera to world of Nuke's default order ZXY (Ry Rx Rz), written out here from the
+    axis rotations, not from the reader's."""
+    cx, sx = math.cos(math.radians(x)), math.sin(math.radians(x))
+    cy, sy = math.cos(math.radians(y)), math.sin(math.radians(y))
+    cz, sz = math.cos(math.radians(z)), math.sin(math.radians(z))
+    about_x = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    about_y = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    about_z = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return about_y @ about_x @ about_z
+
+
+def _track() -> list[tuple[int, np.ndarray, np.ndarray, tuple[float, float, float]]]:
+    """A camera that swings round and rolls while it looks at `LOOK_AT`: (frame, centre,
+    camera to world, Euler angles) a frame."""
+    poses = []
+    for frame in range(1, FRAMES + 1):
+        angles = (-4.0 + 1.5 * frame, 12.0 - 5.0 * frame, 3.0 * frame)
+        rotation = _rotation(*angles)
+        poses.append((frame, LOOK_AT + rotation[:, 2] * DISTANCE, rotation, angles))
+    return poses
+
+
+def _write_chan(path) -> None:
+    vertical = 2 * math.degrees(
+        math.atan(math.tan(math.radians(HORIZONTAL_FOV / 2)) * HEIGHT / WIDTH)
+    )
+    lines = [
+        " ".join(f"{value:.9f}" for value in (frame, *centre, *angles, vertical))
+        for frame, centre, _, angles in _track()
+    ]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _write_usd(path) -> None:
+    from pxr import Gf, Usd, UsdGeom
+
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageMetersPerUnit(stage, 0.01)  # centimetres, as the paper's scenes are
+    camera = UsdGeom.Camera.Define(stage, "/shot/camera")
+    aperture = 36.0
+    camera.CreateHorizontalApertureAttr(aperture)
+    focal = aperture / (2 * math.tan(math.radians(HORIZONTAL_FOV / 2)))
+    camera.CreateFocalLengthAttr(focal)
+    transform = camera.AddTransformOp()
+    for frame, centre, rotation, _ in _track():
+        # USD's matrices act on row vectors: the camera's axes are the rows
+        matrix = np.eye(4)
+        matrix[:3, :3] = rotation.T
+        matrix[3, :3] = centre
+        transform.Set(Gf.Matrix4d(matrix.tolist()), Usd.TimeCode(frame))
+    stage.GetRootLayer().Save()
+
+
+def _projected(point: np.ndarray, centre: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """The pixel (column, row from the top) where a pinhole at `centre`, turned by `rotation`,
+    with `HORIZONTAL_FOV`, sees `point`."""
+    seen = rotation.T @ (point - centre)
+    focal = WIDTH / 2 / math.tan(math.radians(HORIZONTAL_FOV / 2))
+    return np.array(
+        [WIDTH / 2 + focal * seen[0] / -seen[2], HEIGHT / 2 - focal * seen[1] / -seen[2]]
+    )
+
+
+def _alpha_centre(path) -> np.ndarray:
+    alpha = read_exr(path)[1]["A"].astype(np.float64)
+    rows, columns = np.indices(alpha.shape) + 0.5
+    return np.array([(alpha * columns).sum(), (alpha * rows).sum()]) / alpha.sum()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["usd", "chan"])
+def test_a_bubble_lands_where_the_imported_camera_projects_it(tmp_path, kind, jit_variant):
+    track = tmp_path / ("shot.usda" if kind == "usd" else "shot.chan")
+    (_write_usd if kind == "usd" else _write_chan)(track)
+    scene = _scene(tmp_path, f"{{track: {track.name}, focus_distance: {DISTANCE}}}")
+    frames = list(range(1, FRAMES + 1))
+    list(run(scene, frames, "all", jit_variant))
+    states = dict(simulate.frames(scene, np.random.default_rng(scene.seed)))
+    for frame, centre, rotation, _ in _track():
+        [mesh] = build_meshes(states[frame], scene.mesh.profile_points, scene.mesh.segments)
+        expected = _projected(mesh.vertices.astype(np.float64).mean(axis=0), centre, rotation)
+        measured = _alpha_centre(frame_paths(scene, frame)["exr"])
+        assert np.abs(measured - expected).max() < 0.5, (frame, measured, expected)
+
+
+def test_usd_and_chan_of_one_track_give_the_same_cameras(tmp_path):
+    _write_usd(tmp_path / "shot.usda")
+    _write_chan(tmp_path / "shot.chan")
+    cameras = [
+        frame_cameras(_scene(tmp_path, f"{{track: {name}, focus_distance: 12}}"), range(1, 6))
+        for name in ("shot.usda", "shot.chan")
+    ]
+    for frame in range(1, FRAMES + 1):
+        usd, chan = cameras[0][frame], cameras[1][frame]
+        np.testing.assert_allclose(usd.axes(), chan.axes(), atol=1e-9)
+        np.testing.assert_allclose(usd.position, chan.position, atol=1e-9)
+        assert usd.fov == pytest.approx(chan.fov, abs=1e-5)  # USD keeps its lens in float32
+
+
+def test_a_track_in_centimetres_lands_in_a_scene_in_metres(tmp_path):
+    (tmp_path / "shot.chan").write_text("1 100 0 1000 0 0 0 30\n2 200 0 1000 0 0 0 30\n")
+    scene = _scene(
+        tmp_path,
+        "{track: shot.chan, track_metres_per_unit: 0.01, focus_distance: 2}",
+        "  water: {metres_per_unit: 1}\n",
+        count=2,
+    )
+    assert frame_cameras(scene, [2])[2].position == pytest.approx((2.0, 0.0, 10.0))
+
+
+@pytest.mark.parametrize(
+    ("lens", "fov"),
+    [
+        # the pinhole's field of view: 2 atan(width / (2 f)), the sensor's width
+        ("focal_length: 35", 2 * math.degrees(math.atan(36 / 70))),
+        ("focal_length: 35, sensor_width: 24.89", 2 * math.degrees(math.atan(24.89 / 70))),
+        ("focal_length: 50, filmback: alexa-mini-lf", 2 * math.degrees(math.atan(36.70 / 100))),
+        ("fov: 55", 55.0),
+    ],
+)
+def test_a_lens_gives_the_field_of_view_of_its_filmback(tmp_path, lens, fov):
+    scene = _scene(tmp_path, f"{{{lens}, position: [0, 0, 9]}}")
+    assert camera_at(scene).fov == pytest.approx(fov)
+
+
+def test_an_f_stop_gives_the_lens_radius_in_scene_units(tmp_path):
+    # f / (2 N): a 50 mm lens at f/2 is 12.5 mm across the radius, in a scene in centimetres
+    scene = _scene(
+        tmp_path,
+        "{focal_length: 50, f_stop: 2, position: [0, 0, 9]}",
+        "  water: {metres_per_unit: 0.01}\n",
+    )
+    assert camera_at(scene).aperture == pytest.approx(1.25)
+
+
+@pytest.mark.parametrize(
+    ("camera", "message"),
+    [
+        ("{fov: 40, focal_length: 35}", "give fov or focal_length, not both"),
+        ("{aperture: 0.1, f_stop: 2.8, focal_length: 35}", "give aperture or f_stop"),
+        ("{sensor_width: 24}", "sensor_width needs a focal_length"),
+        ("{f_stop: 2}", "f_stop needs a focal_length"),
+        ("{focal_length: 35, sensor_width: 24, filmback: super-35}", "give sensor_width or"),
+        ("{filmback: imax, focal_length: 35}", "render.camera.filmback"),
+        ("{track: a.chan, keys: [{frame: 1, position: [0, 0, 9], target: [0, 0, 0]}]}", "not"),
+        (
+            "{keys: [{frame: 3, position: [0, 0, 9], target: [0, 0, 0]}, "
+            "{frame: 2, position: [0, 0, 8], target: [0, 0, 0]}]}",
+            "keys must be in order of frame",
+        ),
+    ],
+)
+def test_a_camera_that_says_a_thing_twice_or_half_is_refused(tmp_path, camera, message):
+    with pytest.raises(SceneError, match=r"render\.camera") as caught:
+        _scene(tmp_path, camera)
+    assert message in str(caught.value)
+
+
+def test_keys_pass_through_their_poses_smoothly_and_hold_past_the_ends(tmp_path):
+    keys = [(2, (0.0, 0.0, 10.0)), (6, (4.0, 1.0, 9.0)), (10, (6.0, 0.0, 12.0))]
+    written = ", ".join(
+        f"{{frame: {frame}, position: {list(position)}, target: [0, 0, 0]}}"
+        for frame, position in keys
+    )
+    scene = _scene(tmp_path, f"{{keys: [{written}]}}", count=12)
+    cameras = frame_cameras(scene, range(1, 13))
+    for frame, position in keys:
+        assert cameras[frame].position == pytest.approx(position)
+    assert cameras[1] == cameras[2] and cameras[12] == cameras[10]
+    # a spline through them, not a polyline: the velocity changes little across the middle key
+    track = np.array([cameras[frame].position for frame in range(2, 11)])
+    before, after = track[4] - track[3], track[5] - track[4]
+    polyline = np.subtract(keys[2][1], keys[1][1]) / 4 - np.subtract(keys[1][1], keys[0][1]) / 4
+    assert np.linalg.norm(after - before) < 0.5 * np.linalg.norm(polyline)
+
+
+def _plates(folder, colours) -> None:
+    (folder / "plates").mkdir()
+    for frame, colour in enumerate(colours, start=1001):
+        pixels = np.tile(np.asarray(colour, np.float32), (HEIGHT, WIDTH, 1))
+        assert oiio.ImageBuf(pixels).write(str(folder / f"plates/shot.{frame}.exr"))
+
+
+def test_each_frame_renders_over_its_own_plate_and_the_light_made_from_it(tmp_path, variant):
+    """Frames 1 and 2 over a red and a blue plate (shot frames 1001 and 1002): the composite
+    shows each frame's plate, and with light made from the plate the bubble's reflections
+    turn from red to blue with it."""
+    red, blue = (0.6, 0.1, 0.1), (0.1, 0.1, 0.6)
+    _plates(tmp_path, [red, blue])
+    scene = _scene(
+        tmp_path,
+        "{position: [0, 0, 9], target: [0.2, 0.5, 0]}",
+        "  background: plates/shot.####.exr\n  environment: {image: plate}\n",
+        count=2,
+        shot_start=1001,
+    )
+    list(run(scene, [1, 2], "all", variant))
+    for frame, colour in ((1, red), (2, blue)):
+        corner = read_image(frame_paths(scene, frame)["png"])[0][0, 0, :3]
+        np.testing.assert_allclose(corner, linear_to_srgb(np.array(colour)), atol=1 / 255)
+        layers = read_exr(frame_paths(scene, frame)["exr"])[1]
+        covered = layers["A"] > 0.9
+        reflected = np.array([layers[f"reflect.{c}"][covered].mean() for c in "RGB"])
+        tint = reflected[0] / reflected[2]
+        assert (tint > 2) if colour == red else (tint < 0.5), (frame, reflected)
+
+
+def test_a_still_bubble_under_a_panning_camera_moves_as_the_pan_does(tmp_path, jit_variant):
+    """A bubble standing still in the world and a camera turning about its vertical: the
+    forward vectors are the pan's image motion of the bubble's centre, from the projection of
+    the two frames' cameras."""
+    from bubble_render.render.camera import FrameCamera
+    from bubble_render.render.lighting import environment_pixels
+    from bubble_render.render.sequence import SequenceRenderer
+    from bubble_render.render.shot import Shot, meshes_in_view, motion_in_view
+    from bubble_render.sim.trajectory import FrameMotion
+
+    scene = _scene(tmp_path, "{position: [0, 0, 9], target: [0, 0, 0]}")
+    [mesh] = build_meshes(dict(simulate.frames(scene, np.random.default_rng(0)))[1], 45, 36)
+    centre = mesh.vertices.astype(np.float64).mean(axis=0)
+
+    def turned(degrees: float) -> FrameCamera:
+        turn = math.radians(degrees)
+        target = (9 * math.sin(turn), 0.0, 9 - 9 * math.cos(turn))
+        return FrameCamera((0.0, 0.0, 9.0), target, (0.0, 1.0, 0.0), HORIZONTAL_FOV)
+
+    cameras = {1: turned(0.0), 2: turned(-1.5), 3: turned(-3.0)}
+    shot = Shot(scene, cameras)
+    plate = np.full((HEIGHT, WIDTH, 3), 0.2, np.float32)
+    renderer = SequenceRenderer(
+        scene, shot.reference, plate, environment_pixels(scene, plate, cameras[1]), jit_variant
+    )
+    views = (shot.view(1), shot.view(2), shot.view(3))
+    still = FrameMotion(np.zeros((1, 3)), np.zeros((1, 3)))
+    result = renderer.render(
+        meshes_in_view([mesh], views[1]),
+        seed=1,
+        motion=motion_in_view(centre[None], still, views),
+    )
+    rotations = {frame: camera.axes() for frame, camera in cameras.items()}
+    here = _projected(centre, np.array(cameras[2].position), rotations[2])
+    there = _projected(centre, np.array(cameras[3].position), rotations[3])
+    expected = (there - here) * [1, -1]  # u to the right, v up
+    covered = result.coverage > 0.99
+    forward = result.vectors[..., :2][covered]
+    assert np.abs(np.median(forward, axis=0) - expected).max() < 0.2, (forward.mean(0), expected)
+    assert abs(expected[0]) > 2  # the pan moves it by some pixels
+
+
+def test_a_moving_camera_over_a_plate_sequence_compiles_one_kernel(tmp_path, jit_variant):
+    import drjit as dr
+
+    from bubble_render import pipeline
+
+    _plates(tmp_path, [(0.2, 0.3, 0.4), (0.3, 0.3, 0.3), (0.4, 0.3, 0.2)])
+    scene = _scene(
+        tmp_path,
+        "{keys: [{frame: 1, position: [-1, 0, 9], target: [0, 0.5, 0]}, "
+        "{frame: 3, position: [1, 0.5, 8], target: [0.3, 0.5, 0]}]}",
+        "  background: plates/shot.####.exr\n  environment: {image: plate}\n",
+        count=3,
+        shot_start=1001,
+    )
+    pipeline._KEPT.clear()
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()  # clear
+        per_frame = []
+        for _ in run(scene, [1, 2, 3], "all", jit_variant):
+            per_frame.append(
+                {
+                    kernel["hash"]
+                    for kernel in dr.kernel_history()
+                    if kernel["type"] == dr.KernelType.JIT and kernel["operation_count"] > 500
+                }
+            )
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    assert len(set().union(*per_frame)) == 1
