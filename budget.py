@@ -99,7 +99,7 @@ def estimate(scene: Scene) -> Estimate:
     """
     from bubble_render.sim.sources import most_bubbles  # it imports the scene, which this serves
 
-    width, height = scene.render.resolution
+    width, height = scene.canvas_size
     bubbles = most_bubbles(scene)
     points = scene.simulation.contour_points
     triangles, calls = _fewest_triangles(scene), _states(scene)

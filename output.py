@@ -20,11 +20,19 @@ from bubble_render.scene import Scene
 __all__ = ["KEYFRAMES_FILE", "PREVIEW", "frame_files", "frame_paths", "usd_path", "write_element"]
 
 
+#: the folder of `output.directory` that a distorted frame's files go into
+DISTORTED = "distorted"
+
+
 def frame_paths(scene: Scene, frame: int) -> dict[str, Path]:
-    """Where a frame's files go: one per output format, ``mesh`` when meshes are kept, ``sim``."""
+    """Where a frame's files go: one per output format (and ``distorted exr`` and ``distorted
+    png`` with `output.distortion`), ``mesh`` when meshes are kept, ``sim``."""
     directory = Path(scene.output.directory)
     name = expand_template(scene.output.name, frame)
     paths: dict[str, Path] = {fmt: directory / f"{name}.{fmt}" for fmt in scene.output.formats}
+    if scene.output.distortion is not None:
+        for fmt in scene.output.formats:
+            paths[f"distorted {fmt}"] = directory / DISTORTED / f"{name}.{fmt}"
     if scene.output.meshes:
         paths["mesh"] = directory / "meshes" / f"frame.{frame:04d}.ply"
     paths["sim"] = directory / "sim" / f"frame.{frame:04d}.json"
@@ -43,10 +51,20 @@ def frame_files(scene: Scene, frame: int) -> dict[str, Path]:
     return {key: path for key, path in frame_paths(scene, frame).items() if key != "sim"}
 
 
-def write_element(path, scene, frame, result, element, seed, variant, scene_hash) -> None:
-    """The frame's EXR: the element and every pass, its data window the bubbles' box."""
+#: the layers a distorted EXR takes from the nearest pixel: identifiers, and depths (a blend
+#: of a bubble's and the plate's would be a depth where nothing is)
+NEAREST_LAYERS = ("Z", "depth.Z", "particleid")
+
+
+def write_element(
+    path, scene, frame, result, element, seed, variant, scene_hash, source=None
+) -> None:
+    """The frame's EXR: the element and every pass, its data window the bubbles' box; with
+    `source` (a `distortion` source map), the element and every pass distorted through it,
+    the plate's frame only."""
     from bubble_render.render import cryptomatte
     from bubble_render.render.colour import CHROMATICITIES, colour_space
+    from bubble_render.render.distortion import distorted
     from bubble_render.render.images import data_window, write_exr
 
     depth = result.bubble_depth
@@ -62,8 +80,14 @@ def write_element(path, scene, frame, result, element, seed, variant, scene_hash
     }
     for index, name in enumerate(("forward.u", "forward.v", "backward.u", "backward.v")):
         layers[name] = result.vectors[..., index]
-    for index, axis in enumerate("uv"):
-        layers[f"stmap.{axis}"] = result.stmap[..., index]
+    margin = scene.render.overscan
+    reached = result.transmit.sum(axis=-1) > 0  # the pixels whose paths reached the plate
+    for index, (axis, size) in enumerate(zip("uv", scene.render.resolution, strict=True)):
+        # 0-1 across the plate's frame, which the overscan lies outside
+        across = result.stmap[..., index]
+        if margin:
+            across = np.where(reached, (across * (size + 2 * margin) - margin) / size, 0.0)
+        layers[f"stmap.{axis}"] = across
     colours = {}
     for name in ("reflect", "transmit"):
         for index, channel in enumerate("RGB"):
@@ -85,6 +109,18 @@ def write_element(path, scene, frame, result, element, seed, variant, scene_hash
         "oiio:ColorSpace": colour_space(working),
         **cryptomatte.header(result.bubble_ids),
     }
+    coverage = result.coverage
+    if source is not None:
+        element = distorted(element, source)
+        layers = {
+            name: distorted(
+                np.asarray(layer),
+                source,
+                nearest=name in NEAREST_LAYERS or name.startswith(cryptomatte.LAYER),
+            )
+            for name, layer in layers.items()
+        }
+        coverage, margin = element[..., 3], 0
     write_exr(
         path,
         element,
@@ -93,7 +129,8 @@ def write_element(path, scene, frame, result, element, seed, variant, scene_hash
         scene.output.compression,
         half_layers=tuple(colours),
         header=header,
-        window=data_window(result.coverage),
+        window=data_window(coverage),
+        overscan=margin,
     )
 
 

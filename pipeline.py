@@ -41,6 +41,7 @@ from bubble_render.output import (
     write_element,
 )
 from bubble_render.scene import (
+    BUILTIN_BACKGROUND,
     DAYLIGHT_ENVIRONMENT,
     PLATE_ENVIRONMENT,
     Scene,
@@ -221,7 +222,7 @@ def _outputs(scene: Scene, frames: list[int], stage: Stage) -> list[Path]:
         return [directory / relative for relative in stage.run_files]
     kinds = {"sim"} if stage.records else set()
     if stage.renders:
-        kinds |= {*scene.output.formats, "mesh"}
+        kinds |= {*scene.output.formats, *(f"distorted {f}" for f in scene.output.formats), "mesh"}
     usd_file = [usd_path(scene)] if scene.output.usd and stage.renders else []
     return usd_file + [
         path
@@ -236,14 +237,19 @@ def _inputs(scene: Scene, frames: list[int], stage: Stage) -> dict[str, str]:
     inputs = {}
     if scene.source is not None:
         inputs[os.path.realpath(scene.source)] = "the scene file"
+    camera, distortion = scene.render.camera, scene.output.distortion
     images = {
-        "the plate": scene.render.background,
         "the environment": scene.environment_image,
+        "the camera track": camera.track if camera is not None else None,
+        "the distortion STMap": distortion.stmap if distortion is not None else None,
     }
     for what, image in images.items():
         made = image in (PLATE_ENVIRONMENT, DAYLIGHT_ENVIRONMENT)
-        if not image.startswith("builtin:") and not made:
+        if image is not None and not image.startswith("builtin:") and not made:
             inputs[os.path.realpath(scene.resolve_input(image))] = what
+    if scene.render.background != BUILTIN_BACKGROUND:
+        for frame in range(1, scene.frames.count + 1):
+            inputs[os.path.realpath(scene.plate_file(frame))] = "the plate"
     if stage.reads_records:
         for frame in frames:
             inputs[os.path.realpath(frame_paths(scene, frame)["sim"])] = "a simulation file"
@@ -297,8 +303,8 @@ DRAFT_SPP, DRAFT_SCALE = 8, 4
 
 
 def draft_scene(scene: Scene) -> Scene:
-    """`scene` as a quick look (``--draft``): a quarter of its resolution (its aspect kept, and
-    16 pixels at least),
+    """`scene` as a quick look (``--draft``): a quarter of its resolution and overscan (its
+    aspect kept, and 16 pixels at least),
     `DRAFT_SPP` samples, denoised when the denoiser is installed, one motion blur state in
     four (two at least), into ``draft/`` of its output folder, so the final frames stay."""
     import importlib.util
@@ -312,6 +318,7 @@ def draft_scene(scene: Scene) -> Scene:
         scene,
         {
             "render.resolution": [round(width / shrink), round(height / shrink)],
+            "render.overscan": round(scene.render.overscan / shrink),
             "render.spp": min(scene.render.spp, DRAFT_SPP),
             "render.noise": None,
             "render.denoise": importlib.util.find_spec("pyoidn") is not None,
@@ -601,7 +608,7 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
             return None
         frame, bubbles, motion = item
         start = time.perf_counter()
-        resolutions = mesh_resolutions(scene, shot.cameras[frame], bubbles)
+        resolutions = mesh_resolutions(shot.canvas, shot.cameras[frame], bubbles)
         meshes = build_meshes(
             bubbles,
             scene.mesh.profile_points,
@@ -633,6 +640,7 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
             # the frame before's meshes, for the shapes across the shutter
             previous_meshes: list[BubbleMesh] | None = None
             plate = np.zeros((0, 0, 3), np.float32)  # the renderer's, once it is made
+            distortion = shot.distortion_source()
             start = time.perf_counter()
             while (current := upcoming.popleft().result()) is not None:
                 frame, bubbles, motion, meshes, inputs, mesh_seconds = current
@@ -645,7 +653,7 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
                 render_start = time.perf_counter()
                 if renderer is None:
                     plate, sky = shot.first(frame)
-                    renderer = _renderer(scene, shot.reference, plate, sky, variant)
+                    renderer = _renderer(shot.canvas, shot.reference, plate, sky, variant)
                 if inputs is not None:
                     plate = inputs.plate
                     if shot.plate_sequence:
@@ -680,7 +688,16 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
                     yield replace(done, seconds=time.perf_counter() - start)
                     start = time.perf_counter()
                 job = RenderedFrame(
-                    scene, frame, len(bubbles), meshes, result, plate, seed, variant, timings
+                    scene,
+                    frame,
+                    len(bubbles),
+                    meshes,
+                    result,
+                    plate,
+                    seed,
+                    variant,
+                    timings,
+                    distortion,
                 )
                 pending = writer.submit(_write_frame, job)
             if pending is not None:
@@ -730,11 +747,14 @@ class RenderedFrame:
     variant: str
     #: the seconds of its stages so far
     timings: dict[str, float]
+    #: where each pixel of the distorted frame takes its light from (`Shot.distortion_source`)
+    distortion: np.ndarray | None = None
 
 
 def _write_frame(job: RenderedFrame) -> FrameDone:
     """Denoise if asked, compose and write one frame's files, committed together with its
     manifest entry (`manifest.commit`); its `FrameDone`."""
+    from bubble_render.render.distortion import distorted
     from bubble_render.render.images import bubble_element, denoise, over, write_png
     from bubble_render.sim.ply import write_ply
 
@@ -755,18 +775,27 @@ def _write_frame(job: RenderedFrame) -> FrameDone:
         if "mesh" in images:
             write_ply(staged[images["mesh"]], meshes)
         element = bubble_element(beauty, result.coverage, plate)
-        if "exr" in images:
-            exr = staged[images["exr"]]
-            write_element(exr, scene, frame, result, element, seed, variant, scene_hash(scene))
-        if "png" in images:
-            alpha: np.ndarray | None = None
-            if output.png_alpha:  # the element with its unassociated alpha
-                colour, alpha = element[..., :3], element[..., 3]
-            else:  # the composite
-                colour = over(element, plate)
-            png = staged[images["png"]]
-            display, view = scene.display_transform or (None, None)
-            write_png(png, colour, alpha, display, view, output.colorspace)
+        margin, (height, width) = scene.render.overscan, element.shape[:2]
+        frame_plate = plate[margin : height - margin, margin : width - margin]
+        source = job.distortion
+        for prefix, distortion in (("", None), ("distorted ", source)):
+            if f"{prefix}exr" in images:
+                exr = staged[images[f"{prefix}exr"]]
+                digest = scene_hash(scene)
+                write_element(exr, scene, frame, result, element, seed, variant, digest, distortion)
+            if f"{prefix}png" in images:
+                if distortion is None:  # the plate's frame of the canvas
+                    seen = element[margin : height - margin, margin : width - margin]
+                else:
+                    seen = distorted(element, distortion)
+                alpha: np.ndarray | None = None
+                if output.png_alpha:  # the element with its unassociated alpha
+                    colour, alpha = seen[..., :3], seen[..., 3]
+                else:  # the composite
+                    colour = over(seen, frame_plate)
+                png = staged[images[f"{prefix}png"]]
+                display, view = scene.display_transform or (None, None)
+                write_png(png, colour, alpha, display, view, output.colorspace)
         timings = {**timings, "write": time.perf_counter() - start}
         seconds = timings["render"] + timings["write"]
         commit(Path(output.directory), frame, render_hash(scene, variant), seconds, staged)

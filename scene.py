@@ -870,6 +870,14 @@ class Render(_Model):
         json_schema_extra={"readme_mode_default": "plate_distance"},
     )
     background_framing: BackgroundFraming = BackgroundFraming()
+    overscan: Annotated[Integer, Field(ge=0, le=4096)] = Field(
+        0,
+        description="pixels rendered beyond the plate's frame on each side, the field of view "
+        "widened to match, so that the element can be distorted to the plate's lens: the EXR's "
+        "display window stays the plate's frame, `render.resolution`, and its data window "
+        "reaches into the overscan (as Nuke reads it); the PNG shows the plate's frame. The "
+        "plate's edge pixels stand in for it beyond its frame",
+    )
     camera: Camera | None = Field(
         None,
         description="`{fov, position, target, aperture, focus_distance}`: horizontal field of view "
@@ -921,6 +929,45 @@ class Render(_Model):
         "quick low-spp looks; needs `.venv/bin/pip install '.[denoise]'` (`./setup.sh --dev` "
         "installs it)",
     )
+
+
+#: the largest radial-tangential coefficient taken: lenses have |k1| well under 1
+MAX_DISTORTION = 10.0
+Coefficient = Annotated[Real, Field(ge=-MAX_DISTORTION, le=MAX_DISTORTION)]
+
+
+class Distortion(_Model):
+    stmap: InputPath | None = Field(
+        None,
+        description="an STMap that distorts, as Nuke's LensDistortion writes one (u and v in red "
+        "and green: for each pixel of the plate's frame, where its light is in the undistorted "
+        "frame, 0-1 across it, v up; outside 0-1 reaches into `render.overscan`), of the size "
+        "`render.resolution`; or the coefficients",
+    )
+    k1: Coefficient = Field(
+        0.0,
+        description="the radial-tangential (Brown-Conrady) model as OpenCV writes it: radial "
+        "`k1`, `k2`, `k3` and tangential `p1`, `p2`, on the image plane at unit focal length "
+        "about the frame's centre, y up (the camera's focal length in pixels scales it)",
+        json_schema_extra={"readme_also": ["k2", "k3", "p1", "p2"]},
+    )
+    k2: Coefficient = 0.0
+    k3: Coefficient = 0.0
+    p1: Coefficient = 0.0
+    p2: Coefficient = 0.0
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> Distortion:
+        given = [name for name in ("k1", "k2", "k3", "p1", "p2") if getattr(self, name)]
+        if self.stmap is not None and given:
+            raise ValueError(f"give an stmap or coefficients, not both (stmap and {given[0]})")
+        if self.stmap is None and not given:
+            raise ValueError("give an stmap or some coefficient (k1, k2, k3, p1, p2)")
+        return self
+
+    @property
+    def coefficients(self) -> tuple[float, float, float, float, float]:
+        return self.k1, self.k2, self.k3, self.p1, self.p2
 
 
 class Output(_Model):
@@ -978,6 +1025,16 @@ class Output(_Model):
         description="also write `bubbles.usd`, one USD stage of the sequence's meshes (see "
         "Outputs); needs `usd-core`: `.venv/bin/pip install 'bubble-render[usd]'` (the test set-up "
         "installs it)",
+    )
+
+    distortion: Distortion | None = Field(
+        None,
+        description="`{stmap}` or `{k1, k2, k3, p1, p2}`: also write each frame distorted as the "
+        "plate's lens distorts, into `distorted/` of `output.directory` (the EXR with every pass "
+        "distorted alike, colours and vectors blended between pixels, identifiers and depths "
+        "taken from the nearest; the PNG over the plate as it is). Give `render.overscan` for "
+        "what a barrel distortion pulls in from beyond the frame",
+        json_schema_extra={"readme_field_rows": ["stmap", "k1"]},
     )
 
     @model_validator(mode="after")
@@ -1046,6 +1103,14 @@ class Scene(_Model):
         if display == PLAIN_DISPLAY or view is None:
             return None
         return display, view
+
+    @property
+    def canvas_size(self) -> tuple[int, int]:
+        """Width and height of what renders: `render.resolution` and `render.overscan` on each
+        side."""
+        width, height = self.render.resolution
+        margin = 2 * self.render.overscan
+        return width + margin, height + margin
 
     def shot_frame(self, frame: int) -> int:
         """The shot's number of `frame` (`frames.shot_start` for frame 1)."""
@@ -1121,6 +1186,7 @@ _INPUT_KEYS = (
     ("render", "background"),
     ("render", "environment", "image"),
     ("render", "camera", "track"),
+    ("output", "distortion", "stmap"),
 )
 
 
@@ -1594,6 +1660,29 @@ def _check_images(scene: Scene, document: Any, name: str) -> None:
         if problem:
             line, col = _position(document, loc)
             raise SceneError(problem, name, line, col, ".".join(loc))
+    distortion = scene.output.distortion
+    if distortion is not None and distortion.stmap is not None:
+        problem = _stmap_problem(scene.resolve_input(distortion.stmap), scene.render.resolution)
+        if problem:
+            line, col = _position(document, ("output", "distortion", "stmap"))
+            raise SceneError(problem, name, line, col, "output.distortion.stmap")
+
+
+def _stmap_problem(path: Path, size: tuple[int, int]) -> str:
+    """Why `path` cannot serve as the distortion STMap of a `size` frame, or '' when it can."""
+    import OpenImageIO as oiio
+
+    problem = _image_problem(path)
+    if problem:
+        return problem
+    spec = oiio.ImageBuf(str(path)).spec()
+    if (spec.width, spec.height) != tuple(size) or spec.nchannels < 2:
+        return (
+            f"STMap {_quoted(str(path), limit=200)} is {spec.width}x{spec.height} of "
+            f"{spec.nchannels} channels: it must be the frame's size, {size[0]}x{size[1]}, with "
+            "u and v in its first two"
+        )
+    return ""
 
 
 def _sequence_problem(scene: Scene) -> str:

@@ -8,8 +8,9 @@ Run by hand from the repository root: ``.venv/bin/python benchmarks/tracked.py [
 
 - ``time``: the median seconds a frame (its render and write, as the run reports them) of the
   sequence with its plates and its track, and of the same scene over the shot's first plate
-  with the camera standing at the track's first frame, the two runs interleaved frame range by
-  frame range; their ratio.
+  with the camera standing at the track's first frame, each run whole, the two interleaved;
+  their ratio; over the shipped 8-bit JPEG plates (each decoded through the display
+  transform's inverse) and over the same plates as linear half-float EXRs, as a scan's are.
 - ``kernels``: the JIT kernels of over 500 operations the moving camera's run launched (one a
   sequence: a moving camera and a new plate compile nothing).
 - ``memory``: the resident memory after each frame of a ``--long`` sequence at 320x180, 8 spp;
@@ -29,18 +30,33 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _scene(folder: Path, still: bool, overrides: dict | None = None):
+def _as_exr(folder: Path) -> None:
+    """The shot's plates as half-float linear EXRs beside the JPEGs, as a scan's are."""
+    import numpy as np
+    import OpenImageIO as oiio
+
+    from bubble_render.render.images import read_image, srgb_to_linear
+
+    for jpeg in sorted((folder / "plates/tracked-reef").glob("reef.*.jpg")):
+        pixels = srgb_to_linear(read_image(jpeg)[0]).astype(np.float16)
+        assert oiio.ImageBuf(pixels).write(str(jpeg.with_suffix(".exr")))
+
+
+def _scene(folder: Path, still: bool, overrides: dict | None = None, suffix: str = "jpg"):
     from bubble_render.render.camera import camera_at
     from bubble_render.scene import load_scene, with_overrides
 
     (folder / "tracked-reef.yaml").write_text((ROOT / "scenes/tracked-reef.yaml").read_text())
     scene = load_scene(folder / "tracked-reef.yaml")
-    changes = {"output.directory": str(folder / ("still" if still else "tracked"))}
+    changes = {
+        "output.directory": str(folder / ("still" if still else "tracked")),
+        "render.background": f"plates/tracked-reef/reef.####.{suffix}",
+    }
     if still:
         first = camera_at(scene, 1)
         changes.update(
             {
-                "render.background": "plates/tracked-reef/reef.1001.jpg",
+                "render.background": f"plates/tracked-reef/reef.1001.{suffix}",
                 "render.camera": {
                     "fov": first.fov,
                     "position": list(first.position),
@@ -68,45 +84,44 @@ def _make_shot(folder: Path, frames: int, size: tuple[int, int] = (640, 360)) ->
     )
 
 
-def frame_times(frames: int) -> None:
-    import drjit as dr
-
+def frame_times(frames: int, rounds: int = 2) -> None:
     from bubble_render import pipeline
     from bubble_render.render.variant import choose_variant
+
+    variant = choose_variant("auto").variant  # before drjit loads: it finds libLLVM first
+    import drjit as dr
 
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
         _make_shot(folder, max(frames, 24))
-        scenes = {still: _scene(folder, still) for still in (False, True)}
-        variant = choose_variant("auto").variant
-        times: dict[bool, list[float]] = {False: [], True: []}
-        kernels: set[str] = set()
-        step = 6
-        for start in range(1, frames + 1, step):
-            chunk = list(range(start, min(start + step, frames + 1)))
-            for still in (False, True):
-                pipeline._KEPT.clear()
-                dr.set_flag(dr.JitFlag.KernelHistory, not still)
-                dr.kernel_history()
-                for done in pipeline.run(scenes[still], chunk, "all", variant, overwrite=True):
-                    if done.timings:
+        _as_exr(folder)
+        every = list(range(1, frames + 1))
+        for suffix in ("jpg", "exr"):
+            scenes = {still: _scene(folder, still, suffix=suffix) for still in (False, True)}
+            times: dict[bool, list[float]] = {False: [], True: []}
+            for _ in range(rounds):  # the two interleaved, each run whole (one renderer each)
+                for still in (False, True):
+                    pipeline._KEPT.clear()
+                    for done in pipeline.run(scenes[still], every, "all", variant, overwrite=True):
                         times[still].append(done.timings["render"] + done.timings["write"])
-                if not still:
-                    kernels |= {
-                        kernel["hash"]
-                        for kernel in dr.kernel_history()
-                        if kernel["type"] == dr.KernelType.JIT and kernel["operation_count"] > 500
-                    }
-                dr.set_flag(dr.JitFlag.KernelHistory, False)
-        moving, still = statistics.median(times[False]), statistics.median(times[True])
-        print(
-            f"time: plate sequence and track {moving:.3f} s a frame, still plate and camera "
-            f"{still:.3f} s: {moving / still:.3f}x ({frames} frames each, {variant})"
-        )
-        print(
-            f"kernels: {len(kernels)} path-tracing kernel(s) over {frames} frames, compiled "
-            f"afresh a chunk of {step}"
-        )
+            moving, still = statistics.median(times[False]), statistics.median(times[True])
+            print(
+                f"time ({suffix} plates): plate sequence and track {moving:.3f} s a frame, still "
+                f"plate and camera {still:.3f} s: {moving / still:.3f}x (medians of {frames} "
+                f"frames x {rounds} runs each, interleaved, {variant})"
+            )
+        scenes = {still: _scene(folder, still) for still in (False, True)}
+        pipeline._KEPT.clear()
+        dr.set_flag(dr.JitFlag.KernelHistory, True)
+        dr.kernel_history()  # clear
+        list(pipeline.run(scenes[False], every, "all", variant, overwrite=True))
+        kernels = {
+            kernel["hash"]
+            for kernel in dr.kernel_history()
+            if kernel["type"] == dr.KernelType.JIT and kernel["operation_count"] > 500
+        }
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+        print(f"kernels: {len(kernels)} path-tracing kernel(s) over the {frames} tracked frames")
 
 
 def memory(frames: int) -> None:

@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
+from bubble_render.render.track import euler_rotation
+
 ROOT = Path(__file__).resolve().parents[1]
 #: the shot's first frame number, as a plate sequence from a film scan is numbered
 SHOT_START = 1001
@@ -32,13 +34,7 @@ LOOK_AT = np.array([0.0, 0.0, 0.0])
 
 def rotation(x: float, y: float, z: float) -> np.ndarray:
     """Camera to world of Euler angles in degrees, Nuke's order ZXY (Ry Rx Rz)."""
-    cx, sx = math.cos(math.radians(x)), math.sin(math.radians(x))
-    cy, sy = math.cos(math.radians(y)), math.sin(math.radians(y))
-    cz, sz = math.cos(math.radians(z)), math.sin(math.radians(z))
-    about_x = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    about_y = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    about_z = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    return about_y @ about_x @ about_z
+    return euler_rotation(np.array([x, y, z]), "ZXY")[0]
 
 
 def camera_path(frames: int) -> list[tuple[np.ndarray, tuple[float, float, float]]]:

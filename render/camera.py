@@ -63,8 +63,9 @@ class FrameCamera:
         return np.column_stack([right, np.cross(right, forward), -forward])
 
     def lens(self) -> tuple[float, float, float | None]:
-        """(fov, aperture, focus_distance): what a sequence keeps fixed."""
-        return self.fov, self.aperture, self.focus_distance
+        """(fov, aperture, focus_distance): what a sequence keeps fixed (a pinhole's focus
+        is none)."""
+        return self.fov, self.aperture, self.focus_distance if self.aperture > 0 else None
 
 
 def up_vector(position, target) -> list[float]:

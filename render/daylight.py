@@ -30,6 +30,7 @@ frame, +y straight up):
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -143,15 +144,19 @@ def refracted_zenith(elevation: float, index: float = WATER_INDEX) -> float:
     return float(np.degrees(np.arcsin(np.cos(np.radians(elevation)) / index)))
 
 
+@functools.lru_cache(maxsize=4)
 def directions(width: int, height: int) -> np.ndarray:
     """(height, width, 3) unit directions of an equirectangular map's texel centres, in Mitsuba's
-    ``envmap`` layout: row 0 straight up (+y), ``u = atan2(x, -z) / 2 pi``."""
+    ``envmap`` layout: row 0 straight up (+y), ``u = atan2(x, -z) / 2 pi``. Read-only: one
+    array a size, kept, as a plate sequence's light asks for it every frame."""
     theta = (np.arange(height) + 0.5) / height * np.pi
     phi = (np.arange(width) + 0.5) / width * 2 * np.pi
     theta, phi = np.meshgrid(theta, phi, indexing="ij")
-    return np.stack(
+    direction = np.stack(
         [np.sin(phi) * np.sin(theta), np.cos(theta), -np.cos(phi) * np.sin(theta)], axis=-1
     )
+    direction.setflags(write=False)
+    return direction
 
 
 def view_axes(forward: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

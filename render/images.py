@@ -154,6 +154,7 @@ def write_exr(
     half_layers: tuple[str, ...] = (),
     header: dict[str, object] | None = None,
     window: tuple[int, int, int, int] | None = None,
+    overscan: int = 0,
 ) -> None:
     """The bubble element and its data layers as one linear EXR.
 
@@ -173,7 +174,11 @@ def write_exr(
         Header attributes stored under their own names (``chromaticities``, Cryptomatte's);
         a tuple of floats as a float array.
     window : (x, y, width, height), optional
-        The data window (the display window is the whole image); the whole image if not given.
+        The data window within the images; all of them if not given.
+    overscan : int
+        Pixels of the images beyond the display window on each side: the display window is
+        the images less them, at the origin, and the data window's corner lies at (x -
+        overscan, y - overscan).
     """
     if compression not in ("zip", "piz"):
         raise ValueError(f"{compression!r} is not a valid option, must be one of 'zip', 'piz'")
@@ -181,8 +186,9 @@ def write_exr(
     x, y, width, height = window or (0, 0, full_width, full_height)
     names = ("R", "G", "B", "A", *layers)
     spec = oiio.ImageSpec(width, height, len(names), oiio.HALF)
-    spec.x, spec.y = x, y
-    spec.full_x, spec.full_y, spec.full_width, spec.full_height = 0, 0, full_width, full_height
+    spec.x, spec.y = x - overscan, y - overscan
+    spec.full_x, spec.full_y = 0, 0
+    spec.full_width, spec.full_height = full_width - 2 * overscan, full_height - 2 * overscan
     spec.channelnames = names
     spec.channelformats = (oiio.HALF,) * 4 + tuple(
         oiio.HALF if name in half_layers else oiio.FLOAT for name in layers

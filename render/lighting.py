@@ -5,6 +5,8 @@ The exposure (in stops) scales both; the plate is footage and keeps its own pixe
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from bubble_render.render.camera import FrameCamera, up_vector
@@ -108,8 +110,7 @@ def _daylight_environment(
     bubbles, its colours by elevation elsewhere), and the window and the sun are scaled so that
     the model's scattered light where the camera looks would be the plate's brightness there."""
     width, height = DAYLIGHT_SIZE
-    window = daylight_sky(light, width, height)
-    scattered = scattered_light(light, window)
+    window, scattered = _window_and_scattered(light)
     if plate is None:
         return (sky_brightness * window + scattered).astype(np.float32)
     seen, behind, gradient = plate_light(plate, forward, up, tangent, width, height)
@@ -127,6 +128,17 @@ def _daylight_environment(
     sky = sky_brightness * plate_there / max(model_there, 1e-12) * window
     light_map = weight * seen + (1.0 - weight) * (gradient * outside[..., None] + sky)
     return light_map.astype(np.float32)
+
+
+@functools.lru_cache(maxsize=2)
+def _window_and_scattered(light: Daylight) -> tuple[np.ndarray, np.ndarray]:
+    """`daylight_sky` and its `scattered_light` at `DAYLIGHT_SIZE`, read-only: kept, as the
+    light of a plate sequence or a moving camera is made anew each frame from the same sun."""
+    window = daylight_sky(light, *DAYLIGHT_SIZE)
+    scattered = scattered_light(light, window)
+    for array in (window, scattered):
+        array.setflags(write=False)
+    return window, scattered
 
 
 def mitsuba_lights(

@@ -11,7 +11,8 @@ the motion vectors follow it).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -28,7 +29,15 @@ from bubble_render.scene import (
 from bubble_render.sim.bubble_mesh import BubbleMesh
 from bubble_render.sim.trajectory import FrameMotion
 
-__all__ = ["FrameInputs", "Shot", "View", "meshes_in_view", "motion_in_view"]
+__all__ = [
+    "FrameInputs",
+    "Shot",
+    "View",
+    "canvas_scene",
+    "meshes_in_view",
+    "motion_in_view",
+    "widened",
+]
 
 #: a rigid motion: (3, 3) rotation R and (3,) translation t, a point p going to R p + t
 View = tuple[np.ndarray, np.ndarray]
@@ -41,7 +50,8 @@ class FrameInputs:
     Attributes
     ----------
     plate : (h, w, 3) float32
-        The frame's plate, linear, in the working colour space.
+        The frame's plate, linear, in the working colour space, the canvas' size (its edge
+        repeated into the overscan).
     sky : (h', w', 3) float32 or None
         The frame's environment in the working colour space; None where it is the sequence's.
     view : View or None
@@ -67,8 +77,13 @@ class Shot:
 
     def __init__(self, scene: Scene, cameras: dict[int, FrameCamera]):
         self.scene = scene
-        self.cameras = cameras
-        self.reference = cameras[1] if 1 in cameras else cameras[min(cameras)]
+        #: the scene as it renders: `render.resolution` widened by the overscan
+        self.canvas = canvas_scene(scene)
+        #: each frame's camera as the plate was filmed with it, and as it renders (its field
+        #: of view widened by the overscan)
+        self._plate_cameras = cameras
+        self.cameras = {frame: widened(camera, scene) for frame, camera in cameras.items()}
+        self.reference = self.cameras[1] if 1 in cameras else self.cameras[min(cameras)]
         background = scene.render.background
         #: each frame has a plate file of its own
         self.plate_sequence = has_frame_number(background)
@@ -86,10 +101,10 @@ class Shot:
         return self.plate_sequence or self.moving
 
     def first(self, frame: int) -> tuple[np.ndarray, np.ndarray]:
-        """The plate and the environment (both linear, working colour space) that the renderer
-        is made with, `frame`'s (the first one a run renders)."""
+        """The plate (the canvas' size) and the environment, both linear in the working colour
+        space, that the renderer is made with: `frame`'s (the first one a run renders)."""
         plate = self._linear_plate(frame)
-        return self._working(plate), self._sky(plate, frame)
+        return self._canvas_plate(plate), self._sky(plate, frame)
 
     def inputs(self, frame: int) -> FrameInputs:
         """`frame`'s plate, and its environment and view where they change."""
@@ -97,7 +112,24 @@ class Shot:
         sky = None
         if self._light_follows and self.changes:
             sky = self._sky(plate, frame)
-        return FrameInputs(self._working(plate), sky, self.view(frame))
+        return FrameInputs(self._canvas_plate(plate), sky, self.view(frame))
+
+    def distortion_source(self) -> np.ndarray | None:
+        """The source map of `output.distortion` (`distortion`): for each pixel of the plate's
+        frame, where in the canvas its light comes from; None without a distortion."""
+        from bubble_render.render.distortion import model_source_map, stmap_source_map
+        from bubble_render.render.images import read_image
+
+        distortion = self.scene.output.distortion
+        if distortion is None:
+            return None
+        margin = self.scene.render.overscan
+        if distortion.stmap is not None:
+            stmap, _ = read_image(self.scene.resolve_input(distortion.stmap))
+            return stmap_source_map(stmap, margin)
+        width, height = self.scene.render.resolution
+        fov = self._plate_cameras[1 if 1 in self._plate_cameras else min(self._plate_cameras)].fov
+        return model_source_map(distortion.coefficients, width, height, fov, margin)
 
     def view(self, frame: int) -> View | None:
         """`frame`'s view (`FrameInputs.view`); None for the reference camera's own."""
@@ -122,12 +154,34 @@ class Shot:
             self._still_plate = plate
         return plate
 
-    def _working(self, plate: np.ndarray) -> np.ndarray:
-        return convert(plate, "rec709", self.scene.output.colorspace)
+    def _canvas_plate(self, plate: np.ndarray) -> np.ndarray:
+        """The plate in the working colour space, its edge repeated into the overscan."""
+        margin = self.scene.render.overscan
+        working = convert(plate, "rec709", self.scene.output.colorspace)
+        if not margin:
+            return working
+        return np.pad(working, ((margin, margin), (margin, margin), (0, 0)), mode="edge")
 
     def _sky(self, plate: np.ndarray, frame: int) -> np.ndarray:
-        sky = environment_pixels(self.scene, plate, self.cameras[frame])
+        sky = environment_pixels(self.scene, plate, self._plate_cameras[frame])
         return convert(sky, "rec709", self.scene.output.colorspace)
+
+
+def canvas_scene(scene: Scene) -> Scene:
+    """`scene` as it renders: its resolution `Scene.canvas_size` (the overscan taken in)."""
+    if not scene.render.overscan:
+        return scene
+    render = scene.render.model_copy(update={"resolution": scene.canvas_size, "overscan": 0})
+    return scene.model_copy(update={"render": render})
+
+
+def widened(camera: FrameCamera, scene: Scene) -> FrameCamera:
+    """`camera` with its field of view widened to `scene`'s canvas (the overscan)."""
+    if not scene.render.overscan:
+        return camera
+    wider = scene.canvas_size[0] / scene.render.resolution[0]
+    tangent = math.tan(math.radians(camera.fov) / 2) * wider
+    return replace(camera, fov=math.degrees(2 * math.atan(tangent)))
 
 
 def meshes_in_view(meshes: list[BubbleMesh], view: View | None) -> list[BubbleMesh]:

@@ -26,12 +26,19 @@ DISTANCE = 12.0
 HORIZONTAL_FOV = 40.0
 
 
-def _scene(folder, camera: str, extra: str = "", count: int = FRAMES, shot_start: int = 1):
+def _scene(
+    folder,
+    camera: str,
+    extra: str = "",
+    count: int = FRAMES,
+    shot_start: int = 1,
+    centre="0.2, 0.5",
+):
     text = f"""\
 version: 1
 seed: 3
 frames: {{count: {count}, shot_start: {shot_start}}}
-bubbles: {{placed: [{{center: [0.2, 0.5], radius: 0.3}}]}}
+bubbles: {{placed: [{{center: [{centre}], radius: 0.3}}]}}
 render:
   resolution: [{WIDTH}, {HEIGHT}]
   spp: 16
@@ -323,3 +330,145 @@ def test_a_moving_camera_over_a_plate_sequence_compiles_one_kernel(tmp_path, jit
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, False)
     assert len(set().union(*per_frame)) == 1
+
+
+def test_overscan_renders_past_the_plates_frame_into_the_data_window(tmp_path, jit_variant):
+    """A bubble astride the frame's right edge: with 16 pixels of overscan, its part outside
+    the frame is in the EXR's data window beyond the display window (which the official
+    OpenEXR reader reports as the plate's frame), its part inside is what the render without
+    overscan shows, and the PNG is the plate's frame."""
+    import OpenEXR
+
+    half_width = 9 * math.tan(math.radians(HORIZONTAL_FOV / 2))  # at the bubble's depth
+    alphas, windows = {}, {}
+    for margin in (0, 16):
+        folder = tmp_path / str(margin)
+        folder.mkdir()
+        camera = "{position: [0, 0, 9], target: [0, 0, 0]}"
+        scene = _scene(folder, camera, f"  overscan: {margin}\n", centre=f"{half_width}, 0")
+        list(run(scene, [1], "all", jit_variant))
+        paths = frame_paths(scene, 1)
+        with OpenEXR.File(str(paths["exr"])) as exr:
+            header = exr.header()
+            windows[margin] = (header["displayWindow"], header["dataWindow"])
+            alphas[margin] = exr.channels()["RGBA"].pixels[..., 3].astype(np.float64)
+        assert read_image(paths["png"])[0].shape[:2] == (HEIGHT, WIDTH)
+    for display, _ in windows.values():
+        assert [list(corner) for corner in display] == [[0, 0], [WIDTH - 1, HEIGHT - 1]]
+    (low, high), wide = windows[16][1], alphas[16]
+    assert high[0] > WIDTH - 1 and high[0] <= WIDTH - 1 + 16  # into the overscan, no further
+    # the data window's pixel (x, y) is the array's (x - low.x, y - low.y)
+    beyond = wide[:, WIDTH - low[0] :]
+    assert beyond.sum() > 20  # pixels of the bubble past the frame's edge
+    inside = wide[:, : WIDTH - low[0]].sum()
+    assert inside == pytest.approx(alphas[0].sum(), rel=0.03)
+
+
+def _render_distorted(folder, distortion: str, jit_variant, overscan: int = 24):
+    """Frame 1 of a bubble off the frame's centre, with `overscan` and `output.distortion`:
+    the undistorted and the distorted EXRs' alpha (their data windows laid in the canvas and
+    in the frame), the distorted PNG's size."""
+    import OpenEXR
+
+    half_width = 9 * math.tan(math.radians(HORIZONTAL_FOV / 2))
+    centre = f"{0.75 * half_width}, {0.45 * half_width * HEIGHT / WIDTH}"
+    scene = _scene(
+        folder,
+        "{position: [0, 0, 9], target: [0, 0, 0]}",
+        f"  overscan: {overscan}\n",
+        centre=centre,
+    )
+    text = (
+        (folder / "scene.yaml")
+        .read_text()
+        .replace("output: {", f"output: {{distortion: {distortion}, ")
+    )
+    (folder / "scene.yaml").write_text(text)
+    scene = parse_scene(text, source=folder / "scene.yaml")
+    list(run(scene, [1], "all", jit_variant))
+    paths = frame_paths(scene, 1)
+    alphas = {}
+    for kind, width, height, shift in (
+        ("exr", WIDTH + 2 * overscan, HEIGHT + 2 * overscan, overscan),
+        ("distorted exr", WIDTH, HEIGHT, 0),
+    ):
+        with OpenEXR.File(str(paths[kind])) as exr:
+            (x0, y0), (x1, y1) = exr.header()["dataWindow"]
+            alpha = np.zeros((height, width))
+            window = exr.channels()["RGBA"].pixels[..., 3]
+            alpha[y0 + shift : y1 + 1 + shift, x0 + shift : x1 + 1 + shift] = window
+        alphas[kind] = alpha
+    return alphas, read_image(paths["distorted png"])[0].shape[:2]
+
+
+def _centroid(alpha: np.ndarray) -> np.ndarray:
+    rows, columns = np.indices(alpha.shape)
+    return np.array([(alpha * columns).sum(), (alpha * rows).sum()]) / alpha.sum()
+
+
+def test_an_stmap_distorts_every_pixel_by_its_own_offset(tmp_path, jit_variant):
+    """An STMap that takes each pixel's light from 3 pixels to its right and 2 below moves the
+    bubble 3 pixels left and 2 up; the identity STMap leaves it where it is."""
+    columns, rows = np.meshgrid(np.arange(WIDTH) + 0.5, np.arange(HEIGHT) + 0.5)
+    moved = {}
+    for name, (right, down) in {"identity": (0, 0), "shifted": (3, 2)}.items():
+        folder = tmp_path / name
+        folder.mkdir()
+        stmap = np.dstack(
+            [(columns + right) / WIDTH, 1 - (rows + down) / HEIGHT, np.zeros_like(rows)]
+        ).astype(np.float32)
+        assert oiio.ImageBuf(stmap).write(str(folder / "distort.exr"))
+        alphas, size = _render_distorted(folder, "{stmap: distort.exr}", jit_variant)
+        assert size == (HEIGHT, WIDTH)
+        undistorted = _centroid(alphas["exr"]) - 24  # the frame's coordinates
+        moved[name] = _centroid(alphas["distorted exr"]) - undistorted
+    np.testing.assert_allclose(moved["identity"], [0, 0], atol=0.02)
+    np.testing.assert_allclose(moved["shifted"], [-3, -2], atol=0.05)
+
+
+def test_a_lens_model_distorts_and_its_own_inverse_undoes_it(tmp_path, jit_variant):
+    """Barrel distortion from the radial-tangential model, then undone by an STMap made here
+    from the model's published formula (where each undistorted pixel is seen), sampled by
+    scipy: the bubble comes back within 0.5 pixels, after the distortion moved it by several."""
+    from scipy.ndimage import map_coordinates
+
+    k1, k2, p1, p2 = -0.5, 0.1, 0.004, -0.003
+    alphas, _ = _render_distorted(
+        tmp_path, f"{{k1: {k1}, k2: {k2}, p1: {p1}, p2: {p2}}}", jit_variant
+    )
+    focal = WIDTH / 2 / math.tan(math.radians(HORIZONTAL_FOV / 2))
+    columns, rows = np.meshgrid(np.arange(WIDTH) + 0.5, np.arange(HEIGHT) + 0.5)
+    x, y = (columns - WIDTH / 2) / focal, (HEIGHT / 2 - rows) / focal  # y up
+    r2 = x * x + y * y
+    radial = 1 + k1 * r2 + k2 * r2 * r2
+    seen_x = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
+    seen_y = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
+    # the undistorted pixel's light in the distorted frame: its column and row (centres at n)
+    where = [HEIGHT / 2 - seen_y * focal - 0.5, seen_x * focal + WIDTH / 2 - 0.5]
+    undone = map_coordinates(alphas["distorted exr"], where, order=1, mode="constant")
+    original = _centroid(alphas["exr"][24:-24, 24:-24])
+    assert np.abs(_centroid(alphas["distorted exr"]) - original).max() > 2
+    assert np.abs(_centroid(undone) - original).max() < 0.5
+
+
+def test_a_pinhole_ignores_a_tracked_focus_pull_and_a_lens_refuses_it(tmp_path):
+    """A USD camera whose focusDistance changes: its first frame's is the distance the camera
+    looks; a pinhole has no focus to hold, a lens with an fStop does and is refused."""
+    usd = """#usda 1.0
+def Camera "shot"
+{
+    float focalLength = 35
+    float horizontalAperture = 36
+    float focusDistance.timeSamples = { 1: 10, 3: 14 }
+    %s
+    double3 xformOp:translate = (0, 0, 10)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+"""
+    (tmp_path / "pinhole.usda").write_text(usd % "")
+    (tmp_path / "lens.usda").write_text(usd % "float fStop = 2.8")
+    cameras = frame_cameras(_scene(tmp_path, "{track: pinhole.usda}", count=3), range(1, 4))
+    assert cameras[1].target == pytest.approx((0.0, 0.0, 0.0))  # 10 in front of it
+    assert cameras[3].target == cameras[1].target
+    with pytest.raises(SceneError, match="a zoom or a focus pull is not supported"):
+        frame_cameras(_scene(tmp_path, "{track: lens.usda}", count=3), range(1, 4))
