@@ -42,12 +42,18 @@ def display_to_linear(encoded: np.ndarray, transform: tuple[str, str] | None = N
     if transform is None:
         return srgb_to_linear(encoded)
     display, view = transform
-    shown = oiio.ImageBuf(np.ascontiguousarray(encoded, dtype=np.float32))
+    # each colour once: an 8-bit plate holds a few thousand, and the inverse of a display
+    # transform costs as much a pixel as the rest of a plate's reading (16-bit steps tell any
+    # 8- or 16-bit value apart)
+    steps = np.rint(np.asarray(encoded, dtype=np.float64).reshape(-1, 3) * 65535).astype(np.uint64)
+    keys = (steps[:, 0] << np.uint64(32)) | (steps[:, 1] << np.uint64(16)) | steps[:, 2]
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    colours = np.ascontiguousarray(encoded.reshape(-1, 3)[first][None], dtype=np.float32)
     linear = oiio.ImageBufAlgo.ociodisplay(
-        shown, display, view, colour_space("rec709"), inverse=True
+        oiio.ImageBuf(colours), display, view, colour_space("rec709"), inverse=True
     )
     pixels = pixels_of(linear, f"OpenColorIO inverse of display {display!r}, view {view!r}")
-    return np.ascontiguousarray(pixels[..., :3], dtype=np.float32)
+    return np.ascontiguousarray(pixels[0, inverse.ravel(), :3].reshape(encoded.shape), np.float32)
 
 
 def linear_to_srgb(linear: np.ndarray) -> np.ndarray:

@@ -123,7 +123,7 @@ def _daylight_environment(
     column = int(np.argmax(direction[row] @ ahead))
     model_there = float(scattered[row, column] @ LUMINANCE)
     plate_there = float(gradient[row, column] @ LUMINANCE)
-    outside = np.degrees(np.arccos(direction[..., 1])) > critical_angle()
+    outside = np.degrees(np.arccos(direction[:, :1, 1])) > critical_angle()  # a row each
     weight = behind[..., None]
     sky = sky_brightness * plate_there / max(model_there, 1e-12) * window
     light_map = weight * seen + (1.0 - weight) * (gradient * outside[..., None] + sky)

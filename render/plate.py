@@ -156,9 +156,12 @@ def fit_to_view(
     return _resized(image, width, height)
 
 
-def _resized(image: np.ndarray, width: int, height: int) -> np.ndarray:
+def _resized(image: np.ndarray, width: int, height: int, filtername: str = "") -> np.ndarray:
+    """`image` at `width` x `height`, through OpenImageIO's `filtername` (its default: a
+    windowed sinc, sharp, and wide when it shrinks by much)."""
     source = oiio.ImageBuf(np.ascontiguousarray(image, dtype=np.float32))
-    resized = oiio.ImageBufAlgo.resize(source, roi=oiio.ROI(0, width, 0, height, 0, 1, 0, 3))
+    roi = oiio.ROI(0, width, 0, height, 0, 1, 0, 3)
+    resized = oiio.ImageBufAlgo.resize(source, filtername=filtername, roi=roi)
     return pixels_of(resized, f"cannot resize the plate to {width}x{height}")[..., :3]
 
 
@@ -243,10 +246,11 @@ def plate_light(
     """
     rows, cols = plate.shape[:2]
     # no light is negative: an 8-bit plate's saturated colours may decode below 0 through the
-    # inverse of a display transform with gamut compression (ACES 2.0's), and the resize's
-    # filter rings a little below 0 at sharp edges
+    # inverse of a display transform with gamut compression (ACES 2.0's). Averaged by a box,
+    # which rings nowhere and takes 2 ms where a sinc takes 60 (a plate sequence's light is
+    # made anew every frame)
     shape = (PLATE_LIGHT_WIDTH, max(1, round(PLATE_LIGHT_WIDTH * rows / cols)))
-    small = np.maximum(_resized(np.maximum(plate, 0.0), *shape), 0.0)
+    small = _resized(np.maximum(plate, 0.0), *shape, filtername="box")
     direction = directions(width, height)
     right, upward, forward = view_axes(forward, up)
     depth = direction @ forward
@@ -259,8 +263,9 @@ def plate_light(
     row = np.clip(((1 - y) / 2 * small.shape[0]).astype(int), 0, small.shape[0] - 1)
     seen = small[row, col]
     profile = small.mean(axis=1)
-    place = (1.0 - (direction[..., 1] + 1.0) / 2.0) * (len(profile) - 1)
+    # by elevation alone: one value a row of the map, the same across it
+    place = (1.0 - (direction[:, :1, 1] + 1.0) / 2.0) * (len(profile) - 1)
     gradient = np.stack(
         [np.interp(place, np.arange(len(profile)), profile[:, c]) for c in range(3)], axis=-1
     )
-    return seen, behind, gradient
+    return seen, behind, np.broadcast_to(gradient, (height, width, 3))
