@@ -516,6 +516,7 @@ class CameraKey(_Model):
     frame: Annotated[Integer, Field(ge=1, le=100_000)]
     position: Point3
     target: Point3
+    roll: Annotated[Real, Field(ge=-360, le=360)] = 0.0
 
     @model_validator(mode="after")
     def _apart(self) -> CameraKey:
@@ -572,10 +573,12 @@ class Camera(_Model):
     keys: list[CameraKey] = Field(
         default_factory=list,
         max_length=100_000,
-        description="an animated camera: `[{frame, position, target}, ...]`, at each key's "
-        "`frame` standing at its `position` and looking at its `target`; between the keys a "
-        "natural cubic spline through them (each coordinate), held before the first key and "
-        "after the last; up stays +y. Refused with `position`, `target` or `track`",
+        description="an animated camera: `[{frame, position, target, roll}, ...]`, at each "
+        "key's `frame` standing at its `position`, looking at its `target` and turned by its "
+        "`roll` about the view (degrees, 0 by default: up is +y; positive turns the camera's up "
+        "towards its left, as Nuke's rotation about z does a camera looking along -z); between "
+        "the keys a natural cubic spline through them (each coordinate, and the roll), held "
+        "before the first key and after the last. Refused with `position`, `target` or `track`",
     )
     track: InputPath | None = Field(
         None,

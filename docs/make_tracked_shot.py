@@ -38,7 +38,7 @@ def rotation(x: float, y: float, z: float) -> np.ndarray:
 
 
 def camera_path(frames: int) -> list[tuple[np.ndarray, tuple[float, float, float]]]:
-    """(centre, Euler angles) a frame: a dolly from x = -3 cm to +3 cm at 0.24 m from the
+    """(centre, Euler angles) a frame: a dolly from x = -3 cm to +3 cm at 0.15 m from the
     column, panning to keep it near the centre, with a handheld bob and roll."""
     poses = []
     for index in range(frames):
@@ -47,7 +47,7 @@ def camera_path(frames: int) -> list[tuple[np.ndarray, tuple[float, float, float
             [
                 -0.03 + 0.06 * along,
                 0.004 * math.sin(2 * math.pi * 1.3 * along),
-                0.24 + 0.01 * math.sin(math.pi * along),
+                0.15 + 0.01 * math.sin(math.pi * along),
             ]
         )
         sway = np.array([0.004 * math.sin(2 * math.pi * 0.7 * along), 0.0, 0.0])

@@ -196,7 +196,9 @@ def _keyed(scene: Scene, camera: Camera, frames: list[int]) -> dict[int, FrameCa
     fov = camera.lens_fov
     assert fov is not None, "keys take the scene's lens"
     key_frames = np.array([key.frame for key in camera.keys], dtype=np.float64)
-    poses = np.array([[*key.position, *key.target] for key in camera.keys], dtype=np.float64)
+    poses = np.array(
+        [[*key.position, *key.target, key.roll] for key in camera.keys], dtype=np.float64
+    )
     held = np.clip(np.asarray(frames, dtype=np.float64), key_frames[0], key_frames[-1])
     if len(key_frames) > 1:
         values = CubicSpline(key_frames, poses, bc_type="natural")(held)
@@ -205,14 +207,29 @@ def _keyed(scene: Scene, camera: Camera, frames: list[int]) -> dict[int, FrameCa
     aperture = _lens_radius(camera, scene)
     cameras = {}
     for frame, row in zip(frames, values, strict=True):
-        position, target = tuple(row[:3].tolist()), tuple(row[3:].tolist())
+        position, target = tuple(row[:3].tolist()), tuple(row[3:6].tolist())
         if math.dist(position, target) < 1e-5:
             raise _camera_error(
                 scene, "keys", f"at frame {frame} the spline brings the camera onto its target"
             )
-        up = tuple(up_vector(position, target))
+        up = _rolled(position, target, float(row[6]))
         cameras[frame] = FrameCamera(position, target, up, fov, aperture, camera.focus_distance)
     return cameras
+
+
+def _rolled(position, target, roll: float) -> tuple[float, ...]:
+    """The up vector of a camera at `position` looking at `target`, turned by `roll` degrees
+    about its view: its up (`up_vector`, across the view) towards its left."""
+    up = np.asarray(up_vector(position, target), dtype=np.float64)
+    if not roll:
+        return tuple(up.tolist())
+    forward = np.subtract(target, position)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    across = np.cross(right, forward)
+    across /= np.linalg.norm(across)
+    turn = math.radians(roll)
+    return tuple((math.cos(turn) * across - math.sin(turn) * right).tolist())
 
 
 def read_scene_track(scene: Scene) -> Track:

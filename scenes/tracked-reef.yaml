@@ -1,5 +1,6 @@
-# A tracked shot: a handheld camera dollies 6 cm to the right over a second, panning to keep an
-# air stone's column of 2 mm bubbles in view, in front of a reef wall 0.6 m behind it. The plates
+# A tracked shot: a handheld camera 15 cm from an air stone's column of 2 mm bubbles dollies
+# 6 cm to the right over a second, panning to keep the column in view, in front of a reef wall
+# 0.6 m behind it, 1.2 m down in water of Jerlov's coastal type 9C. The plates
 # (scenes/plates/tracked-reef/reef.1001-1024.jpg, numbered from the shot's frame 1001) were
 # filmed by that camera, and scenes/tracks/tracked-reef.chan (Nuke's .chan) and .usda (USD) are
 # its matchmove; both come from docs/make_tracked_shot.py, so the track fits the plates exactly.
@@ -34,9 +35,9 @@ render:
   background_distance: 0.6
   camera:
     track: tracks/tracked-reef.chan
-    focus_distance: 0.24
+    focus_distance: 0.15
   motion_blur: {shutter: 0.5, steps: 8}
-  water: {absorption: true, depth: 3, type: 3C}
+  water: {absorption: true, depth: 1.2, type: 9C}
 output:
   directory: renders/tracked-reef
   name: bubbles.####

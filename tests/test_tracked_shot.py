@@ -472,3 +472,16 @@ def Camera "shot"
     assert cameras[3].target == cameras[1].target
     with pytest.raises(SceneError, match="a zoom or a focus pull is not supported"):
         frame_cameras(_scene(tmp_path, "{track: lens.usda}", count=3), range(1, 4))
+
+
+def test_a_keyed_roll_turns_the_camera_as_a_chan_rotation_about_z_does(tmp_path):
+    """Keys rolled by 30 degrees, and a .chan camera at the same place turned 30 degrees about
+    its z (Nuke's rz; the camera looks along -z): the same camera."""
+    (tmp_path / "shot.chan").write_text("1 0 0 9 0 0 30 30\n2 0 0 9 0 0 30 30\n")
+    keys = "{keys: [{frame: 1, position: [0, 0, 9], target: [0, 0, 0], roll: 30}]}"
+    keyed = frame_cameras(_scene(tmp_path, keys, count=2), [1])[1]
+    tracked = frame_cameras(
+        _scene(tmp_path, "{track: shot.chan, focus_distance: 9}", count=2), [1]
+    )[1]
+    np.testing.assert_allclose(keyed.axes(), tracked.axes(), atol=1e-12)
+    np.testing.assert_allclose(keyed.axes(), _rotation(0, 0, 30), atol=1e-12)
