@@ -51,9 +51,10 @@ def frame_files(scene: Scene, frame: int) -> dict[str, Path]:
     return {key: path for key, path in frame_paths(scene, frame).items() if key != "sim"}
 
 
-#: the layers a distorted EXR takes from the nearest pixel: identifiers, and depths (a blend
-#: of a bubble's and the plate's would be a depth where nothing is)
-NEAREST_LAYERS = ("Z", "depth.Z", "particleid")
+#: the layers a distorted EXR takes from the nearest pixel: identifiers, depths (a blend of a
+#: bubble's and the plate's would be a depth where nothing is) and the STMap pass (0 where no
+#: path reached the plate, which a blend would take for a place on it)
+NEAREST_LAYERS = ("Z", "depth.Z", "particleid", "stmap.u", "stmap.v")
 
 
 def write_element(

@@ -202,6 +202,8 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
         # a track is read, and each frame's camera checked, before anything is written
         for camera in set(frame_cameras(scene, _with_neighbours(frames)).values()):
             check_water(scene, camera)
+    if named.renders and scene.output.distortion is not None:
+        _check_distortion(scene)
     if named.renders and scene.render.denoise:
         from bubble_render.render.images import check_denoiser
 
@@ -214,6 +216,27 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
         except ImportError as error:
             raise RenderError(str(error)) from None
     _check_writable(directory, _frame_bytes(scene, named))  # last: its probe touches the folder
+
+
+def _check_distortion(scene: Scene) -> None:
+    """Refuse a lens model that no point of the frame comes from somewhere, or that folds the
+    frame over itself (`distortion.check_model`), with the camera's field of view."""
+    from bubble_render.render.camera import camera_at
+    from bubble_render.render.distortion import check_model
+    from bubble_render.scene import DEFAULT_FOV
+
+    distortion = scene.output.distortion
+    assert distortion is not None
+    if distortion.stmap is not None:
+        return
+    fov = camera_at(scene).fov if scene.render.camera is not None else DEFAULT_FOV
+    problem = check_model(distortion.coefficients, *scene.render.resolution, fov)
+    if problem:
+        raise SceneError(
+            problem,
+            source="" if scene.source is None else str(scene.source),
+            key="output.distortion",
+        )
 
 
 def _outputs(scene: Scene, frames: list[int], stage: Stage) -> list[Path]:
@@ -258,12 +281,13 @@ def _inputs(scene: Scene, frames: list[int], stage: Stage) -> dict[str, str]:
 
 def _frame_bytes(scene: Scene, stage: Stage) -> int:
     """An upper bound on one frame's files: uncompressed images (half RGBA and colour passes
-    and float32 layers in the EXR, 8-bit RGBA PNG), no meshes (their size follows the
-    bubbles)."""
+    and float32 layers in the EXR over the canvas, overscan and all, 8-bit RGBA PNG), twice
+    with `output.distortion`, no meshes (their size follows the bubbles)."""
     if not stage.renders:
         return 1 << 20
-    width, height = scene.render.resolution
-    return width * height * (10 * 2 + 20 * 4 + 4)
+    width, height = scene.canvas_size
+    copies = 2 if scene.output.distortion is not None else 1
+    return copies * width * height * (10 * 2 + 20 * 4 + 4)
 
 
 def _check_writable(directory: Path, needed: int) -> None:
@@ -319,6 +343,7 @@ def draft_scene(scene: Scene) -> Scene:
         {
             "render.resolution": [round(width / shrink), round(height / shrink)],
             "render.overscan": round(scene.render.overscan / shrink),
+            "output.distortion": None,  # a quick look: its STMap is of the final frame's size
             "render.spp": min(scene.render.spp, DRAFT_SPP),
             "render.noise": None,
             "render.denoise": importlib.util.find_spec("pyoidn") is not None,
@@ -654,6 +679,8 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
                 if renderer is None:
                     plate, sky = shot.first(frame)
                     renderer = _renderer(shot.canvas, shot.reference, plate, sky, variant)
+                    if renderer.moved and not shot.changes:  # kept from a run that moved it
+                        renderer.restore(plate, sky)
                 if inputs is not None:
                     plate = inputs.plate
                     if shot.plate_sequence:

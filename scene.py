@@ -951,7 +951,8 @@ class Distortion(_Model):
         0.0,
         description="the radial-tangential (Brown-Conrady) model as OpenCV writes it: radial "
         "`k1`, `k2`, `k3` and tangential `p1`, `p2`, on the image plane at unit focal length "
-        "about the frame's centre, y up (the camera's focal length in pixels scales it)",
+        "about the frame's centre, x right and y down (the camera's focal length in pixels "
+        "scales it); a model that folds the frame over itself is refused",
         json_schema_extra={"readme_also": ["k2", "k3", "p1", "p2"]},
     )
     k2: Coefficient = 0.0

@@ -122,8 +122,9 @@ def write_usd(path: Path, poses) -> None:
     stage.SetStartTimeCode(SHOT_START)
     stage.SetEndTimeCode(SHOT_START + len(poses) - 1)
     camera = UsdGeom.Camera.Define(stage, "/shot/camera")
-    camera.CreateHorizontalApertureAttr(36.0)
-    camera.CreateFocalLengthAttr(18.0 / math.tan(math.radians(HORIZONTAL_FOV / 2)))
+    # USD's lens is in tenths of the stage's unit: 36 mm is 0.36 on a stage in metres
+    camera.CreateHorizontalApertureAttr(0.36)
+    camera.CreateFocalLengthAttr(0.18 / math.tan(math.radians(HORIZONTAL_FOV / 2)))
     transform = camera.AddTransformOp()
     for index, (centre, angles) in enumerate(poses):
         matrix = np.eye(4)

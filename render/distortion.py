@@ -10,22 +10,26 @@ pixel coordinates (pixel centres at whole numbers). `distorted` samples any imag
   undistorted frame, v up; outside 0-1 reaches into the overscan.
 - The radial-tangential model (Brown-Conrady, as OpenCV writes its coefficients ``k1, k2, p1,
   p2, k3``): an undistorted point (x, y) on the image plane at unit focal length, about the
-  frame's centre, is seen at ``x (1 + k1 r^2 + k2 r^4 + k3 r^6) + 2 p1 x y + p2 (r^2 + 2 x^2)``
-  and likewise ``y (...) + p1 (r^2 + 2 y^2) + 2 p2 x y``; the pinhole's focal length in pixels
-  scales both. A distorted pixel's undistorted point is found by fixed-point iteration.
+  frame's centre, x right and y down as OpenCV has them, is seen at
+  ``x (1 + k1 r^2 + k2 r^4 + k3 r^6) + 2 p1 x y + p2 (r^2 + 2 x^2)`` and likewise
+  ``y (...) + p1 (r^2 + 2 y^2) + 2 p2 x y``; the pinhole's focal length in pixels scales both.
+  A distorted pixel's undistorted point is found by Newton's method; a model that no point of
+  the frame comes from, or that folds the frame over itself, is refused (`check_model`).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
-__all__ = ["distorted", "lens_model", "model_source_map", "stmap_source_map"]
+__all__ = ["check_model", "distorted", "lens_model", "model_source_map", "stmap_source_map"]
 
-#: fixed-point steps inverting the radial-tangential model: each gains about a digit for the
-#: distortions lenses have (|k1| r^2 under 0.3)
-INVERSE_STEPS = 20
+#: Newton's steps inverting the radial-tangential model (it converges in a few where it can)
+INVERSE_STEPS = 30
+#: the most a found point may miss its distorted pixel by, in pixels
+INVERSE_TOLERANCE = 1e-3
 
 
 def lens_model(
@@ -51,6 +55,88 @@ def lens_model(
     )
 
 
+def _jacobian(points: np.ndarray, k1, k2, k3, p1, p2) -> np.ndarray:
+    """(..., 2, 2) derivatives of `lens_model` at `points`: rows the distorted x and y,
+    columns d/dx and d/dy."""
+    x, y = points[..., 0], points[..., 1]
+    r2 = x * x + y * y
+    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    slope = k1 + r2 * (2 * k2 + 3 * k3 * r2)  # d radial / d r^2
+    cross = 2 * x * y * slope
+    return np.stack(
+        [
+            np.stack(
+                [
+                    radial + 2 * x * x * slope + 2 * p1 * y + 6 * p2 * x,
+                    cross + 2 * p1 * x + 2 * p2 * y,
+                ],
+                axis=-1,
+            ),
+            np.stack(
+                [
+                    cross + 2 * p1 * x + 2 * p2 * y,
+                    radial + 2 * y * y * slope + 6 * p1 * y + 2 * p2 * x,
+                ],
+                axis=-1,
+            ),
+        ],
+        axis=-2,
+    )
+
+
+def _inverse(seen: np.ndarray, coefficients, focal: float) -> tuple[np.ndarray, np.ndarray]:
+    """The undistorted points the model shows at (..., 2) `seen`, by Newton's method, and
+    whether each is found: the model meets it within `INVERSE_TOLERANCE` pixels (at `focal`
+    pixels a unit) and does not fold there (its Jacobian's determinant is over 0)."""
+    point = seen.copy()
+    for _ in range(INVERSE_STEPS):
+        miss = lens_model(point, *coefficients) - seen
+        if np.nanmax(np.abs(miss)) * focal < INVERSE_TOLERANCE / 10:
+            break
+        (a, b), (c, d) = np.moveaxis(_jacobian(point, *coefficients), (-2, -1), (0, 1))
+        determinant = a * d - b * c
+        with np.errstate(all="ignore"):
+            step_x = (d * miss[..., 0] - b * miss[..., 1]) / determinant
+            step_y = (a * miss[..., 1] - c * miss[..., 0]) / determinant
+        step = np.stack([step_x, step_y], axis=-1)
+        point = np.where(np.isfinite(step), point - step, point)
+    miss = np.linalg.norm(lens_model(point, *coefficients) - seen, axis=-1) * focal
+    (a, b), (c, d) = np.moveaxis(_jacobian(point, *coefficients), (-2, -1), (0, 1))
+    return point, np.isfinite(miss) & (a * d - b * c > 0) & (miss < INVERSE_TOLERANCE)
+
+
+def _frame_points(width: int, height: int, fov: float) -> tuple[np.ndarray, float]:
+    """Each pixel centre of the frame on the image plane at unit focal length (x right, y
+    down, about the centre), and the focal length in pixels."""
+    focal = width / 2 / math.tan(math.radians(fov) / 2)
+    columns, rows = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    return np.stack([(columns - width / 2) / focal, (rows - height / 2) / focal], -1), focal
+
+
+@functools.lru_cache(maxsize=2)
+def _solved(coefficients: tuple, width: int, height: int, fov: float):
+    """`_inverse` over the frame's pixels, and the focal length in pixels: kept, as the
+    preflight's check and the run's distortion ask for the same (seconds at 1080p)."""
+    seen, focal = _frame_points(width, height, fov)
+    point, found = _inverse(seen, coefficients, focal)
+    return point, found, focal
+
+
+def check_model(coefficients, width: int, height: int, fov: float) -> str:
+    """Why the radial-tangential `coefficients` cannot distort a `width` x `height` frame of
+    horizontal field of view `fov`, or '' when they can: every pixel's undistorted point must
+    be found, the model not folding the frame over itself."""
+    _, found, _ = _solved(tuple(coefficients), width, height, float(fov))
+    if found.all():
+        return ""
+    rows, columns = np.nonzero(~found)
+    return (
+        f"no undistorted point shows at {len(rows)} of the frame's pixels (the first at column "
+        f"{columns[0]}, row {rows[0]}): the model folds the frame over itself there, or no "
+        "point comes to it; lower the coefficients"
+    )
+
+
 def model_source_map(
     coefficients: tuple[float, float, float, float, float],
     width: int,
@@ -61,16 +147,10 @@ def model_source_map(
     """(height, width, 2) canvas coordinates (column, row) of each distorted pixel's light
     under the radial-tangential model `coefficients` (k1, k2, k3, p1, p2), for a pinhole of
     horizontal field of view `fov` degrees whose frame is `width` x `height`, rendered with
-    `overscan` pixels more on each side."""
-    focal = width / 2 / math.tan(math.radians(fov) / 2)
-    columns, rows = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
-    # image-plane y up, as the model's coefficients are written for
-    seen = np.stack([(columns - width / 2) / focal, (height / 2 - rows) / focal], axis=-1)
-    point = seen.copy()
-    for _ in range(INVERSE_STEPS):
-        point = point + (seen - lens_model(point, *coefficients))
+    `overscan` pixels more on each side (`check_model` passed: every point is found)."""
+    point, _, focal = _solved(tuple(coefficients), width, height, float(fov))
     column = point[..., 0] * focal + width / 2 - 0.5 + overscan
-    row = height / 2 - point[..., 1] * focal - 0.5 + overscan
+    row = point[..., 1] * focal + height / 2 - 0.5 + overscan
     return np.stack([column, row], axis=-1)
 
 

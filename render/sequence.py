@@ -282,6 +282,8 @@ class SequenceRenderer:
         #: each bubble's first vertex, and the vertices the bubbles use (the rest are spare)
         self._starts = np.zeros(0, dtype=np.int64)
         self._used_vertices = 0
+        #: whether a frame's plate or view has replaced those it was made with (`restore`)
+        self.moved = False
         dr.eval()  # the set-up's pending work runs now, not fused into the first frame's kernel
 
     def _footprint_camera(self) -> Pinhole:
@@ -298,9 +300,17 @@ class SequenceRenderer:
             focus_distance=view.focus_distance,
         )
 
+    def restore(self, plate: np.ndarray, sky: np.ndarray) -> None:
+        """Back to the plate and environment it was made with (the same ones, given again),
+        unmoved: a renderer kept from a run whose frames moved it (`set_plate`, `set_view`)."""
+        self.set_plate(plate)
+        self.set_view(sky, np.eye(3), np.zeros(3))
+        self.moved = False
+
     def set_plate(self, plate: np.ndarray) -> None:
         """Render the frames from now on over (h, w, 3) linear `plate` (a plate sequence's
         frame), already the size of the render: it is seen, refracted and reflected."""
+        self.moved = True
         self._take_plate(plate, self._sigma)
         self.params[PLATE_TEXELS] = type(self.params[PLATE_TEXELS])(self._plate)
         self.params.update()
@@ -313,6 +323,7 @@ class SequenceRenderer:
         the one it has; the same size), turned by the (3, 3) `rotation` after the scene's own
         ``render.environment.rotation``, and the area lights moved by `rotation` and the (3,)
         `translation`: a moving camera's frame, `camera.view_transform`."""
+        self.moved = True
         params = self.params
         if "sky.to_world" in params:
             params["sky.to_world"] = environment_transform(self.settings, rotation)

@@ -87,7 +87,7 @@ class Shot:
         background = scene.render.background
         #: each frame has a plate file of its own
         self.plate_sequence = has_frame_number(background)
-        self.moving = any(camera != self.reference for camera in cameras.values())
+        self.moving = any(camera != self.reference for camera in self.cameras.values())
         image = scene.environment_image
         #: the environment is made from the plate or laid out from the camera's view
         self._light_follows = image == PLATE_ENVIRONMENT or (

@@ -161,7 +161,8 @@ def read_usd_camera(path: Path, frames: range) -> Track:
     one frame past each end where the stage has them.
 
     The lens: the horizontal field of view from ``focalLength`` and ``horizontalAperture``
-    (the same unit), ``focusDistance`` (0: not given) and ``fStop`` (0: a pinhole).
+    (both in tenths of the stage's unit, as USD keeps them), ``focusDistance`` (0: not given)
+    and ``fStop`` (0: a pinhole). A stage whose up axis is z is turned to y up.
 
     Raises
     ------
@@ -175,7 +176,10 @@ def read_usd_camera(path: Path, frames: range) -> Track:
         raise TrackError(
             "reading a USD camera needs Pixar's USD: pip install 'bubble-render[usd]'"
         ) from None
-    stage = Usd.Stage.Open(str(path))
+    try:
+        stage = Usd.Stage.Open(str(path))
+    except Exception as error:  # pxr's Tf.ErrorException: a missing or malformed file
+        raise TrackError(f"is not a USD stage that opens: {_first_line(error)}") from None
     if stage is None:
         raise TrackError("is not a USD stage that opens")
     cameras = [prim for prim in stage.Traverse() if prim.IsA(UsdGeom.Camera)]
@@ -184,9 +188,10 @@ def read_usd_camera(path: Path, frames: range) -> Track:
         raise TrackError(f"must hold one UsdGeom.Camera, it holds {len(cameras)} ({found})")
     prim = cameras[0]
     camera = UsdGeom.Camera(prim)
-    times = sorted(
+    # the transform's own samples say which frames the track covers (a lens attribute
+    # sampled wider would hide a transform that ends early); a still transform, the lens'
+    times = sorted(set(_transform_times(prim, UsdGeom))) or sorted(
         {time for attribute in prim.GetAttributes() for time in attribute.GetTimeSamples()}
-        | set(_transform_times(prim, UsdGeom))
     )
     static = not times
     if not static and (frames.start < times[0] or frames.stop - 1 > times[-1]):
@@ -198,6 +203,10 @@ def read_usd_camera(path: Path, frames: range) -> Track:
     if not static:
         wanted = [f for f in wanted if times[0] <= f <= times[-1]]
     positions, rotations, lenses = [], [], []
+    # a Z-up stage's world turned to y up: (x, y, z) to (x, z, -y)
+    upright = np.eye(3)
+    if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z:
+        upright = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
     cache = UsdGeom.XformCache()
     for frame in wanted:
         time = Usd.TimeCode.Default() if static else Usd.TimeCode(frame)
@@ -208,8 +217,8 @@ def read_usd_camera(path: Path, frames: range) -> Track:
         scale = np.linalg.norm(axes, axis=1)
         if np.any(scale < 1e-12):
             raise TrackError(f"its camera's transform at {frame} is singular")
-        positions.append(matrix[3, :3])
-        rotations.append((axes / scale[:, None]).T)
+        positions.append(upright @ matrix[3, :3])
+        rotations.append(upright @ (axes / scale[:, None]).T)
         lens = camera.GetCamera(time)
         lenses.append((lens.focalLength, lens.horizontalAperture, lens.focusDistance, lens.fStop))
     focal, aperture, focus, f_stop = (
@@ -217,6 +226,7 @@ def read_usd_camera(path: Path, frames: range) -> Track:
     )
     if np.any(focal <= 0) or np.any(aperture <= 0):
         raise TrackError("its camera's focalLength and horizontalAperture must be over 0")
+    metres_per_unit = float(UsdGeom.GetStageMetersPerUnit(stage))
     return Track(
         frames=np.array(wanted, dtype=np.int64),
         positions=np.array(positions),
@@ -224,8 +234,9 @@ def read_usd_camera(path: Path, frames: range) -> Track:
         fovs=np.degrees(2 * np.arctan(aperture / (2 * focal))),
         focus_distances=focus if np.all(focus > 0) else None,
         f_stops=f_stop if np.all(f_stop > 0) else None,
-        focal_lengths=focal,
-        metres_per_unit=float(UsdGeom.GetStageMetersPerUnit(stage)),
+        # USD's lens is in tenths of the stage's unit: millimetres on a stage in centimetres
+        focal_lengths=focal * 100.0 * metres_per_unit,
+        metres_per_unit=metres_per_unit,
         static=static,
     )
 
@@ -256,6 +267,11 @@ def read_track(path: Path, frames: range, rotation_order: str, aspect: float) ->
             f"(the first: {missing[0]}); it has {track.frames[0]} to {track.frames[-1]}"
         )
     return track
+
+
+def _first_line(error: Exception) -> str:
+    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+    return lines[0][:200] if lines else type(error).__name__
 
 
 def _text(path: Path) -> str:

@@ -84,11 +84,17 @@ def _write_chan(path) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
-def _write_usd(path) -> None:
+#: a Y-up world's point (x, y, z) in a Z-up stage: (x, -z, y)
+TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+def _write_usd(path, z_up: bool = False) -> None:
     from pxr import Gf, Usd, UsdGeom
 
     stage = Usd.Stage.CreateNew(str(path))
     UsdGeom.SetStageMetersPerUnit(stage, 0.01)  # centimetres, as the paper's scenes are
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z if z_up else UsdGeom.Tokens.y)
+    turn = TO_Z_UP if z_up else np.eye(3)
     camera = UsdGeom.Camera.Define(stage, "/shot/camera")
     aperture = 36.0
     camera.CreateHorizontalApertureAttr(aperture)
@@ -98,8 +104,8 @@ def _write_usd(path) -> None:
     for frame, centre, rotation, _ in _track():
         # USD's matrices act on row vectors: the camera's axes are the rows
         matrix = np.eye(4)
-        matrix[:3, :3] = rotation.T
-        matrix[3, :3] = centre
+        matrix[:3, :3] = (turn @ rotation).T
+        matrix[3, :3] = turn @ centre
         transform.Set(Gf.Matrix4d(matrix.tolist()), Usd.TimeCode(frame))
     stage.GetRootLayer().Save()
 
@@ -137,17 +143,20 @@ def test_a_bubble_lands_where_the_imported_camera_projects_it(tmp_path, kind, ji
 
 
 def test_usd_and_chan_of_one_track_give_the_same_cameras(tmp_path):
+    """The track as a .chan, as a Y-up USD stage and as a Z-up one: the same cameras."""
     _write_usd(tmp_path / "shot.usda")
+    _write_usd(tmp_path / "upright.usda", z_up=True)
     _write_chan(tmp_path / "shot.chan")
     cameras = [
         frame_cameras(_scene(tmp_path, f"{{track: {name}, focus_distance: 12}}"), range(1, 6))
-        for name in ("shot.usda", "shot.chan")
+        for name in ("shot.chan", "shot.usda", "upright.usda")
     ]
     for frame in range(1, FRAMES + 1):
-        usd, chan = cameras[0][frame], cameras[1][frame]
-        np.testing.assert_allclose(usd.axes(), chan.axes(), atol=1e-9)
-        np.testing.assert_allclose(usd.position, chan.position, atol=1e-9)
-        assert usd.fov == pytest.approx(chan.fov, abs=1e-5)  # USD keeps its lens in float32
+        chan = cameras[0][frame]
+        for usd in (cameras[1][frame], cameras[2][frame]):
+            np.testing.assert_allclose(usd.axes(), chan.axes(), atol=1e-9)
+            np.testing.assert_allclose(usd.position, chan.position, atol=1e-9)
+            assert usd.fov == pytest.approx(chan.fov, abs=1e-5)  # USD's lens is float32
 
 
 def test_a_track_in_centimetres_lands_in_a_scene_in_metres(tmp_path):
@@ -438,13 +447,13 @@ def test_a_lens_model_distorts_and_its_own_inverse_undoes_it(tmp_path, jit_varia
     )
     focal = WIDTH / 2 / math.tan(math.radians(HORIZONTAL_FOV / 2))
     columns, rows = np.meshgrid(np.arange(WIDTH) + 0.5, np.arange(HEIGHT) + 0.5)
-    x, y = (columns - WIDTH / 2) / focal, (HEIGHT / 2 - rows) / focal  # y up
+    x, y = (columns - WIDTH / 2) / focal, (rows - HEIGHT / 2) / focal  # OpenCV's: y down
     r2 = x * x + y * y
     radial = 1 + k1 * r2 + k2 * r2 * r2
     seen_x = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
     seen_y = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
     # the undistorted pixel's light in the distorted frame: its column and row (centres at n)
-    where = [HEIGHT / 2 - seen_y * focal - 0.5, seen_x * focal + WIDTH / 2 - 0.5]
+    where = [seen_y * focal + HEIGHT / 2 - 0.5, seen_x * focal + WIDTH / 2 - 0.5]
     undone = map_coordinates(alphas["distorted exr"], where, order=1, mode="constant")
     original = _centroid(alphas["exr"][24:-24, 24:-24])
     assert np.abs(_centroid(alphas["distorted exr"]) - original).max() > 2
@@ -485,3 +494,26 @@ def test_a_keyed_roll_turns_the_camera_as_a_chan_rotation_about_z_does(tmp_path)
     )[1]
     np.testing.assert_allclose(keyed.axes(), tracked.axes(), atol=1e-12)
     np.testing.assert_allclose(keyed.axes(), _rotation(0, 0, 30), atol=1e-12)
+
+
+def test_a_renderer_kept_from_a_moving_run_renders_a_still_frame_as_a_fresh_one(
+    tmp_path, jit_variant
+):
+    """Frames 1 to 5 with the camera moving from frame 3 on, then frame 1 again in the same
+    process: the renderer kept from the first run (its last frame's view on it) renders frame
+    1 as a fresh one does."""
+    from bubble_render import pipeline
+
+    keys = (
+        "{keys: [{frame: 3, position: [0, 0, 9], target: [0, 0.5, 0]}, "
+        "{frame: 5, position: [2, 1, 8], target: [0.5, 0.5, 0]}]}"
+    )
+    scene = _scene(tmp_path, keys, "  lights: [{type: disc, position: [0, 6, 2], size: 1}]\n")
+    pipeline._KEPT.clear()
+    list(run(scene, [1], "all", jit_variant))
+    fresh = read_exr(frame_paths(scene, 1)["exr"])[1]
+    list(run(scene, [1, 2, 3, 4, 5], "all", jit_variant, overwrite=True))
+    list(run(scene, [1], "all", jit_variant, overwrite=True))
+    again = read_exr(frame_paths(scene, 1)["exr"])[1]
+    for name in ("reflect.R", "reflect.G", "reflect.B", "A"):
+        np.testing.assert_array_equal(again[name], fresh[name])
