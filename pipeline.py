@@ -197,11 +197,13 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
             )
     if named.renders and scene.render.camera is not None:
         from bubble_render.render.camera import frame_cameras
+        from bubble_render.render.shot import canvas_scene, widened
         from bubble_render.render.water import check_water
 
-        # a track is read, and each frame's camera checked, before anything is written
+        # a track is read, and each frame's camera checked over the canvas the renderer will
+        # have (the overscan's), before anything is written
         for camera in set(frame_cameras(scene, _with_neighbours(frames)).values()):
-            check_water(scene, camera)
+            check_water(canvas_scene(scene), widened(camera, scene))
     if named.renders and scene.output.distortion is not None:
         _check_distortion(scene)
     if named.renders and scene.render.denoise:
@@ -458,7 +460,7 @@ class Prepared:
     def _rendered(self, todo: set[int], variant: str) -> Generator[FrameDone]:
         """The `todo` frames rendered (of the run's, the others meshed for the USD stage)."""
         from bubble_render.render.camera import default_camera, frame_cameras
-        from bubble_render.render.shot import Shot
+        from bubble_render.render.shot import Shot, canvas_scene, widened
         from bubble_render.render.water import check_water
 
         scene, stage, wanted = self.scene, self.stage, set(self.frames)
@@ -474,7 +476,8 @@ class Prepared:
             states = list(source)
             framing = default_camera(scene, [bubbles for _, bubbles, _ in states])
             source = states
-            check_water(scene, framing)  # as `preflight` does a placed camera's: before writing
+            # as `preflight` does a placed camera's: before writing, over the canvas
+            check_water(canvas_scene(scene), widened(framing, scene))
             cameras = dict.fromkeys(needed, framing)
         else:
             cameras = frame_cameras(scene, needed)
