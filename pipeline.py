@@ -156,7 +156,9 @@ def check_frames(scene: Scene, frames: list[int]) -> list[int]:
     return sorted(set(frames))
 
 
-def preflight(scene: Scene, frames: list[int], stage: str) -> None:
+def preflight(
+    scene: Scene, frames: list[int], stage: str, cameras: dict[int, FrameCamera] | None = None
+) -> None:
     """Refuse, before anything is written, a run whose outputs cannot be written or would
     overwrite an input, or that needs what this machine lacks.
 
@@ -195,17 +197,15 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
                 source=where,
                 key="output",
             )
-    if named.renders and scene.render.camera is not None:
-        from bubble_render.render.camera import frame_cameras
+    if named.renders and cameras is not None:
         from bubble_render.render.shot import canvas_scene, widened
         from bubble_render.render.water import check_water
 
-        # a track is read, and each frame's camera checked over the canvas the renderer will
-        # have (the overscan's), before anything is written
-        for camera in set(frame_cameras(scene, _with_neighbours(frames)).values()):
+        # each frame's camera over the canvas the renderer will have (the overscan's)
+        for camera in set(cameras.values()):
             check_water(canvas_scene(scene), widened(camera, scene))
     if named.renders and scene.output.distortion is not None:
-        _check_distortion(scene)
+        _check_distortion(scene, cameras)
     if named.renders and scene.render.denoise:
         from bubble_render.render.images import check_denoiser
 
@@ -220,10 +220,10 @@ def preflight(scene: Scene, frames: list[int], stage: str) -> None:
     _check_writable(directory, _frame_bytes(scene, named))  # last: its probe touches the folder
 
 
-def _check_distortion(scene: Scene) -> None:
+def _check_distortion(scene: Scene, cameras: dict[int, FrameCamera] | None) -> None:
     """Refuse a lens model that no point of the frame comes from somewhere, or that folds the
-    frame over itself (`distortion.check_model`), with the camera's field of view."""
-    from bubble_render.render.camera import camera_at
+    frame over itself (`distortion.check_model`), with the camera's field of view (frame 1's
+    of `cameras`, the default framing's without)."""
     from bubble_render.render.distortion import check_model
     from bubble_render.scene import DEFAULT_FOV
 
@@ -231,12 +231,12 @@ def _check_distortion(scene: Scene) -> None:
     assert distortion is not None
     if distortion.stmap is not None:
         return
-    fov = camera_at(scene).fov if scene.render.camera is not None else DEFAULT_FOV
+    fov = cameras[1].fov if cameras is not None else DEFAULT_FOV
     problem = check_model(distortion.coefficients, *scene.render.resolution, fov)
     if problem:
         raise SceneError(
             problem,
-            source="" if scene.source is None else str(scene.source),
+            source=scene.source_name,
             key="output.distortion",
         )
 
@@ -440,6 +440,9 @@ class Prepared:
     #: the frames' bubbles and motion where `prepare` has them: read from their files
     #: (``render`` stage), or simulated to check a moving camera against them; else None
     states: list[FrameState] | None
+    #: the scene camera at each frame rendered, its neighbours and frame 1 (`frame_cameras`);
+    #: None for the default framing or a stage that does not render
+    cameras: dict[int, FrameCamera] | None = None
 
     def run(self, variant: str = "", overwrite: bool = False) -> Generator[FrameDone]:
         """The frames, each yielded when done; `variant` (a Mitsuba variant) is needed by the
@@ -459,7 +462,7 @@ class Prepared:
 
     def _rendered(self, todo: set[int], variant: str) -> Generator[FrameDone]:
         """The `todo` frames rendered (of the run's, the others meshed for the USD stage)."""
-        from bubble_render.render.camera import default_camera, frame_cameras
+        from bubble_render.render.camera import default_camera
         from bubble_render.render.shot import Shot, canvas_scene, widened
         from bubble_render.render.water import check_water
 
@@ -480,7 +483,8 @@ class Prepared:
             check_water(canvas_scene(scene), widened(framing, scene))
             cameras = dict.fromkeys(needed, framing)
         else:
-            cameras = frame_cameras(scene, needed)
+            assert self.cameras is not None, "prepare reads a scene camera"
+            cameras = self.cameras
         source = (item for item in source if item[0] in wanted)
         if stage.records:
             source = _recording(scene, source)
@@ -509,7 +513,7 @@ def _check_camera_outside(scene: Scene, states: list[FrameState], cameras: dict)
             raise SceneError(
                 f"at frame {frame} the camera stands inside bubble {bubbles.ids[inside[0]]} "
                 f"(at {np.round(centres[inside[0]], 4).tolist()}): move the camera or the bubbles",
-                source="" if scene.source is None else str(scene.source),
+                source=scene.source_name,
                 key="render.camera",
             )
 
@@ -551,14 +555,17 @@ def prepare(scene: Scene, frames: list[int], stage: str) -> Prepared:
     camera = scene.render.camera
     if named.reads_records:  # inputs first; the default camera frames the whole sequence
         states = _recorded(scene, frames if camera else _every_frame(scene))
-    preflight(scene, frames, stage)
-    if named.renders and camera is not None and (camera.keys or camera.track):
+    cameras = None
+    if named.renders and camera is not None:
         from bubble_render.render.camera import frame_cameras
 
+        cameras = frame_cameras(scene, _with_neighbours(frames))  # a track read once, here
+    preflight(scene, frames, stage, cameras)
+    if cameras is not None and len(set(cameras.values())) > 1:
         # a moving camera may fly into a bubble: each frame is checked before any is written
         states = states if states is not None else list(_simulated(scene, frames))
-        _check_camera_outside(scene, states, frame_cameras(scene, frames))
-    return Prepared(scene, frames, named, states)
+        _check_camera_outside(scene, states, cameras)
+    return Prepared(scene, frames, named, states, cameras)
 
 
 def _named(stage: str) -> Stage:

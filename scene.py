@@ -1116,6 +1116,11 @@ class Scene(_Model):
         margin = 2 * self.render.overscan
         return width + margin, height + margin
 
+    @property
+    def source_name(self) -> str:
+        """The scene file's path as errors name it ('' for a scene not read from a file)."""
+        return "" if self.source is None else str(self.source)
+
     def shot_frame(self, frame: int) -> int:
         """The shot's number of `frame` (`frames.shot_start` for frame 1)."""
         return frame - 1 + self.frames.shot_start

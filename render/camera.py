@@ -300,7 +300,7 @@ def _tracked(scene: Scene, camera: Camera, frames: list[int]) -> dict[int, Frame
 def _camera_error(scene: Scene, key: str, message: str) -> SceneError:
     return SceneError(
         message,
-        source="" if scene.source is None else str(scene.source),
+        source=scene.source_name,
         key=f"render.camera.{key}",
     )
 

@@ -55,6 +55,6 @@ def check_water(scene: Scene, camera: FrameCamera) -> None:
             f"the plate is {metres:.4g} m of water from the camera: the water would absorb all "
             f"but e^-{depth:.0f} of its light; lower the camera's distance, "
             "render.background_distance or render.water.metres_per_unit",
-            source="" if scene.source is None else str(scene.source),
+            source=scene.source_name,
             key="render.water.absorption",
         )
