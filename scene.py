@@ -223,6 +223,7 @@ class ModeDefaults:
     plate_distance: float  # render.background_distance
     metres_per_unit: float  # render.water.metres_per_unit
     shutter: float  # render.motion_blur.shutter
+    water_type: str  # render.water.type
     environment: str  # render.environment.image
     display: str  # output.display
     view: str | None  # output.view
@@ -230,12 +231,15 @@ class ModeDefaults:
 
 #: paper mode is in the paper's abstract units, shown as a still element; realistic mode is in
 #: metres, filmed like footage: a 180-degree shutter, a tank's back wall half a metre behind,
-#: daylight through Snell's window, highlights rolling off as a camera's do (ACES 2.0's SDR view)
+#: daylight through Snell's window, highlights rolling off as a camera's do (ACES 2.0's SDR view).
+#: Paper mode's water is Jerlov's type II, whose scattered light is the built-in plate's teal;
+#: realistic mode's the clear oceanic IB
 MODE_DEFAULTS = {
     "paper": ModeDefaults(
         plate_distance=6.0,
         metres_per_unit=0.01,
         shutter=0.0,
+        water_type="II",
         environment=BUILTIN_BACKGROUND,
         display=PLAIN_DISPLAY,
         view=None,
@@ -244,6 +248,7 @@ MODE_DEFAULTS = {
         plate_distance=0.5,
         metres_per_unit=1.0,
         shutter=0.5,
+        water_type="IB",
         environment=DAYLIGHT_ENVIRONMENT,
         display="sRGB - Display",
         view="ACES 2.0 - SDR 100 nits (Rec.709)",
@@ -667,7 +672,10 @@ class Environment(_Model):
         '"Light" below: the sky and the sun through Snell\'s window, attenuated by '
         "`render.water.depth` of `render.water.type`, and the water's scattered light, in the "
         "plate's colours when there is a plate), the built-in underwater sky "
-        "(`builtin:underwater`: Snell's window and a sun overhead), `plate` (light made from the "
+        "(`builtin:underwater`, and `daylight` over the built-in plate: the same daylight in the "
+        "water type's own colour whatever the plate, as bright at the horizon as the built-in "
+        "plate, turned by `rotation`), `plate` "
+        "(light made from the "
         "plate itself: the plate behind the bubbles, a gradient of its colours elsewhere, "
         "brightest overhead in Snell's window, so swapping the plate alone relights the rims), "
         "or an equirectangular image. "
@@ -678,25 +686,25 @@ class Environment(_Model):
     intensity: Intensity = Field(1.0, description="multiplies the environment")
     sun_elevation: Annotated[Real, Field(gt=0, le=90)] = Field(
         60.0,
-        description="`daylight`: the sun's height above the horizon in air, degrees (over 0, at "
-        "most 90); under water it shows refracted towards the zenith (30 degrees in air is 40.5 "
-        "from the zenith)",
+        description="`daylight` and `builtin:underwater`: the sun's height above the horizon in "
+        "air, degrees (over 0, at most 90); under water it shows refracted towards the zenith (30 "
+        "degrees in air is 40.5 from the zenith)",
     )
     sun_azimuth: Annotated[Real, Field(ge=-360, le=360)] = Field(
         30.0,
-        description="`daylight`: the sun's direction about the vertical, degrees from -z (ahead "
-        "of a camera looking along -z) towards +x",
+        description="`daylight` and `builtin:underwater`: the sun's direction about the vertical, "
+        "degrees from -z (ahead of a camera looking along -z) towards +x",
     )
     sun_from_plate: bool = Field(
         False,
-        description="`daylight`: take the sun's azimuth from the plate's brightest region (and "
-        "its elevation too where that region lies inside Snell's window), instead of "
-        "`sun_azimuth` and `sun_elevation`",
+        description="`daylight` and `builtin:underwater`: take the sun's azimuth from the plate's "
+        "brightest region (and its elevation too where that region lies inside Snell's window), "
+        "instead of `sun_azimuth` and `sun_elevation`",
     )
     sky_brightness: Intensity = Field(
         1.0,
-        description="`daylight`: multiplies the window and the sun against the water's "
-        "scattered light (the plate's, with a plate)",
+        description="`daylight` and `builtin:underwater`: multiplies the window and the sun "
+        "against the water's scattered light (the plate's, with a plate)",
     )
 
 
@@ -742,20 +750,21 @@ class Water(_Model):
     )
     depth: Annotated[Real, Field(ge=0, le=200)] = Field(
         2.0,
-        description="`daylight`: metres of water between the surface and the bubbles (0 to "
-        "200), which daylight crosses on its way down",
+        description="`daylight` and `builtin:underwater`: metres of water between the surface and "
+        "the bubbles (0 to 200), which daylight crosses on its way down",
     )
     type: WaterType | None = Field(
         None,
-        description="`daylight`: Jerlov's water type, `I`, `IA`, `IB`, `II`, `III` (oceanic, "
-        "clearest first) or `1C`, `3C`, `5C`, `7C`, `9C` (coastal, murkiest last): its diffuse "
-        "attenuation per colour (Jerlov, Marine Optics, 1976, Table XXVII, at 611, 549 and 464 nm)",
-        json_schema_extra={"readme_default": "`IB`"},
+        description="`daylight` and `builtin:underwater`: Jerlov's water type, `I`, `IA`, `IB`, "
+        "`II`, `III` (oceanic, clearest first) or `1C`, `3C`, `5C`, `7C`, `9C` (coastal, murkiest "
+        "last): its diffuse attenuation per colour (Jerlov, Marine Optics, 1976, Table XXVII, at "
+        "611, 549 and 464 nm)",
+        json_schema_extra={"readme_mode_default": "water_type"},
     )
     attenuation: tuple[Intensity, Intensity, Intensity] | None = Field(
         None,
-        description="`daylight`: the water's own diffuse attenuation per metre in red, green and "
-        "blue (measured K_d), instead of a `type`",
+        description="`daylight` and `builtin:underwater`: the water's own diffuse attenuation per "
+        "metre in red, green and blue (measured K_d), instead of a `type`",
     )
 
     @model_validator(mode="after")
@@ -1087,6 +1096,12 @@ class Scene(_Model):
         """`render.motion_blur.shutter`, or the mode's default."""
         given = self.render.motion_blur.shutter
         return given if given is not None else MODE_DEFAULTS[self.simulation.mode].shutter
+
+    @property
+    def water_type(self) -> str:
+        """`render.water.type`, or the mode's default (unused where `attenuation` is given)."""
+        given = self.render.water.type
+        return given if given is not None else MODE_DEFAULTS[self.simulation.mode].water_type
 
     @property
     def environment_image(self) -> str:

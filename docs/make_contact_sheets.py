@@ -28,6 +28,7 @@ SHEETS = {
     "realistic-lake": (8, 20, 32, 44),
     "stream-airstone": (24, 48, 72, 96),
     "sunlit-pool": (8, 20, 32, 44),
+    "default": (1, 12, 26, 48),
     "crowd-10k": (1, 16, 32, 48),
     "tracked-reef": (6, 12, 18, 24),
 }

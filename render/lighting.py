@@ -21,7 +21,7 @@ from bubble_render.render.daylight import (
     sun_from_plate,
 )
 from bubble_render.render.images import read_image, srgb_to_linear
-from bubble_render.render.plate import plate_environment, plate_light, underwater_sky
+from bubble_render.render.plate import plate_environment, plate_light, underwater_plate
 from bubble_render.render.shutter import to_mitsuba
 from bubble_render.scene import (
     BUILTIN_BACKGROUND,
@@ -33,6 +33,7 @@ from bubble_render.scene import (
 )
 
 __all__ = [
+    "builtin_sky",
     "daylight_of",
     "environment_pixels",
     "environment_transform",
@@ -43,8 +44,8 @@ __all__ = [
 
 #: size of the daylight map: 0.35 degrees a texel, so the sun's glow spans some 46 texels across
 DAYLIGHT_SIZE = (1024, 512)
-#: Jerlov's type the daylight crosses when the scene names neither a type nor an attenuation
-DEFAULT_WATER_TYPE = "IB"
+#: the size the built-in plate is made at to measure its brightness (the same at any size)
+BUILTIN_PLATE_SIZE = (256, 144)
 
 
 def exposure_scale(scene: Scene) -> float:
@@ -59,24 +60,17 @@ def environment_pixels(scene: Scene, plate: np.ndarray, camera: FrameCamera) -> 
     the plate (``render.environment.image: plate``) or for daylight over a plate.
     """
     image = scene.environment_image
-    if image == BUILTIN_BACKGROUND:
-        return underwater_sky()
     forward = np.subtract(camera.target, camera.position)
     up = np.array(camera.up)
     tangent = float(np.tan(np.radians(camera.fov) / 2))
     if image == PLATE_ENVIRONMENT:
         return plate_environment(plate, forward, up, tangent)
-    if image == DAYLIGHT_ENVIRONMENT:
+    if image in (DAYLIGHT_ENVIRONMENT, BUILTIN_BACKGROUND):
         light = daylight_of(scene, plate, forward, up, tangent)
-        with_plate = scene.render.background != BUILTIN_BACKGROUND
-        return _daylight_environment(
-            light,
-            scene.render.environment.sky_brightness,
-            plate if with_plate else None,
-            forward,
-            up,
-            tangent,
-        )
+        brightness = scene.render.environment.sky_brightness
+        if image == BUILTIN_BACKGROUND or scene.render.background == BUILTIN_BACKGROUND:
+            return builtin_sky(light, brightness, scene.display_transform)
+        return _daylight_environment(light, brightness, plate, forward, up, tangent)
     pixels, linear = read_image(scene.resolve_input(image))
     return np.ascontiguousarray(pixels if linear else srgb_to_linear(pixels), dtype=np.float32)
 
@@ -91,28 +85,55 @@ def daylight_of(
         seen_azimuth, seen_elevation = sun_from_plate(plate, forward, up, tangent)
         azimuth = seen_azimuth if seen_azimuth is not None else azimuth
         elevation = seen_elevation if seen_elevation is not None else elevation
-    attenuation = water.attenuation or jerlov_attenuation(water.type or DEFAULT_WATER_TYPE)
+    attenuation = water.attenuation or jerlov_attenuation(scene.water_type)
     return Daylight(
         sun_elevation=elevation, sun_azimuth=azimuth, depth=water.depth, attenuation=attenuation
     )
 
 
+def builtin_sky(
+    light: Daylight, sky_brightness: float, transform: tuple[str, str] | None
+) -> np.ndarray:
+    """The built-in sky (``builtin:underwater``, and daylight over the built-in plate): `light`'s
+    window and sun, times `sky_brightness`, and its scattered light in the water type's own
+    colour, all scaled so that the scattered light at the horizon is as bright as the built-in
+    plate across its middle (made as the PNG's `transform` shows it). Fixed in the world, it
+    turns with ``render.environment.rotation``, and the same whatever the plate, so that a plate
+    swapped in compositing (the ``reflect`` and ``transmit`` passes) finds the same light.
+
+    Returns
+    -------
+    sky : (height, width, 3) float32
+        `DAYLIGHT_SIZE`, linear.
+    """
+    window, scattered = _window_and_scattered(light)
+    horizon = scattered[scattered.shape[0] // 2]
+    scale = _builtin_plate_luminance(transform) / max(float((horizon @ LUMINANCE).mean()), 1e-12)
+    return (scale * (sky_brightness * window + scattered)).astype(np.float32)
+
+
+@functools.lru_cache(maxsize=4)
+def _builtin_plate_luminance(transform: tuple[str, str] | None) -> float:
+    """The built-in plate's mean luminance across its middle row, linear (about 0.083 through
+    the plain sRGB curve, at any size the plate is made)."""
+    plate = underwater_plate(*BUILTIN_PLATE_SIZE, transform)
+    return float(plate[plate.shape[0] // 2].mean(axis=0) @ LUMINANCE)
+
+
 def _daylight_environment(
     light: Daylight,
     sky_brightness: float,
-    plate: np.ndarray | None,
+    plate: np.ndarray,
     forward: np.ndarray,
     up: np.ndarray,
     tangent: float,
 ) -> np.ndarray:
-    """Daylight's map: the window and the sun, times `sky_brightness`, and the light the water
-    scatters from them. With a plate, the scattered light is the plate's (itself behind the
-    bubbles, its colours by elevation elsewhere), and the window and the sun are scaled so that
-    the model's scattered light where the camera looks would be the plate's brightness there."""
+    """Daylight over a plate: the window and the sun, times `sky_brightness`, and the light the
+    water scatters from them in the plate's colours (the plate itself behind the bubbles, its
+    colours by elevation elsewhere); the window and the sun are scaled so that the model's
+    scattered light where the camera looks would be the plate's brightness there."""
     width, height = DAYLIGHT_SIZE
     window, scattered = _window_and_scattered(light)
-    if plate is None:
-        return (sky_brightness * window + scattered).astype(np.float32)
     seen, behind, gradient = plate_light(plate, forward, up, tangent, width, height)
     ahead = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
     direction = directions(width, height)

@@ -20,7 +20,6 @@ __all__ = [
     "plate_environment",
     "plate_light",
     "underwater_plate",
-    "underwater_sky",
 ]
 
 #: the critical angle of water as published, 48.6 degrees: light from above the surface arrives
@@ -87,33 +86,6 @@ def underwater_plate(
     vignette = 1.0 - 0.45 * ((u - 0.5) ** 2 + (v - 0.45) ** 2) * 2
     encoded = np.clip(encoded * vignette[..., None], 0.0, 1.0)
     return display_to_linear(encoded, transform).astype(np.float32)
-
-
-def underwater_sky(width: int = 256, height: int = 128, intensity: float = 1.0) -> np.ndarray:
-    """Equirectangular light seen from under water: Snell's window and a sun overhead.
-
-    The top row is straight up (+y), as Mitsuba's ``envmap`` maps it.
-
-    Returns
-    -------
-    sky : (height, width, 3) float32
-        Linear radiance.
-    """
-    theta = (np.arange(height) + 0.5) / height * np.pi  # angle from straight up
-    phi = (np.arange(width) + 0.5) / width * 2 * np.pi
-    theta, phi = np.meshgrid(theta, phi, indexing="ij")
-    window = 1.0 / (1.0 + np.exp((np.degrees(theta) - SNELL_WINDOW_DEGREES) / 2.5))
-    below = np.clip(np.cos(theta), -1, 1)
-    water = np.array([0.03, 0.16, 0.22]) * (0.35 + 0.65 * (below[..., None] + 1) / 2)
-    sky = water + window[..., None] * np.array([1.4, 2.2, 2.5])
-    # the sun, 15 degrees off the zenith, in a small bright disc
-    sun_dir = np.array([np.sin(np.radians(15)), np.cos(np.radians(15)), 0.0])
-    direction = np.stack(
-        [np.sin(theta) * np.cos(phi), np.cos(theta), np.sin(theta) * np.sin(phi)], axis=-1
-    )
-    sun = np.exp(-((np.arccos(np.clip(direction @ sun_dir, -1, 1)) / np.radians(3.0)) ** 2))
-    sky = sky + 12.0 * sun[..., None] * np.array([1.0, 0.97, 0.9])
-    return (intensity * sky).astype(np.float32)
 
 
 def fit_to_view(

@@ -27,7 +27,7 @@ from bubble_render.render import daylight, lighting
 from bubble_render.render.camera import camera_at, up_vector
 from bubble_render.render.images import read_exr, srgb_to_linear
 from bubble_render.render.lighting import environment_pixels
-from bubble_render.scene import load_scene
+from bubble_render.scene import load_scene, with_overrides
 
 SIZE = (512, 256)  # 0.7 degrees a texel
 
@@ -222,3 +222,58 @@ def test_daylight_over_a_plate_stays_bounded_whichever_way_the_camera_looks(tilt
     window = zenith < 40.0
     # the window's brightness against the plate's within the plate gradient's change of row
     assert tilted[window].max() < 3.0 * level[window].max()
+
+
+PAPER = """
+    version: 1
+    frames: {count: 1}
+    bubbles: {placed: [{center: [0, 0], radius: 0.5}]}
+    render:
+      resolution: [64, 36]
+      camera: {position: [0, 0, 8]}
+      environment: {image: "builtin:underwater", sun_elevation: 50, sun_azimuth: -40}
+    output: {directory: OUT}
+"""
+
+
+def _sun_centre(sky: np.ndarray) -> np.ndarray:
+    """The direction of the brightest half of `sky`'s sun, weighted by solid angle."""
+    height, width, _ = sky.shape
+    brightest = sky.sum(axis=2)
+    sun = brightest > 0.5 * brightest.max()
+    edges = np.radians(np.linspace(0.0, 180.0, height + 1))
+    solid = np.broadcast_to((np.cos(edges[:-1]) - np.cos(edges[1:]))[:, None], sun.shape)
+    centre = (daylight.directions(width, height)[sun] * (brightest * solid)[sun][:, None]).sum(0)
+    return centre / np.linalg.norm(centre)
+
+
+def test_the_built_in_sky_is_daylight_from_the_scenes_sun(tmp_path):
+    scene = load_scene(scene_file(tmp_path, PAPER))
+    plate = np.full((36, 64, 3), 0.1, dtype=np.float32)
+    centre = _sun_centre(environment_pixels(scene, plate, camera_at(scene)))
+    # Snell: the sun 50 degrees up in air is asin(cos(50) / n) from the zenith in water
+    expected_zenith = np.degrees(np.arcsin(np.cos(np.radians(50.0)) / N_WATER))
+    assert np.degrees(np.arccos(centre[1])) == pytest.approx(expected_zenith, abs=0.5)
+    assert np.degrees(np.arctan2(centre[0], -centre[2])) == pytest.approx(-40.0, abs=0.5)
+
+
+def test_the_built_in_sky_takes_the_water_types_colour_and_not_the_plates(tmp_path):
+    scene = load_scene(scene_file(tmp_path, PAPER))
+    camera = camera_at(scene)
+    grey = np.full((36, 64, 3), 0.1, dtype=np.float32)
+    red = np.zeros_like(grey)
+    red[..., 0] = 0.8
+    # a plate swapped in compositing finds the same light in the bubbles' passes
+    np.testing.assert_array_equal(
+        environment_pixels(scene, grey, camera), environment_pixels(scene, red, camera)
+    )
+    horizons = {}
+    for water in ("II", "9C"):
+        typed = with_overrides(scene, {"render.water.type": water})
+        sky = environment_pixels(typed, grey, camera)
+        horizons[water] = sky[sky.shape[0] // 2].mean(axis=0)
+    # Jerlov: oceanic II passes blue far better than red; coastal 9C the other way round
+    blue_over_red = {water: horizon[2] / horizon[0] for water, horizon in horizons.items()}
+    assert blue_over_red["II"] > 3.0 > 1.0 > blue_over_red["9C"], blue_over_red
+    # paper mode's water is type II unless the scene names one
+    assert scene.render.water.type is None and scene.water_type == "II"

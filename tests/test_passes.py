@@ -340,7 +340,8 @@ def test_acescg_output_holds_the_same_picture_in_ap1_primaries(write_scene, tmp_
     covered = reference["A"] > 0.5
     expected = np.stack([reference[c] for c in "RGB"], axis=-1)[covered] @ to_ap1.T
     got = np.stack([channels[c] for c in "RGB"], axis=-1)[covered]
-    np.testing.assert_allclose(got, expected, atol=0.01)
+    # half floats keep 11 significant bits: a sun glint of 20 is stored to within 0.01
+    np.testing.assert_allclose(got, expected, rtol=2**-10, atol=0.01)
     # the PNG shows the same picture
     np.testing.assert_allclose(
         read_image(frame_paths(acescg, 2)["png"])[0],

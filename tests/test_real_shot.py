@@ -393,7 +393,9 @@ def test_light_from_the_built_in_plate_stays_close_to_the_built_in_sky(tmp_path,
         data["output"]["directory"] = str(tmp_path / image.replace(":", "-"))
         rendered = _render(data, variant)
         covered = rendered["A"] > 0.99
-        looks[image] = np.array([rendered[c][covered].mean() for c in "RGB"])
+        # medians: the built-in sky's sun glints, a few pixels a hundred times the water's
+        # light, are daylight's and not the plate's
+        looks[image] = np.array([np.median(rendered[c][covered]) for c in "RGB"])
     builtin, plate = looks["builtin:underwater"], looks["plate"]
     assert np.abs(plate - builtin).max() < 0.35 * builtin.max(), (builtin, plate)
     assert np.argmax(plate) == np.argmax(builtin)
