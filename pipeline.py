@@ -620,13 +620,14 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
     """Render the `todo` frames of `source`, three stages deep; the others of `source` are
     meshed for the USD stage only.
 
-    While Mitsuba renders frame N (it releases the GIL), one worker builds frame N+1's meshes
-    (pymeshlab releases it too) and reads its plate, and another writes frame N-1's files, so
-    a frame costs little more than its render. A frame is reported done once its files are on
-    disk.
+    While Mitsuba renders frame N (it releases the GIL) in a worker of its own, one worker
+    builds frame N+1's meshes (pymeshlab releases it too) and reads its plate, and another
+    writes frame N-1's files, so a frame costs little more than its render. A frame is reported
+    done as soon as its files are on disk, while the next one renders.
     """
     from bubble_render.render.shot import meshes_in_view, motion_in_view
     from bubble_render.render.shutter import shutter_times
+    from bubble_render.render.variant import with_jit_flags
     from bubble_render.sim.mesh import build_meshes
 
     frames = iter(source)
@@ -658,6 +659,7 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
     try:
         with (
             ThreadPoolExecutor(max_workers=1) as mesher,
+            ThreadPoolExecutor(max_workers=1) as tracer,
             ThreadPoolExecutor(max_workers=1) as writer,
         ):
             # an open shutter changes each bubble's shape towards the next frame's: its meshes
@@ -707,23 +709,26 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
                         None if following is None else meshes_in_view(following[3], views[2]),
                     )
                 centres = trajectory.positions(bubbles)
-                result = renderer.render(
+                rendering = tracer.submit(
+                    _finished,
+                    with_jit_flags(renderer.render),
                     meshes_in_view(meshes, views[1]),
                     seed=seed,
                     motion=motion_in_view(centres, motion, views),
                     neighbours=neighbours,
                 )
+                if pending is not None:  # the frame before, reported as soon as it is written
+                    yield replace(pending.result(), seconds=time.perf_counter() - start)
+                    start = time.perf_counter()
+                    pending = None
+                result, rendered_at = rendering.result()
                 if usd_stage is not None:
                     usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
                 timings = {
                     "mesh": mesh_seconds,
-                    "render": time.perf_counter() - render_start,
+                    "render": rendered_at - render_start,
                     "mitsuba": result.seconds,
                 }
-                if pending is not None:
-                    done = pending.result()
-                    yield replace(done, seconds=time.perf_counter() - start)
-                    start = time.perf_counter()
                 job = RenderedFrame(
                     scene,
                     frame,
@@ -743,6 +748,12 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
         # the frames rendered so far, even when the run stops early
         if usd_stage is not None and usd_stage.frames:
             usd_stage.save(usd_path(scene))
+
+
+def _finished(call: Callable, *args, **kwargs) -> tuple:
+    """`call`'s result and the moment it returned (`time.perf_counter`)."""
+    result = call(*args, **kwargs)
+    return result, time.perf_counter()
 
 
 #: the process's one Mitsuba scene, kept from run to run (a Dask worker renders many chunks):

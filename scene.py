@@ -840,9 +840,9 @@ class Render(_Model):
         "says it is there, or it has `render.spp` (which needs to be 64 or more in each motion "
         "blur state: with fewer every pixel takes them all, and the run says so). Deterministic: a "
         "frame re-renders identically. The default scene sets `0.03` (at most 128): its pixels "
-        "take about 70 samples on average, more at the edges and glints where the noise is, for "
-        "less noise than a fixed 64 spp (RMSE 0.0049-0.0066 against 0.0055-0.0086 on frames 1, "
-        "26 and 48) in 13-19 % more time (`benchmarks/rendering.py`)",
+        "take about 70 samples on average, more at the edges and the sun's glints where the noise "
+        "is, for the noise of a fixed 64 spp or less (RMSE 0.018-0.039 against 0.025-0.045 on "
+        "frames 1, 26 and 48) in about its time, 0.85-1.10x (`benchmarks/rendering.py`)",
     )
     max_depth: Integer = Field(
         17,

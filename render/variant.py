@@ -13,6 +13,7 @@ import os
 import re
 import sys
 import tempfile
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +32,7 @@ __all__ = [
     "llvm_usable",
     "load_mitsuba",
     "set_variant",
+    "with_jit_flags",
 ]
 
 MIN_LLVM = 17
@@ -215,6 +217,26 @@ def set_thread_count(count: int) -> None:
         import drjit as dr
 
     dr.set_thread_count(int(count))
+
+
+def with_jit_flags(call: Callable) -> Callable:
+    """`call`, to run in another thread under this thread's drjit flags: drjit keeps its flags
+    per thread, so a kernel history or a debug mode asked for here would miss the render."""
+    import drjit as dr
+
+    # the members that are single flags (the others are aliases or sets of them)
+    flags = {
+        flag: dr.flag(flag)
+        for name, flag in dr.JitFlag.__members__.items()
+        if flag.value and flag.value & (flag.value - 1) == 0 and flag.name == name
+    }
+
+    def flagged(*args, **kwargs):
+        for flag, value in flags.items():
+            dr.set_flag(flag, value)
+        return call(*args, **kwargs)
+
+    return flagged
 
 
 def set_variant(variant: str) -> None:

@@ -190,3 +190,44 @@ def test_a_crowd_without_level_of_detail_says_what_its_geometry_will_cost(
     else:
         assert len(said) == 1 and ": 300 bubbles of 3240 triangles" in said[0]
         assert "mesh.level_of_detail: true" in said[0]
+
+
+def test_a_frame_is_reported_when_its_files_are_written_not_after_the_next_renders(
+    write_scene, tmp_path, monkeypatch
+):
+    import sys
+    import threading
+
+    from bubble_render.render.sequence import SequenceRenderer
+
+    reported = threading.Event()
+    waited: list[bool] = []
+    render = SequenceRenderer.render
+
+    def second_waits_for_the_first_report(self, *args, **kwargs):
+        if waited or reported.is_set():  # frame 2's render ends only once frame 1 is reported
+            waited.append(reported.wait(timeout=60))
+        else:
+            waited.append(True)
+        return render(self, *args, **kwargs)
+
+    class Watched:
+        """stdout, noting the moment frame 1's line is printed."""
+
+        def __init__(self, stream):
+            self.stream = stream
+
+        def write(self, text):
+            if text.startswith("FRAME 1 DONE"):
+                assert (tmp_path / "out" / "bubbles.0001.png").is_file()
+                reported.set()
+            return self.stream.write(text)
+
+        def __getattr__(self, name):
+            return getattr(self.stream, name)
+
+    monkeypatch.setattr(SequenceRenderer, "render", second_waits_for_the_first_report)
+    monkeypatch.setattr(sys, "stdout", Watched(sys.stdout))
+    scene = write_scene()
+    assert run([str(scene), "--frames", "1-2", "--spp", "2", "--resolution", "32x20"]) == 0
+    assert waited == [True, True]
