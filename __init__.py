@@ -10,7 +10,8 @@ The Python API (``docs/api.md``)::
     scene = bubble_render.load_scene("scenes/default.yaml")
     for frame, bubbles in bubble_render.simulate(scene): ...
     meshes = bubble_render.build_meshes(bubbles, profile_points=45, segments=36)
-    for done in bubble_render.render_frames(scene, frames=[1, 2]): ...
+    for done in bubble_render.render_frames(scene, frames=[1, 2]): ...  # rendered by now
+    for images in bubble_render.render_images(scene, frames=[1]): ...  # in memory, no files
 
 Its names load what they need when first used, so ``import bubble_render`` stays quick.
 (``render_frames``, not ``render``: ``bubble_render.render`` is the renderer's package.)
@@ -22,11 +23,17 @@ __version__ = "0.2.0"
 
 #: the API's names, and the module each comes from
 _API = {
+    "BubbleMesh": "bubble_render.sim.bubble_mesh",
+    "Bubbles": "bubble_render.sim.bubbles",
     "FrameDone": "bubble_render.pipeline",
+    "FrameImages": "bubble_render.render.passes",
     "Scene": "bubble_render.scene",
+    "SceneError": "bubble_render.errors",
     "build_meshes": "bubble_render.sim.mesh",
     "load_scene": "bubble_render.scene",
     "render_frames": "bubble_render.api",
+    "render_frames_iter": "bubble_render.api",
+    "render_images": "bubble_render.api",
     "simulate": "bubble_render.api",
     "with_overrides": "bubble_render.scene",
 }

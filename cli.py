@@ -189,7 +189,7 @@ def _validate(args: argparse.Namespace) -> int:
     overrides = {}
     for assignment in args.set:
         overrides.update(_assignment(assignment))
-    scene = with_overrides(load_scene(args.scene), overrides)
+    scene = with_overrides(load_scene(args.scene), overrides, where="command line")
     resolved = scene.model_dump(mode="json", exclude={"source"})
     writer = YAML(typ="safe")
     writer.default_flow_style = None
@@ -294,10 +294,14 @@ def _frames(args: argparse.Namespace, scene, default: list[int]) -> list[int]:
     expanded), or `default`."""
     if args.frames is None:
         return default
+    from bubble_render.pipeline import check_frames
+
     try:
-        return parse_frame_range(args.frames, scene.frames.count)
+        return check_frames(scene, parse_frame_range(args.frames, scene.frames.count))
     except ValueError as error:
         raise SceneError(str(error), source="command line", key="--frames") from None
+    except SceneError as error:  # the pipeline's words for Python, ours for the command line
+        raise SceneError(error.message, source="command line", key="--frames") from None
 
 
 class Stopped(BaseException):
@@ -392,7 +396,7 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
     from bubble_render.scene import load_scene, with_overrides
 
     console = Console()
-    scene = with_overrides(load_scene(args.scene), _overrides(args))
+    scene = with_overrides(load_scene(args.scene), _overrides(args), where="command line")
     from bubble_render import budget, pipeline
 
     if args.draft:

@@ -1,23 +1,40 @@
 """Where a run's files go, and what a frame's EXR holds: its layers and its header.
 
 `frame_paths` names every file of a frame (the images, the meshes, the simulation), `usd_path`
-the sequence's USD stage, `PREVIEW` the review's files; `write_element` assembles the EXR of a
-rendered frame: the element, every pass, the standard and Cryptomatte header attributes and
-bubble-render's own, and the data window.
+the sequence's USD stage, `PREVIEW` the review's files; `write_frame` writes a rendered frame's
+files: its EXR (the element, every pass, the standard and Cryptomatte header attributes and
+bubble-render's own, and the data window), its PNG, their distorted copies and its meshes.
 """
 
 from __future__ import annotations
 
 import re
+import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from bubble_render import __version__
+from bubble_render.files import staged_path
 from bubble_render.frames import expand_template
+from bubble_render.hashes import render_hash, scene_hash
+from bubble_render.manifest import commit
 from bubble_render.scene import Scene
 
-__all__ = ["KEYFRAMES_FILE", "PREVIEW", "frame_files", "frame_paths", "usd_path", "write_element"]
+if TYPE_CHECKING:
+    from bubble_render.render.sequence import FrameRender
+
+__all__ = [
+    "KEYFRAMES_FILE",
+    "PREVIEW",
+    "RenderedFrame",
+    "frame_files",
+    "frame_paths",
+    "usd_path",
+    "write_frame",
+]
 
 
 #: the folder of `output.directory` that a distorted frame's files go into
@@ -57,80 +74,130 @@ def frame_files(scene: Scene, frame: int) -> dict[str, Path]:
 NEAREST_LAYERS = ("Z", "depth.Z", "particleid", "stmap.u", "stmap.v")
 
 
-def write_element(
-    path, scene, frame, result, element, seed, variant, scene_hash, source=None
-) -> None:
-    """The frame's EXR: the element and every pass, its data window the bubbles' box; with
-    `source` (a `distortion` source map), the element and every pass distorted through it,
-    the plate's frame only."""
+@dataclass(frozen=True)
+class RenderedFrame:
+    """A frame the renderer is done with, for the writer: what its files are made from."""
+
+    scene: Scene
+    frame: int
+    #: the live bubbles
+    count: int
+    meshes: list
+    result: FrameRender
+    #: (h, w, 3) the plate as the camera sees it, in the working colour space
+    plate: np.ndarray
+    seed: int
+    variant: str
+    #: the seconds of its stages so far
+    timings: dict[str, float]
+    #: where each pixel of the distorted frame takes its light from (`Shot.distortion_source`)
+    distortion: np.ndarray | None = None
+
+
+def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]:
+    """Write one frame's files (`frame_files`: its EXR, PNG, their distorted copies and its
+    meshes), committed together with its manifest entry (`manifest.commit`); the files, and the
+    job's timings with the seconds the writing took (``write``).
+
+    Raises
+    ------
+    RenderError
+        A frame with non-finite pixels (`passes.frame_images`): nothing is written for it.
+    """
+    from bubble_render.render.distortion import distorted
+    from bubble_render.render.images import over, write_png
+    from bubble_render.render.passes import frame_images
+    from bubble_render.sim.ply import write_ply
+
+    scene, frame, result = job.scene, job.frame, job.result
+    start = time.perf_counter()
+    output = scene.output
+    images = frame_images(scene, frame, result, job.plate)
+    files = frame_files(scene, frame)
+    margin, (height, width) = scene.render.overscan, images.element.shape[:2]
+    frame_plate = job.plate[margin : height - margin, margin : width - margin]
+    staged = {}
+    try:
+        for path in files.values():
+            staged[path] = staged_path(path)
+        if "mesh" in files:
+            write_ply(staged[files["mesh"]], job.meshes)
+        for prefix, distortion in (("", None), ("distorted ", job.distortion)):
+            if f"{prefix}exr" in files:
+                attributes = {"seed": job.seed, "variant": job.variant}
+                path = staged[files[f"{prefix}exr"]]
+                _write_exr(path, scene, images, result.bubble_ids, attributes, distortion)
+            if f"{prefix}png" in files:
+                element = images.element
+                if distortion is None:  # the plate's frame of the canvas
+                    seen = element[margin : height - margin, margin : width - margin]
+                else:
+                    seen = distorted(element, distortion)
+                alpha: np.ndarray | None = None
+                if output.png_alpha:  # the element with its unassociated alpha
+                    colour, alpha = seen[..., :3], seen[..., 3]
+                elif distortion is None:
+                    colour = images.composite
+                else:  # the composite
+                    colour = over(seen, frame_plate)
+                display, view = scene.display_transform or (None, None)
+                png = staged[files[f"{prefix}png"]]
+                write_png(png, colour, alpha, display, view, output.colorspace)
+        timings = {**job.timings, "write": time.perf_counter() - start}
+        seconds = timings["render"] + timings["write"]
+        commit(Path(output.directory), frame, render_hash(scene, job.variant), seconds, staged)
+    finally:
+        for temporary in staged.values():
+            temporary.unlink(missing_ok=True)
+    return tuple(files.values()), timings
+
+
+def _write_exr(path, scene, images, bubble_ids, attributes, source=None) -> None:
+    """The frame's EXR: the element and every pass, its data window the bubbles' box, the
+    standard and Cryptomatte header attributes and bubble-render's own (`attributes` and the
+    frame's); with `source` (a `distortion` source map), the element and every pass distorted
+    through it, the plate's frame only."""
     from bubble_render.render import cryptomatte
     from bubble_render.render.colour import CHROMATICITIES, colour_space
     from bubble_render.render.distortion import distorted
     from bubble_render.render.images import data_window, write_exr
+    from bubble_render.render.passes import COLOUR_PASSES
 
-    depth = result.bubble_depth
-    layers = {
-        "Z": result.depth,
-        "N.X": result.normals[..., 0],
-        "N.Y": result.normals[..., 1],
-        "N.Z": result.normals[..., 2],
-        "particleid": result.ids,
-        # Nuke's depth convention, 1/z, so that no bubble (and outside the data window) is 0,
-        # infinitely far
-        "depth.Z": np.where(depth > 0, 1.0 / np.where(depth > 0, depth, 1.0), 0.0),
-    }
-    for index, name in enumerate(("forward.u", "forward.v", "backward.u", "backward.v")):
-        layers[name] = result.vectors[..., index]
-    margin = scene.render.overscan
-    reached = result.transmit.sum(axis=-1) > 0  # the pixels whose paths reached the plate
-    for index, (axis, size) in enumerate(zip("uv", scene.render.resolution, strict=True)):
-        # 0-1 across the plate's frame, which the overscan lies outside
-        across = result.stmap[..., index]
-        if margin:
-            across = np.where(reached, (across * (size + 2 * margin) - margin) / size, 0.0)
-        layers[f"stmap.{axis}"] = across
-    colours = {}
-    for name in ("reflect", "transmit"):
-        for index, channel in enumerate("RGB"):
-            colours[f"{name}.{channel}"] = getattr(result, name)[..., index]
-    layers.update(colours)
-    layers.update(cryptomatte.layers(result.slots, result.slot_coverage, result.bubble_ids))
     attributes = {
-        "frame": frame,
+        "frame": images.frame,
         "framesPerSecond": float(scene.frames.fps),
-        "spp": result.spp,
-        "seed": seed,
-        "sceneHash": scene_hash,
-        "variant": variant,
+        "spp": images.spp,
+        "sceneHash": scene_hash(scene),
         "version": __version__,
+        **attributes,
     }
     working = scene.output.colorspace
     header: dict[str, object] = {
         "chromaticities": CHROMATICITIES[working],
         "oiio:ColorSpace": colour_space(working),
-        **cryptomatte.header(result.bubble_ids),
+        **cryptomatte.header(bubble_ids),
     }
-    coverage = result.coverage
+    element, layers, margin = images.element, images.passes, scene.render.overscan
     if source is not None:
         element = distorted(element, source)
         layers = {
             name: distorted(
-                np.asarray(layer),
+                layer,
                 source,
                 nearest=name in NEAREST_LAYERS or name.startswith(cryptomatte.LAYER),
             )
             for name, layer in layers.items()
         }
-        coverage, margin = element[..., 3], 0
+        margin = 0
     write_exr(
         path,
         element,
         {name: np.asarray(layer, dtype=np.float32) for name, layer in layers.items()},
         attributes,
         scene.output.compression,
-        half_layers=tuple(colours),
+        half_layers=COLOUR_PASSES,
         header=header,
-        window=data_window(coverage),
+        window=data_window(element[..., 3]),
         overscan=margin,
     )
 

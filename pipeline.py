@@ -14,7 +14,6 @@ from __future__ import annotations
 import atexit
 import errno
 import hashlib
-import json
 import os
 import shutil
 import tempfile
@@ -28,17 +27,18 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bubble_render import __version__
 from bubble_render.errors import OutputError, RenderError, SceneError, SimulationError
-from bubble_render.files import remove_stale, staged_path
-from bubble_render.manifest import commit, done, read_manifest
+from bubble_render.files import remove_stale
+from bubble_render.hashes import render_hash, render_seed, simulation_hash
+from bubble_render.manifest import done, read_manifest
 from bubble_render.output import (
     KEYFRAMES_FILE,
     PREVIEW,
+    RenderedFrame,
     frame_files,
     frame_paths,
     usd_path,
-    write_element,
+    write_frame,
 )
 from bubble_render.scene import (
     BUILTIN_BACKGROUND,
@@ -52,7 +52,7 @@ from bubble_render.sim.trajectory import FrameMotion
 
 if TYPE_CHECKING:  # the render stage's modules load only when a run renders
     from bubble_render.render.camera import FrameCamera
-    from bubble_render.render.sequence import FrameRender
+    from bubble_render.render.passes import FrameImages
     from bubble_render.render.shot import Shot
     from bubble_render.sim.bubble_mesh import BubbleMesh
 
@@ -75,11 +75,7 @@ __all__ = [
     "mesh_resolutions",
     "preflight",
     "prepare",
-    "render_hash",
-    "render_seed",
     "run",
-    "scene_hash",
-    "simulation_hash",
 ]
 
 
@@ -141,6 +137,8 @@ class FrameDone:
     timings: dict[str, float] = field(default_factory=dict)
     #: the manifest had the frame whole already: nothing was rendered (``bubbles`` is 0)
     skipped: bool = False
+    #: its pixels, where the frame was rendered into memory (`Prepared.images`) instead of files
+    images: FrameImages | None = None
 
 
 def check_frames(scene: Scene, frames: list[int]) -> list[int]:
@@ -150,8 +148,7 @@ def check_frames(scene: Scene, frames: list[int]) -> list[int]:
         named = ", ".join(map(str, outside[:5])) + (", ..." if len(outside) > 5 else "")
         raise SceneError(
             f"frames {named or '(none)'} are outside 1-{scene.frames.count} (frames.count)",
-            source="command line",
-            key="--frames",
+            key="frames",
         )
     return sorted(set(frames))
 
@@ -179,7 +176,7 @@ def preflight(
     inputs = _inputs(scene, frames, named)
     directory = Path(scene.output.directory)
     inside = os.path.realpath(directory)
-    where = "command line" if scene.source is None else str(scene.source)
+    where = scene.source_name
     for path in outputs:
         real = os.path.realpath(path)
         if real in inputs:
@@ -197,19 +194,10 @@ def preflight(
                 source=where,
                 key="output",
             )
-    if named.renders and cameras is not None:
-        from bubble_render.render.shot import canvas_scene, widened
-        from bubble_render.render.water import check_water
-
-        # each frame's camera over the canvas the renderer will have (the overscan's)
-        for camera in set(cameras.values()):
-            check_water(canvas_scene(scene), widened(camera, scene))
+    if named.renders:
+        _check_render(scene, cameras)
     if named.renders and scene.output.distortion is not None:
         _check_distortion(scene, cameras)
-    if named.renders and scene.render.denoise:
-        from bubble_render.render.images import check_denoiser
-
-        check_denoiser()
     if named.renders and scene.output.usd:
         from bubble_render.sim.usd import check_usd
 
@@ -218,6 +206,21 @@ def preflight(
         except ImportError as error:
             raise RenderError(str(error)) from None
     _check_writable(directory, _frame_bytes(scene, named))  # last: its probe touches the folder
+
+
+def _check_render(scene: Scene, cameras: dict[int, FrameCamera] | None) -> None:
+    """Refuse water too deep for each camera's view, and a denoiser this machine lacks."""
+    if cameras is not None:
+        from bubble_render.render.shot import canvas_scene, widened
+        from bubble_render.render.water import check_water
+
+        # each frame's camera over the canvas the renderer will have (the overscan's)
+        for camera in set(cameras.values()):
+            check_water(canvas_scene(scene), widened(camera, scene))
+    if scene.render.denoise:
+        from bubble_render.render.images import check_denoiser
+
+        check_denoiser()
 
 
 def _check_distortion(scene: Scene, cameras: dict[int, FrameCamera] | None) -> None:
@@ -355,12 +358,6 @@ def draft_scene(scene: Scene) -> Scene:
     )
 
 
-def render_seed(scene: Scene, frame: int) -> int:
-    """Mitsuba's sample seed: a function of the scene seed and the frame only, below 2^31 (the
-    EXR header keeps it as a signed 32-bit integer)."""
-    return (scene.seed * 1_000_003 + frame) % (1 << 31)
-
-
 def _simulated(scene: Scene, frames: list[int]) -> Iterator[FrameState]:
     """The requested frames' bubbles and their motion, simulated (one frame past the last, for
     the motion).
@@ -460,8 +457,18 @@ class Prepared:
         rendered = self._rendered(set(todo), variant) if todo or scene.output.usd else ()
         return _chain(skipped, rendered)
 
-    def _rendered(self, todo: set[int], variant: str) -> Generator[FrameDone]:
-        """The `todo` frames rendered (of the run's, the others meshed for the USD stage)."""
+    def images(self, variant: str) -> Generator[FrameImages]:
+        """The frames rendered into memory, each yielded when done (`variant`, a Mitsuba
+        variant): no file is read or written, neither images, the manifest, simulation files nor
+        the USD stage (`prepare` it with ``writes=False``, which checks no output folder)."""
+        assert self.stage.renders and not self.stage.reads_records, "a stage that renders"
+        for rendered in self._rendered(set(self.frames), variant, writes=False):
+            assert rendered.images is not None, "rendered into memory"
+            yield rendered.images
+
+    def _rendered(self, todo: set[int], variant: str, writes: bool = True) -> Generator[FrameDone]:
+        """The `todo` frames rendered, into their files, or into memory without `writes` (of
+        the run's, the others meshed for the USD stage)."""
         from bubble_render.render.camera import default_camera
         from bubble_render.render.shot import Shot, canvas_scene, widened
         from bubble_render.render.water import check_water
@@ -486,11 +493,13 @@ class Prepared:
             assert self.cameras is not None, "prepare reads a scene camera"
             cameras = self.cameras
         source = (item for item in source if item[0] in wanted)
-        if stage.records:
+        if stage.records and writes:
             source = _recording(scene, source)
-        if not scene.output.usd:
+        usd = scene.output.usd and writes
+        if not usd:
             source = (item for item in source if item[0] in todo)
-        return _render(scene, source, Shot(scene, cameras), variant, todo)
+        finish = _written if writes else _held
+        return _render(scene, source, Shot(scene, cameras), variant, todo, finish, usd)
 
 
 def _with_neighbours(frames: Iterable[int]) -> list[int]:
@@ -546,9 +555,10 @@ def _up_to_date(scene: Scene, frames: list[int], variant: str) -> tuple[list[Fra
     return skipped, todo
 
 
-def prepare(scene: Scene, frames: list[int], stage: str) -> Prepared:
+def prepare(scene: Scene, frames: list[int], stage: str, writes: bool = True) -> Prepared:
     """Check a run before anything is written: the frames (`check_frames`), every simulation
-    file the ``render`` stage reads, then the outputs (`preflight`)."""
+    file the ``render`` stage reads, then the outputs (`preflight`); without `writes` (a run
+    into memory, `Prepared.images`), what the render needs alone."""
     named = _named(stage)
     frames = check_frames(scene, frames)
     states = None
@@ -560,7 +570,10 @@ def prepare(scene: Scene, frames: list[int], stage: str) -> Prepared:
         from bubble_render.render.camera import frame_cameras
 
         cameras = frame_cameras(scene, _with_neighbours(frames))  # a track read once, here
-    preflight(scene, frames, stage, cameras)
+    if writes:
+        preflight(scene, frames, stage, cameras)
+    elif named.renders:
+        _check_render(scene, cameras)
     if cameras is not None and len(set(cameras.values())) > 1:
         # a moving camera may fly into a bubble: each frame is checked before any is written
         states = states if states is not None else list(_simulated(scene, frames))
@@ -591,34 +604,18 @@ def _simulation_stage(scene: Scene, source) -> Generator[FrameDone]:
         start = time.perf_counter()
 
 
-def simulation_hash(scene: Scene) -> str:
-    """SHA-256 of what decides the motion: the settings (seed, frames, bubbles, simulation) as
-    validated, overrides included, and bubble-render's version. The simulation files stay
-    good for a scene whose look changes, and not for another version's simulator."""
-    settings = scene.model_dump(mode="json", include={"seed", "frames", "bubbles", "simulation"})
-    return _digest({"settings": settings, "version": __version__})
-
-
-def scene_hash(scene: Scene) -> str:
-    """SHA-256 of the scene as validated (overrides included; where its files go,
-    ``output.directory``, left out) and bubble-render's version."""
-    settings = scene.model_dump(mode="json", exclude={"output": {"directory"}})
-    return _digest({"settings": settings, "version": __version__})
-
-
-def render_hash(scene: Scene, variant: str) -> str:
-    """SHA-256 of what decides a frame's files: the scene (`scene_hash`) and the Mitsuba
-    variant that renders it. A frame recorded with another is rendered again on resume."""
-    return _digest({"scene": scene_hash(scene), "variant": variant})
-
-
-def _digest(settings: dict) -> str:
-    return hashlib.sha256(json.dumps(settings, sort_keys=True).encode("utf-8")).hexdigest()
-
-
-def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> Generator[FrameDone]:
-    """Render the `todo` frames of `source`, three stages deep; the others of `source` are
-    meshed for the USD stage only.
+def _render(
+    scene: Scene,
+    source,
+    shot: Shot,
+    variant: str,
+    todo: set[int],
+    finish: Callable[[RenderedFrame], FrameDone],
+    usd: bool,
+) -> Generator[FrameDone]:
+    """Render the `todo` frames of `source`, three stages deep, each handed to `finish` (it
+    writes the frame's files, or keeps its pixels); the others of `source` are meshed for the
+    USD stage only (`usd`: the run writes one).
 
     While Mitsuba renders frame N (it releases the GIL) in a worker of its own, one worker
     builds frame N+1's meshes (pymeshlab releases it too) and reads its plate, and another
@@ -633,7 +630,7 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
     frames = iter(source)
     renderer = None
     usd_stage = None
-    if scene.output.usd:
+    if usd:
         from bubble_render.sim.usd import UsdSequence
 
         usd_stage = UsdSequence(float(scene.frames.fps), scene.metres_per_unit)
@@ -741,13 +738,27 @@ def _render(scene: Scene, source, shot: Shot, variant: str, todo: set[int]) -> G
                     timings,
                     distortion,
                 )
-                pending = writer.submit(_write_frame, job)
+                pending = writer.submit(finish, job)
             if pending is not None:
                 yield replace(pending.result(), seconds=time.perf_counter() - start)
     finally:
         # the frames rendered so far, even when the run stops early
         if usd_stage is not None and usd_stage.frames:
             usd_stage.save(usd_path(scene))
+
+
+def _written(job: RenderedFrame) -> FrameDone:
+    """The frame's files written (`output.write_frame`)."""
+    paths, timings = write_frame(job)
+    return FrameDone(job.frame, 0.0, job.count, paths, timings)
+
+
+def _held(job: RenderedFrame) -> FrameDone:
+    """The frame's pixels, in memory (`passes.frame_images`)."""
+    from bubble_render.render.passes import frame_images
+
+    images = frame_images(job.scene, job.frame, job.result, job.plate)
+    return FrameDone(job.frame, 0.0, job.count, (), job.timings, images=images)
 
 
 def _finished(call: Callable, *args, **kwargs) -> tuple:
@@ -777,80 +788,6 @@ def _renderer(scene: Scene, camera: FrameCamera, plate: np.ndarray, sky: np.ndar
         _KEPT.clear()
         _KEPT[key] = SequenceRenderer(scene, camera, plate, sky, variant)
     return _KEPT[key]
-
-
-@dataclass(frozen=True)
-class RenderedFrame:
-    """A frame the renderer is done with, for the writer: what its files are made from."""
-
-    scene: Scene
-    frame: int
-    #: the live bubbles
-    count: int
-    meshes: list
-    result: FrameRender
-    #: (h, w, 3) the plate as the camera sees it, in the working colour space
-    plate: np.ndarray
-    seed: int
-    variant: str
-    #: the seconds of its stages so far
-    timings: dict[str, float]
-    #: where each pixel of the distorted frame takes its light from (`Shot.distortion_source`)
-    distortion: np.ndarray | None = None
-
-
-def _write_frame(job: RenderedFrame) -> FrameDone:
-    """Denoise if asked, compose and write one frame's files, committed together with its
-    manifest entry (`manifest.commit`); its `FrameDone`."""
-    from bubble_render.render.distortion import distorted
-    from bubble_render.render.images import bubble_element, denoise, over, write_png
-    from bubble_render.sim.ply import write_ply
-
-    scene, frame, meshes, result, plate = job.scene, job.frame, job.meshes, job.result, job.plate
-    seed, variant, timings = job.seed, job.variant, job.timings
-    start = time.perf_counter()
-    output = scene.output
-    if not np.isfinite(result.image).all():
-        raise RenderError(
-            f"frame {frame} came out with non-finite pixels (NaN or inf): nothing written for it"
-        )
-    beauty = denoise(result.beauty) if scene.render.denoise else result.beauty
-    images = frame_files(scene, frame)
-    staged = {}
-    try:
-        for path in images.values():
-            staged[path] = staged_path(path)
-        if "mesh" in images:
-            write_ply(staged[images["mesh"]], meshes)
-        element = bubble_element(beauty, result.coverage, plate)
-        margin, (height, width) = scene.render.overscan, element.shape[:2]
-        frame_plate = plate[margin : height - margin, margin : width - margin]
-        source = job.distortion
-        for prefix, distortion in (("", None), ("distorted ", source)):
-            if f"{prefix}exr" in images:
-                exr = staged[images[f"{prefix}exr"]]
-                digest = scene_hash(scene)
-                write_element(exr, scene, frame, result, element, seed, variant, digest, distortion)
-            if f"{prefix}png" in images:
-                if distortion is None:  # the plate's frame of the canvas
-                    seen = element[margin : height - margin, margin : width - margin]
-                else:
-                    seen = distorted(element, distortion)
-                alpha: np.ndarray | None = None
-                if output.png_alpha:  # the element with its unassociated alpha
-                    colour, alpha = seen[..., :3], seen[..., 3]
-                else:  # the composite
-                    colour = over(seen, frame_plate)
-                png = staged[images[f"{prefix}png"]]
-                display, view = scene.display_transform or (None, None)
-                write_png(png, colour, alpha, display, view, output.colorspace)
-        timings = {**timings, "write": time.perf_counter() - start}
-        seconds = timings["render"] + timings["write"]
-        commit(Path(output.directory), frame, render_hash(scene, variant), seconds, staged)
-    finally:
-        for temporary in staged.values():
-            temporary.unlink(missing_ok=True)
-    return FrameDone(frame, 0.0, job.count, tuple(images.values()), timings)
 
 
 def adaptive_sampling_warning(scene: Scene, variant: str) -> str | None:

@@ -1253,10 +1253,34 @@ def _laid_over(base: Any, top: Any) -> Any:
     return top
 
 
-def with_overrides(scene: Scene, overrides: dict[str, Any]) -> Scene:
-    """Apply dotted-key overrides (``{"render.spp": 16}``) from the command line, validated."""
+def with_overrides(
+    scene: Scene,
+    overrides: dict[str, Any] | None = None,
+    /,
+    *,
+    where: str = "overrides",
+    **sections: Any,
+) -> Scene:
+    """The scene with keys changed, validated as a scene file is.
+
+    Parameters
+    ----------
+    overrides : dict
+        Keys by their dotted names (``{"render.spp": 16}``, as ``--set`` gives them), or nested
+        as in the file (``{"render": {"spp": 16}}``): a dict given for a section changes the
+        keys it names and keeps the others; for any other key it is the key's new value.
+    where : str
+        What errors name as the overrides' source (the command line's is ``command line``).
+    **sections
+        The same, by top-level key: ``with_overrides(scene, seed=9, render={"spp": 16})``.
+
+    Raises
+    ------
+    SceneError
+        An unknown key, or a value the scene refuses, naming the key.
+    """
     data = scene.model_dump()
-    for dotted, value in overrides.items():
+    for dotted, value in _dotted({**(overrides or {}), **sections}, data).items():
         node: Any = data
         *parents, leaf = dotted.split(".")
         for part in parents:
@@ -1264,16 +1288,30 @@ def with_overrides(scene: Scene, overrides: dict[str, Any]) -> Scene:
         if not isinstance(node, dict) or leaf not in node:
             raise SceneError(
                 "unknown key (check its spelling and level)",
-                "command line",
+                where,
                 key=key_path(tuple(dotted.split("."))),
             )
         node[leaf] = value
     try:
         updated = Scene.model_validate({**data, "source": scene.source})
     except ValidationError as error:
-        raise _scene_error(error, {}, "command line") from None
-    _check(updated, {}, "command line")
+        raise _scene_error(error, {}, where) from None
+    _check(updated, {}, where)
     return updated
+
+
+def _dotted(overrides: dict[str, Any], data: Any, prefix: str = "") -> dict[str, Any]:
+    """`overrides` by dotted names: a dict given where `data` (the scene as a dict) holds a
+    section is that section's keys."""
+    dotted: dict[str, Any] = {}
+    for key, value in overrides.items():
+        name = f"{prefix}{key}"
+        section = data.get(key) if isinstance(data, dict) and "." not in key else None
+        if isinstance(value, dict) and isinstance(section, dict) and value:
+            dotted.update(_dotted(value, section, f"{name}."))
+        else:
+            dotted[name] = value
+    return dotted
 
 
 def parse_value(text: str) -> Any:

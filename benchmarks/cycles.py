@@ -168,7 +168,7 @@ def _to_blender(points) -> np.ndarray:
 
 def _default_frame(frame: int):
     """The default scene, the meshes of `frame` and its seed, as `benchmarks/rendering.py`."""
-    from bubble_render.pipeline import render_seed
+    from bubble_render.hashes import render_seed
     from bubble_render.scene import load_scene, with_overrides
     from bubble_render.sim import simulate
     from bubble_render.sim.mesh import build_meshes

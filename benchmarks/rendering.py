@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from bubble_render.pipeline import render_seed, run
+from bubble_render.hashes import render_seed
+from bubble_render.pipeline import run
 from bubble_render.render.camera import camera_at
 from bubble_render.render.footprint import Footprint
 from bubble_render.render.lighting import environment_pixels

@@ -17,7 +17,7 @@ the simulation plane; ``born`` the step it appeared at (0, its release by a sour
 ``backward`` and ``forward`` are the bubble's motion (x, y, z) from the
 previous frame and to the next (`trajectory.frame_motion`); ``time`` is in steps (paper mode) or
 seconds (realistic mode); ``simulation_hash`` is the SHA-256 (hex) of the scene settings that decide
-the motion (`pipeline.simulation_hash`: the seed, frames, bubbles and simulation sections), so a
+the motion (`hashes.simulation_hash`: the seed, frames, bubbles and simulation sections), so a
 file stays good for a scene whose look changed, and only for one. Floats are written so that
 they read back bit for bit. Version 3 added ``simulation_hash``, version 4 ``born``; files of
 an older version are refused.

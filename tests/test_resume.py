@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from manifests import checksums, whole
 
-from bubble_render import pipeline
+from bubble_render import hashes
 from bubble_render.cli import run
 from bubble_render.files import remove_stale, staged_path
 from bubble_render.manifest import MANIFEST
@@ -168,8 +168,8 @@ def test_files_without_their_manifest_entry_are_not_a_whole_frame(write_scene, t
 def test_the_scene_hash_is_of_the_scene_as_validated(write_scene, tmp_path):
     plain = write_scene(SCENE)
     reworded = write_scene("# the same scene, written otherwise\n" + SCENE, name="other.yaml")
-    hashes = [
-        pipeline.scene_hash(pipeline_scene)
+    digests = [
+        hashes.scene_hash(pipeline_scene)
         for pipeline_scene in (
             _loaded(plain),
             _loaded(reworded),
@@ -177,8 +177,8 @@ def test_the_scene_hash_is_of_the_scene_as_validated(write_scene, tmp_path):
             _loaded(plain, {"render.spp": 3}),
         )
     ]
-    assert hashes[0] == hashes[1] == hashes[2]  # comments and where the files go do not count
-    assert hashes[3] != hashes[0]  # an override does
+    assert digests[0] == digests[1] == digests[2]  # comments and where the files go do not count
+    assert digests[3] != digests[0]  # an override does
 
 
 def _loaded(path: Path, overrides: dict | None = None):
@@ -190,7 +190,7 @@ def _loaded(path: Path, overrides: dict | None = None):
 def test_render_stage_refuses_simulation_files_of_another_version(write_scene, monkeypatch, capsys):
     scene = write_scene(SCENE)
     assert run([str(scene), "--stage", "sim", "--frames", "1-2"]) == 0
-    monkeypatch.setattr(pipeline, "__version__", "99.0.0")
+    monkeypatch.setattr(hashes, "__version__", "99.0.0")
     assert run([str(scene), "--stage", "render", "--frames", "1-2"]) == 2
     error = capsys.readouterr().err
     assert "simulation_hash" in error and "--stage sim" in error

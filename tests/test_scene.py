@@ -89,7 +89,7 @@ def test_unreadable_background_is_named(tmp_path):
 def test_overrides_are_validated():
     scene = parse_scene(MINIMAL)
     assert with_overrides(scene, {"render.spp": 8}).render.spp == 8
-    with pytest.raises(SceneError, match=r"command line: render\.resolution"):
+    with pytest.raises(SceneError, match=r"^overrides: render\.resolution"):
         with_overrides(scene, {"render.resolution": (2, 2)})
 
 

@@ -123,7 +123,7 @@ def test_a_bad_output_directory_is_refused(directory, message):
 
 def test_the_output_rules_hold_for_overrides_too():
     scene = parse_scene(ONE)
-    with pytest.raises(SceneError, match=r"^command line: output.name: cannot contain '\.\.'"):
+    with pytest.raises(SceneError, match=r"^overrides: output.name: cannot contain '\.\.'"):
         with_overrides(scene, {"output.name": "../x"})
     with pytest.raises(SceneError, match=r"output\.directory: control characters"):
         with_overrides(scene, {"output.directory": "a\0b"})
@@ -429,7 +429,7 @@ def test_lists_still_fill_tuples_and_ints_still_fill_floats():
 
 
 def test_overrides_refuse_booleans_too():
-    with pytest.raises(SceneError, match=r"^command line: render.spp: Input should be a valid"):
+    with pytest.raises(SceneError, match=r"^overrides: render.spp: Input should be a valid"):
         with_overrides(parse_scene(ONE), {"render.spp": True})
 
 
@@ -536,7 +536,7 @@ def test_the_bubbles_sources_will_release_are_held_to_the_budget(small_machine):
 
 
 def test_overrides_are_held_to_the_budget(small_machine):
-    with pytest.raises(SceneError, match=r"^command line: render.resolution: needs about"):
+    with pytest.raises(SceneError, match=r"^overrides: render.resolution: needs about"):
         with_overrides(parse_scene(ONE), {"render.resolution": [16384, 16384]})
 
 

@@ -1,0 +1,107 @@
+"""A rendered frame's pixels in memory: the element, the composite and every pass its EXR holds.
+
+`frame_images` makes them from what the renderer gives (`sequence.FrameRender`) and the plate;
+`output.write_frame` writes them, and the Python API hands them over without writing a file
+(``bubble_render.render_images``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bubble_render.errors import RenderError
+from bubble_render.render.images import bubble_element, denoise, over
+from bubble_render.scene import Scene
+
+__all__ = ["COLOUR_PASSES", "FrameImages", "frame_images"]
+
+#: the passes that are light (kept as half floats in the EXR, as the element is)
+COLOUR_PASSES = tuple(f"{name}.{channel}" for name in ("reflect", "transmit") for channel in "RGB")
+
+
+@dataclass(frozen=True)
+class FrameImages:
+    """One frame's pixels, linear, in `output.colorspace`; the canvas is the render's
+    resolution and `render.overscan` on each side, the plate's frame the resolution alone.
+
+    Attributes
+    ----------
+    frame : int
+    element : (h, w, 4) float32
+        The bubbles alone over the canvas: their light premultiplied by their coverage, and
+        the coverage A (time-averaged over the shutter), so that ``element over plate`` is
+        the render.
+    composite : (h', w', 3) float32
+        The element over the plate, the plate's frame: what the PNG shows through its display
+        transform.
+    passes : dict of str to (h, w) float32
+        The EXR's other layers by their names there (``docs``: "Outputs"): ``Z``, ``N.X``,
+        ``N.Y``, ``N.Z``, ``particleid``, ``depth.Z``, ``forward.u``, ``forward.v``,
+        ``backward.u``, ``backward.v``, ``stmap.u``, ``stmap.v``, ``reflect.R`` ...
+        ``transmit.B`` and the Cryptomatte ranks.
+    spp : int
+        The samples per pixel rendered.
+    """
+
+    frame: int
+    element: np.ndarray
+    composite: np.ndarray
+    passes: dict[str, np.ndarray]
+    spp: int
+
+
+def frame_images(scene: Scene, frame: int, result, plate: np.ndarray) -> FrameImages:
+    """The frame's `FrameImages` from the renderer's `result` (a `sequence.FrameRender`) and
+    `plate` ((h, w, 3), the canvas's plate as the camera sees it); denoised first when the scene
+    asks (`render.denoise`).
+
+    Raises
+    ------
+    RenderError
+        A frame with non-finite pixels (NaN or inf).
+    """
+    from bubble_render.render import cryptomatte
+
+    if not np.isfinite(result.image).all():
+        raise RenderError(
+            f"frame {frame} came out with non-finite pixels (NaN or inf): nothing written for it"
+        )
+
+    beauty = denoise(result.beauty) if scene.render.denoise else result.beauty
+    element = bubble_element(beauty, result.coverage, plate)
+    margin, (height, width) = scene.render.overscan, element.shape[:2]
+    seen = np.s_[margin : height - margin, margin : width - margin]
+    composite = over(element[seen], plate[seen])
+    depth = result.bubble_depth
+    passes = {
+        "Z": result.depth,
+        "N.X": result.normals[..., 0],
+        "N.Y": result.normals[..., 1],
+        "N.Z": result.normals[..., 2],
+        "particleid": result.ids,
+        # Nuke's depth convention, 1/z, so that no bubble (and outside the data window) is 0,
+        # infinitely far
+        "depth.Z": np.where(depth > 0, 1.0 / np.where(depth > 0, depth, 1.0), 0.0),
+    }
+    for index, name in enumerate(("forward.u", "forward.v", "backward.u", "backward.v")):
+        passes[name] = result.vectors[..., index]
+    reached = result.transmit.sum(axis=-1) > 0  # the pixels whose paths reached the plate
+    for index, (axis, size) in enumerate(zip("uv", scene.render.resolution, strict=True)):
+        # 0-1 across the plate's frame, which the overscan lies outside
+        across = result.stmap[..., index]
+        if margin:
+            across = np.where(reached, (across * (size + 2 * margin) - margin) / size, 0.0)
+        passes[f"stmap.{axis}"] = across
+    for name in ("reflect", "transmit"):
+        for index, channel in enumerate("RGB"):
+            passes[f"{name}.{channel}"] = getattr(result, name)[..., index]
+    passes.update(cryptomatte.layers(result.slots, result.slot_coverage, result.bubble_ids))
+    return FrameImages(
+        frame,
+        element,
+        composite,
+        {name: np.asarray(layer, dtype=np.float32) for name, layer in passes.items()},
+        result.spp,
+    )
