@@ -30,12 +30,12 @@ _API = {
     "Scene": "bubble_render.scene",
     "SceneError": "bubble_render.errors",
     "build_meshes": "bubble_render.sim.mesh",
-    "load_scene": "bubble_render.scene",
+    "load_scene": "bubble_render.scene_file",
     "render_frames": "bubble_render.api",
     "render_frames_iter": "bubble_render.api",
     "render_images": "bubble_render.api",
     "simulate": "bubble_render.api",
-    "with_overrides": "bubble_render.scene",
+    "with_overrides": "bubble_render.scene_file",
 }
 
 __all__ = ["__version__", *sorted(_API)]

@@ -184,12 +184,15 @@ def _add_set(parser: argparse.ArgumentParser) -> None:
 def _validate(args: argparse.Namespace) -> int:
     from ruamel.yaml import YAML
 
-    from bubble_render.scene import load_scene, with_overrides
+    from bubble_render.scene_file import load_scene, with_overrides
 
     overrides = {}
     for assignment in args.set:
         overrides.update(_assignment(assignment))
     scene = with_overrides(load_scene(args.scene), overrides, where="command line")
+    from bubble_render.preflight import check_machine
+
+    check_machine(scene)
     resolved = scene.model_dump(mode="json", exclude={"source"})
     writer = YAML(typ="safe")
     writer.default_flow_style = None
@@ -284,7 +287,7 @@ def _assignment(text: str) -> dict[str, object]:
     key, sep, value = text.partition("=")
     if not sep or not key:
         raise SceneError(f"--set {text[:60]!r} is not KEY=VALUE", source="command line")
-    from bubble_render.scene import parse_value
+    from bubble_render.scene_file import parse_value
 
     return {key.strip(): parse_value(value)}  # null included: the key's own check decides
 
@@ -393,7 +396,7 @@ def run(argv: list[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace, came: list[int]) -> int:
-    from bubble_render.scene import load_scene, with_overrides
+    from bubble_render.scene_file import load_scene, with_overrides
 
     console = Console()
     scene = with_overrides(load_scene(args.scene), _overrides(args), where="command line")

@@ -1,6 +1,9 @@
-"""The one error hierarchy of bubble-render; ``cli`` maps it to exit codes."""
+"""The one error hierarchy of bubble-render and the wording its messages share; ``cli`` maps it
+to exit codes."""
 
 from __future__ import annotations
+
+import stat
 
 
 def shortened(text: str, limit: int = 120) -> str:
@@ -11,6 +14,35 @@ def shortened(text: str, limit: int = 120) -> str:
         return text
     half = (limit - 3) // 2
     return f"{text[:half]}...{text[-half:]}"
+
+
+def one_line(text: str) -> str:
+    """`text` with its lines and runs of spaces joined by single spaces."""
+    return " ".join(text.split())
+
+
+def quoted(text: str, limit: int = 40) -> str:
+    """`text` quoted for a message (escapes shown), its middle cut out when it is long."""
+    if len(text) > limit:
+        return f"{text[: limit // 2]!r}...{text[-limit // 2 :]!r} ({len(text)} characters)"
+    return repr(text)
+
+
+def os_reason(error: Exception) -> str:
+    """An OS error's reason alone (the file is named already)."""
+    return error.strerror if isinstance(error, OSError) and error.strerror else str(error)
+
+
+def file_kind(mode: int) -> str:
+    """What a file of `mode` is when it is not a regular file ('a directory'), or ''."""
+    kinds = {
+        stat.S_ISDIR: "a directory",
+        stat.S_ISFIFO: "a FIFO",
+        stat.S_ISCHR: "a character device",
+        stat.S_ISBLK: "a block device",
+        stat.S_ISSOCK: "a socket",
+    }
+    return next((kind for test, kind in kinds.items() if test(mode)), "")
 
 
 class BubbleRenderError(Exception):

@@ -12,11 +12,7 @@ rerun skips the frames the manifest has whole for the same scene and variant.
 from __future__ import annotations
 
 import atexit
-import errno
 import hashlib
-import os
-import shutil
-import tempfile
 import time
 from collections import deque
 from collections.abc import Callable, Generator, Iterable, Iterator
@@ -27,7 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bubble_render.errors import OutputError, RenderError, SceneError, SimulationError
+from bubble_render.errors import SceneError, SimulationError
 from bubble_render.files import remove_stale
 from bubble_render.hashes import render_hash, render_seed, simulation_hash
 from bubble_render.manifest import done, read_manifest
@@ -40,10 +36,8 @@ from bubble_render.output import (
     usd_path,
     write_frame,
 )
+from bubble_render.preflight import check_machine, check_render, preflight
 from bubble_render.scene import (
-    BUILTIN_BACKGROUND,
-    DAYLIGHT_ENVIRONMENT,
-    PLATE_ENVIRONMENT,
     Scene,
 )
 from bubble_render.sim import records, trajectory
@@ -73,7 +67,6 @@ __all__ = [
     "draft_scene",
     "keyframe_frames",
     "mesh_resolutions",
-    "preflight",
     "prepare",
     "run",
 ]
@@ -153,174 +146,6 @@ def check_frames(scene: Scene, frames: list[int]) -> list[int]:
     return sorted(set(frames))
 
 
-def preflight(
-    scene: Scene, frames: list[int], stage: str, cameras: dict[int, FrameCamera] | None = None
-) -> None:
-    """Refuse, before anything is written, a run whose outputs cannot be written or would
-    overwrite an input, or that needs what this machine lacks.
-
-    Raises
-    ------
-    SceneError
-        An output that is one of the run's inputs (the scene file, a plate, an environment
-        image, a simulation file ``--stage render`` reads), or that lies outside the output
-        folder (through a link).
-    OutputError
-        An output folder that is not a folder, cannot be created or written, or has no room
-        for one frame.
-    RenderError
-        ``render.denoise`` or ``output.usd`` without its package.
-    """
-    named = _named(stage)
-    outputs = _outputs(scene, frames, named)
-    inputs = _inputs(scene, frames, named)
-    directory = Path(scene.output.directory)
-    inside = os.path.realpath(directory)
-    where = scene.source_name
-    for path in outputs:
-        real = os.path.realpath(path)
-        if real in inputs:
-            raise SceneError(
-                f"{str(path)!r} is an output of this run and one of its inputs ({inputs[real]}): "
-                "choose another output.directory or output.name",
-                source=where,
-                key="output",
-            )
-        if path.is_dir():
-            raise OutputError(f"cannot write {str(path)!r}: a folder is in the way")
-        if os.path.commonpath([inside, real]) != inside:
-            raise SceneError(
-                f"{str(path)!r} leads outside the output folder (to {real!r})",
-                source=where,
-                key="output",
-            )
-    if named.renders:
-        _check_render(scene, cameras)
-    if named.renders and scene.output.distortion is not None:
-        _check_distortion(scene, cameras)
-    if named.renders and scene.output.usd:
-        from bubble_render.sim.usd import check_usd
-
-        try:
-            check_usd()
-        except ImportError as error:
-            raise RenderError(str(error)) from None
-    _check_writable(directory, _frame_bytes(scene, named))  # last: its probe touches the folder
-
-
-def _check_render(scene: Scene, cameras: dict[int, FrameCamera] | None) -> None:
-    """Refuse water too deep for each camera's view, and a denoiser this machine lacks."""
-    if cameras is not None:
-        from bubble_render.render.shot import canvas_scene, widened
-        from bubble_render.render.water import check_water
-
-        # each frame's camera over the canvas the renderer will have (the overscan's)
-        for camera in set(cameras.values()):
-            check_water(canvas_scene(scene), widened(camera, scene))
-    if scene.render.denoise:
-        from bubble_render.render.images import check_denoiser
-
-        check_denoiser()
-
-
-def _check_distortion(scene: Scene, cameras: dict[int, FrameCamera] | None) -> None:
-    """Refuse a lens model that no point of the frame comes from somewhere, or that folds the
-    frame over itself (`distortion.check_model`), with the camera's field of view (frame 1's
-    of `cameras`, the default framing's without)."""
-    from bubble_render.render.distortion import check_model
-    from bubble_render.scene import DEFAULT_FOV
-
-    distortion = scene.output.distortion
-    assert distortion is not None
-    if distortion.stmap is not None:
-        return
-    fov = cameras[1].fov if cameras is not None else DEFAULT_FOV
-    problem = check_model(distortion.coefficients, *scene.render.resolution, fov)
-    if problem:
-        raise SceneError(
-            problem,
-            source=scene.source_name,
-            key="output.distortion",
-        )
-
-
-def _outputs(scene: Scene, frames: list[int], stage: Stage) -> list[Path]:
-    directory = Path(scene.output.directory)
-    if stage.whole_run:
-        return [directory / relative for relative in stage.run_files]
-    kinds = {"sim"} if stage.records else set()
-    if stage.renders:
-        kinds |= {*scene.output.formats, *(f"distorted {f}" for f in scene.output.formats), "mesh"}
-    usd_file = [usd_path(scene)] if scene.output.usd and stage.renders else []
-    return usd_file + [
-        path
-        for frame in frames
-        for kind, path in frame_paths(scene, frame).items()
-        if kind in kinds
-    ]
-
-
-def _inputs(scene: Scene, frames: list[int], stage: Stage) -> dict[str, str]:
-    """The run's input files, by their real path: what each is."""
-    inputs = {}
-    if scene.source is not None:
-        inputs[os.path.realpath(scene.source)] = "the scene file"
-    camera, distortion = scene.render.camera, scene.output.distortion
-    images = {
-        "the environment": scene.environment_image,
-        "the camera track": camera.track if camera is not None else None,
-        "the distortion STMap": distortion.stmap if distortion is not None else None,
-    }
-    for what, image in images.items():
-        made = image in (PLATE_ENVIRONMENT, DAYLIGHT_ENVIRONMENT)
-        if image is not None and not image.startswith("builtin:") and not made:
-            inputs[os.path.realpath(scene.resolve_input(image))] = what
-    if scene.render.background != BUILTIN_BACKGROUND:
-        for frame in range(1, scene.frames.count + 1):
-            inputs[os.path.realpath(scene.plate_file(frame))] = "the plate"
-    if stage.reads_records:
-        for frame in frames:
-            inputs[os.path.realpath(frame_paths(scene, frame)["sim"])] = "a simulation file"
-    return inputs
-
-
-def _frame_bytes(scene: Scene, stage: Stage) -> int:
-    """An upper bound on one frame's files: uncompressed images (half RGBA and colour passes
-    and float32 layers in the EXR over the canvas, overscan and all, 8-bit RGBA PNG), twice
-    with `output.distortion`, no meshes (their size follows the bubbles)."""
-    if not stage.renders:
-        return 1 << 20
-    width, height = scene.canvas_size
-    copies = 2 if scene.output.distortion is not None else 1
-    return copies * width * height * (10 * 2 + 20 * 4 + 4)
-
-
-def _check_writable(directory: Path, needed: int) -> None:
-    """The output folder (or, while it does not exist, the folder it would be made in) is a
-    folder that takes files and has `needed` bytes free. Nothing is left behind: a folder that
-    is not there yet is made by the first file written into it."""
-    existing = directory
-    while not os.path.lexists(existing) and existing != existing.parent:
-        existing = existing.parent
-    try:
-        if not existing.is_dir():
-            raise NotADirectoryError(errno.ENOTDIR, f"{str(existing)!r} is not a folder")
-        if existing == directory:
-            probe, name = tempfile.mkstemp(prefix=".bubble-render-probe.", dir=directory)
-            os.close(probe)
-            os.unlink(name)
-        elif not os.access(existing, os.W_OK | os.X_OK):
-            raise PermissionError(errno.EACCES, f"{str(existing)!r} cannot be written")
-        free = shutil.disk_usage(existing).free
-    except OSError as error:
-        raise OutputError(f"cannot write {str(directory)!r}: {error.strerror or error}") from None
-    if free < needed:
-        raise OutputError(
-            f"cannot write {str(directory)!r}: {free >> 20} MB free, a frame needs up to "
-            f"{needed >> 20} MB"
-        )
-
-
 def keyframe_frames(scene: Scene) -> list[int]:
     """`KEYFRAMES` frames spread evenly over the sequence, the first and the last included."""
     count = scene.frames.count
@@ -338,7 +163,7 @@ def draft_scene(scene: Scene) -> Scene:
     four (two at least), into ``draft/`` of its output folder, so the final frames stay."""
     import importlib.util
 
-    from bubble_render.scene import with_overrides
+    from bubble_render.scene_file import with_overrides
 
     width, height = scene.render.resolution
     shrink = max(1.0, min(DRAFT_SCALE, min(width, height) / 16))  # the aspect kept
@@ -570,10 +395,11 @@ def prepare(scene: Scene, frames: list[int], stage: str, writes: bool = True) ->
         from bubble_render.render.camera import frame_cameras
 
         cameras = frame_cameras(scene, _with_neighbours(frames))  # a track read once, here
+    check_machine(scene)
     if writes:
-        preflight(scene, frames, stage, cameras)
+        preflight(scene, frames, named, cameras)
     elif named.renders:
-        _check_render(scene, cameras)
+        check_render(scene, cameras)
     if cameras is not None and len(set(cameras.values())) > 1:
         # a moving camera may fly into a bubble: each frame is checked before any is written
         states = states if states is not None else list(_simulated(scene, frames))

@@ -47,7 +47,7 @@ import json, sys, time
 import numpy as np
 sys.path.insert(0, sys.argv[1])
 import rendering
-from bubble_render.scene import with_overrides
+from bubble_render.scene_file import with_overrides
 from bubble_render.sim.mesh import BubbleMesh
 from bubble_render.render.variant import choose_variant
 job = json.loads(sys.argv[2])
@@ -158,7 +158,7 @@ def main() -> None:
     arguments = parser.parse_args()
     frames = [int(f) for f in arguments.frames.split(",")]
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from bubble_render.scene import load_scene
+    from bubble_render.scene_file import load_scene
 
     default = load_scene(ROOT / "scenes" / "default.yaml").render
     with tempfile.TemporaryDirectory() as folder_name:

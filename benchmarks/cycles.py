@@ -169,7 +169,7 @@ def _to_blender(points) -> np.ndarray:
 def _default_frame(frame: int):
     """The default scene, the meshes of `frame` and its seed, as `benchmarks/rendering.py`."""
     from bubble_render.hashes import render_seed
-    from bubble_render.scene import load_scene, with_overrides
+    from bubble_render.scene_file import load_scene, with_overrides
     from bubble_render.sim import simulate
     from bubble_render.sim.mesh import build_meshes
 
@@ -216,7 +216,7 @@ def _renderer(scene, spp: int):
 
     from bubble_render.render.camera import camera_at
     from bubble_render.render.sequence import SequenceRenderer
-    from bubble_render.scene import with_overrides
+    from bubble_render.scene_file import with_overrides
 
     scene = with_overrides(scene, {"render.spp": spp, "render.noise": None})  # a fixed spp
     renderer = SequenceRenderer(scene, camera_at(scene), *_plate_and_sky(scene), "llvm_ad_rgb")

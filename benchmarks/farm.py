@@ -111,7 +111,7 @@ def throughput(folder: Path) -> None:
 def skip(folder: Path) -> None:
     from bubble_render.pipeline import prepare
     from bubble_render.render.variant import choose_variant
-    from bubble_render.scene import load_scene, with_overrides
+    from bubble_render.scene_file import load_scene, with_overrides
 
     out = folder / "skip"
     subprocess.run(_command(out, *LOW), check=True, capture_output=True)

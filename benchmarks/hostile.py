@@ -32,7 +32,7 @@ from test_hostile import CASES, _make  # noqa: E402  (the corpus's own set-up)
 from test_scene_limits import ONE, _laughs, _png_header  # noqa: E402
 
 from bubble_render.errors import SceneError  # noqa: E402
-from bubble_render.scene import load_scene, parse_scene  # noqa: E402
+from bubble_render.scene_file import load_scene, parse_scene  # noqa: E402
 
 
 def _address_space_cap() -> None:

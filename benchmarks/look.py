@@ -61,7 +61,7 @@ from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
 from bubble_render.render import sequence
 from bubble_render.render.images import srgb_to_linear
-from bubble_render.scene import load_scene, with_overrides
+from bubble_render.scene_file import load_scene, with_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
 #: pixels across a bubble is shrunk to: the bubbles of the photographs are 3-6 px across
@@ -303,7 +303,7 @@ def main() -> None:
     overrides = {}
     for item in arguments.set:
         key, _, value = item.partition("=")
-        from bubble_render.scene import parse_value
+        from bubble_render.scene_file import parse_value
 
         overrides[key] = parse_value(value)
     shots = [

@@ -20,7 +20,7 @@ import numpy as np
 from bubble_render.frames import parse_frame_range
 from bubble_render.pipeline import run
 from bubble_render.render.variant import choose_variant
-from bubble_render.scene import load_scene, with_overrides
+from bubble_render.scene_file import load_scene, with_overrides
 from bubble_render.sim import simulate
 from bubble_render.sim.mesh import build_meshes
 

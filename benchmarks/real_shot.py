@@ -31,7 +31,8 @@ import OpenImageIO as oiio
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
 from bubble_render.render import sequence
-from bubble_render.scene import Scene, load_scene, with_overrides
+from bubble_render.scene import Scene
+from bubble_render.scene_file import load_scene, with_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
 VARIANT = "llvm_ad_rgb"

@@ -38,7 +38,7 @@ from bubble_render.render.lighting import environment_pixels
 from bubble_render.render.plate import underwater_plate
 from bubble_render.render.sequence import SequenceRenderer
 from bubble_render.render.variant import choose_variant
-from bubble_render.scene import load_scene, with_overrides
+from bubble_render.scene_file import load_scene, with_overrides
 from bubble_render.sim import simulate
 from bubble_render.sim.mesh import build_meshes
 

@@ -44,7 +44,7 @@ def _as_exr(folder: Path) -> None:
 
 def _scene(folder: Path, still: bool, overrides: dict | None = None, suffix: str = "jpg"):
     from bubble_render.render.camera import camera_at
-    from bubble_render.scene import load_scene, with_overrides
+    from bubble_render.scene_file import load_scene, with_overrides
 
     (folder / "tracked-reef.yaml").write_text((ROOT / "scenes/tracked-reef.yaml").read_text())
     scene = load_scene(folder / "tracked-reef.yaml")

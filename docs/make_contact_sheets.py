@@ -20,7 +20,7 @@ from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
 from bubble_render.render.images import linear_to_srgb, srgb_to_linear
 from bubble_render.render.variant import choose_variant
-from bubble_render.scene import load_scene, with_overrides
+from bubble_render.scene_file import load_scene, with_overrides
 
 ROOT = Path(__file__).resolve().parents[1]
 #: each showcased scene and the frames its sheet shows, as the README's captions name them

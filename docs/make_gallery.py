@@ -16,7 +16,7 @@ from pathlib import Path
 
 from bubble_render.pipeline import run
 from bubble_render.render.variant import choose_variant
-from bubble_render.scene import load_scene, with_overrides
+from bubble_render.scene_file import load_scene, with_overrides
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the frame shown of a scene: two thirds of the way through, where most has happened

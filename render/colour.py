@@ -18,6 +18,7 @@ import numpy as np
 import OpenImageIO as oiio
 
 from bubble_render.errors import RenderError
+from bubble_render.render.buffers import pixels_of
 
 __all__ = ["CHROMATICITIES", "SPACES", "colour_space", "convert"]
 
@@ -58,8 +59,6 @@ def convert(pixels: np.ndarray, source: str, target: str) -> np.ndarray:
     if source == target:
         return pixels
     buffer = oiio.ImageBuf(np.ascontiguousarray(pixels, dtype=np.float32))
-    from bubble_render.render.images import pixels_of  # which converts with this module
-
     converted = oiio.ImageBufAlgo.colorconvert(buffer, colour_space(source), colour_space(target))
     pixels = pixels_of(converted, f"OpenColorIO {source} to {target}")
     return np.ascontiguousarray(pixels[..., :3], dtype=np.float32)

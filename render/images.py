@@ -11,6 +11,7 @@ import OpenImageIO as oiio
 from bubble_render import __version__
 from bubble_render.errors import OutputError, RenderError
 from bubble_render.files import atomic_path
+from bubble_render.render.buffers import pixels_of
 from bubble_render.render.colour import colour_space, convert
 
 __all__ = [
@@ -20,7 +21,6 @@ __all__ = [
     "display_to_linear",
     "linear_to_srgb",
     "over",
-    "pixels_of",
     "read_exr",
     "read_image",
     "srgb_to_linear",
@@ -89,17 +89,6 @@ def bubble_element(beauty: np.ndarray, coverage: np.ndarray, plate: np.ndarray) 
     element[coverage <= 0, :3] = 0.0
     element[..., 3] = coverage
     return element
-
-
-def pixels_of(buffer: oiio.ImageBuf, what: str, roi: oiio.ROI | None = None) -> np.ndarray:
-    """(h, w, c) float32 pixels of an OpenImageIO `buffer` (over `roi`, else its data window);
-    `RenderError` naming `what` when it has none."""
-    pixels = (
-        buffer.get_pixels(oiio.FLOAT, roi) if roi is not None else buffer.get_pixels(oiio.FLOAT)
-    )
-    if buffer.has_error or pixels is None or pixels.size == 0:
-        raise RenderError(f"{what}: {buffer.geterror() or 'no pixels'}")
-    return pixels
 
 
 def read_image(path: str | Path) -> tuple[np.ndarray, bool]:

@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
+from bubble_render.render.buffers import pixels_of
 from bubble_render.render.daylight import directions, view_axes
-from bubble_render.render.images import display_to_linear, pixels_of, read_image
+from bubble_render.render.images import display_to_linear, read_image
 
 __all__ = [
     "fit_to_view",

@@ -17,7 +17,7 @@ import OpenImageIO as oiio
 
 from bubble_render.errors import OutputError
 from bubble_render.files import atomic_path, write_bytes
-from bubble_render.render.images import pixels_of
+from bubble_render.render.buffers import pixels_of
 
 __all__ = [
     "contact_sheet",

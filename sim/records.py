@@ -53,7 +53,7 @@ from pydantic_core import ErrorDetails
 
 from bubble_render.errors import SceneError
 from bubble_render.files import write_bytes
-from bubble_render.scene import key_path
+from bubble_render.scene_file import key_path
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.trajectory import FrameMotion
 

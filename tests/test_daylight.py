@@ -27,7 +27,7 @@ from bubble_render.render import daylight, lighting
 from bubble_render.render.camera import camera_at, up_vector
 from bubble_render.render.images import read_exr, srgb_to_linear
 from bubble_render.render.lighting import environment_pixels
-from bubble_render.scene import load_scene, with_overrides
+from bubble_render.scene_file import load_scene, with_overrides
 
 SIZE = (512, 256)  # 0.7 degrees a texel
 

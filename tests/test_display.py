@@ -16,7 +16,7 @@ from conftest import scene_file
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
 from bubble_render.render.images import read_exr, write_png
-from bubble_render.scene import load_scene
+from bubble_render.scene_file import load_scene
 
 ACES = ("sRGB - Display", "ACES 2.0 - SDR 100 nits (Rec.709)")
 

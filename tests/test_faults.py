@@ -20,7 +20,7 @@ from bubble_render.errors import OutputError, RenderError
 from bubble_render.files import atomic_stream, write_bytes
 from bubble_render.render import variant as variants
 from bubble_render.render.images import read_exr
-from bubble_render.scene import load_scene
+from bubble_render.scene_file import load_scene
 
 LONG_SCENE = """\
 version: 1

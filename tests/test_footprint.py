@@ -16,7 +16,7 @@ from bubble_render.render.footprint import (
 )
 from bubble_render.render.plate import underwater_plate
 from bubble_render.render.sequence import SequenceRenderer
-from bubble_render.scene import load_scene, with_overrides
+from bubble_render.scene_file import load_scene, with_overrides
 from bubble_render.sim import simulate
 from bubble_render.sim.mesh import build_meshes
 

@@ -8,7 +8,7 @@ import pytest
 
 from bubble_render.cli import run
 from bubble_render.errors import SceneError
-from bubble_render.scene import load_scene, parse_scene, with_overrides
+from bubble_render.scene_file import load_scene, parse_scene, with_overrides
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 

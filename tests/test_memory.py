@@ -14,7 +14,7 @@ import numpy as np
 from bubble_render.render import memory, sequence
 from bubble_render.render.camera import camera_at
 from bubble_render.render.plate import underwater_plate
-from bubble_render.scene import load_scene, with_overrides
+from bubble_render.scene_file import load_scene, with_overrides
 from bubble_render.sim import simulate
 from bubble_render.sim.mesh import build_meshes
 

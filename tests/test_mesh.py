@@ -9,7 +9,8 @@ import pytest
 import trimesh
 from bubble_sets import BUBBLE_SETS
 
-from bubble_render.scene import Simulation, load_scene
+from bubble_render.scene import Simulation
+from bubble_render.scene_file import load_scene
 from bubble_render.sim import quality, simulate
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.mesh import build_meshes, level_of_detail, star_surface

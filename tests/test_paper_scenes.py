@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bubble_render.scene import load_scene
+from bubble_render.scene_file import load_scene
 from bubble_render.sim import contour, simulate
 from bubble_render.sim.mesh import build_meshes
 

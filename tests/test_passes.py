@@ -17,7 +17,7 @@ from scipy.ndimage import map_coordinates
 from bubble_render.output import frame_paths, usd_path
 from bubble_render.pipeline import run
 from bubble_render.render.images import linear_to_srgb, over, read_exr, read_image
-from bubble_render.scene import load_scene
+from bubble_render.scene_file import load_scene
 from bubble_render.sim import simulate
 from bubble_render.sim.mesh import build_meshes
 

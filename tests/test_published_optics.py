@@ -20,7 +20,8 @@ from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
 from bubble_render.render import plate, water
 from bubble_render.render.images import read_exr
-from bubble_render.scene import Scene, load_scene
+from bubble_render.scene import Scene
+from bubble_render.scene_file import load_scene
 
 #: Fresnel reflectance at normal incidence, air against water: about 2%
 NORMAL_REFLECTANCE = ((N_WATER - N_AIR) / (N_WATER + N_AIR)) ** 2

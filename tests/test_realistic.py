@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from published import RHO, RHO_AIR, SIGMA, G, eotvos, tomiyama
 
-from bubble_render.scene import parse_scene
+from bubble_render.scene_file import parse_scene
 from bubble_render.sim import contour, simulate
 from bubble_render.sim.mesh import build_meshes
 from bubble_render.sim.revolution import revolved_volume

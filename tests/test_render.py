@@ -8,6 +8,7 @@ from conftest import TINY_SCENE, changed, scene_file
 from bubble_render.errors import SceneError
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
+from bubble_render.preflight import check_machine
 from bubble_render.render.images import (
     linear_to_srgb,
     over,
@@ -15,7 +16,7 @@ from bubble_render.render.images import (
     read_image,
     srgb_to_linear,
 )
-from bubble_render.scene import load_scene, parse_scene
+from bubble_render.scene_file import load_scene, parse_scene
 
 WIDTH, HEIGHT = 64, 40
 
@@ -317,7 +318,7 @@ def test_unknown_display_is_refused_with_the_choices(write_scene):
     with pytest.raises(
         SceneError, match=r"output.display: 'Cinema' is not a display.*sRGB - Display"
     ):
-        load_scene(write_scene(TINY_SCENE + "  display: Cinema\n  view: Raw\n"))
+        check_machine(load_scene(write_scene(TINY_SCENE + "  display: Cinema\n  view: Raw\n")))
 
 
 def test_denoiser_brings_a_one_sample_beauty_closer_to_the_converged_one(

@@ -182,7 +182,7 @@ def test_the_scene_hash_is_of_the_scene_as_validated(write_scene, tmp_path):
 
 
 def _loaded(path: Path, overrides: dict | None = None):
-    from bubble_render.scene import load_scene, with_overrides
+    from bubble_render.scene_file import load_scene, with_overrides
 
     return with_overrides(load_scene(path), overrides or {})
 

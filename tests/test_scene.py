@@ -1,11 +1,15 @@
 """The scene format: defaults, the shipped scenes, and errors that point at the file's line."""
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 from bubble_render.errors import SceneError
-from bubble_render.scene import load_scene, parse_scene, with_overrides
+from bubble_render.preflight import check_machine
+from bubble_render.scene_file import load_scene, parse_scene, with_overrides
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -74,8 +78,9 @@ def test_yaml_syntax_errors_have_positions():
 def test_missing_background_is_named(tmp_path):
     scene = tmp_path / "scene.yaml"
     scene.write_text(MINIMAL + "render:\n  background: plates/missing.png\n")
+    loaded = load_scene(scene)  # loading reads the scene file alone
     with pytest.raises(SceneError, match=r"scene.yaml:5:15: render.background: .*missing.png"):
-        load_scene(scene)
+        check_machine(loaded)
 
 
 def test_unreadable_background_is_named(tmp_path):
@@ -83,7 +88,7 @@ def test_unreadable_background_is_named(tmp_path):
     scene = tmp_path / "scene.yaml"
     scene.write_text(MINIMAL + "render: {background: broken.png}\n")
     with pytest.raises(SceneError, match=r"render.background: image .*broken.png.* not readable"):
-        load_scene(scene)
+        check_machine(load_scene(scene))
 
 
 def test_overrides_are_validated():
@@ -143,3 +148,37 @@ def test_swap_scenes_simulate_exactly_the_default(name):
     assert len(default) == len(swapped)
     assert all(np.array_equal(a, b) for a, b in zip(default, swapped, strict=True))
     assert load_scene(ROOT / "scenes" / name).render.background != "builtin:underwater"
+
+
+def test_loading_a_scene_reads_the_scene_file_and_nothing_else(tmp_path):
+    """load_scene imports no stage and touches no machine state: no renderer (which would
+    point drjit at a libLLVM and make its kernel cache), no image decoder; a missing plate is
+    the preflight's to refuse."""
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(MINIMAL + "render:\n  background: plates/missing.png\n")
+    code = (
+        "import os, sys\n"
+        "from bubble_render.scene_file import load_scene\n"
+        f"load_scene({str(scene)!r})\n"
+        "print(sorted(m for m in sys.modules if m.startswith(('bubble_render.', 'drjit', "
+        "'mitsuba', 'OpenImageIO'))))\n"
+        "print(os.environ.get('DRJIT_LIBLLVM_PATH'))\n"
+    )
+    home = tmp_path / "home"
+    home.mkdir()
+    environment = {**os.environ, "HOME": str(home)}
+    environment.pop("DRJIT_LIBLLVM_PATH", None)
+    loaded = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=environment, check=True
+    )
+    modules, libllvm = loaded.stdout.splitlines()
+    assert modules == str(
+        [
+            "bubble_render.errors",
+            "bubble_render.frames",
+            "bubble_render.scene",
+            "bubble_render.scene_file",
+        ]
+    )
+    assert libllvm == "None"
+    assert not any(home.iterdir())  # no cache folder made

@@ -17,10 +17,9 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from bubble_render import budget
-from bubble_render import scene as scene_module
+from bubble_render import budget, preflight
 from bubble_render.errors import SceneError
-from bubble_render.scene import (
+from bubble_render.scene_file import (
     MAX_DEPTH,
     MAX_NODES,
     MAX_SCENE_BYTES,
@@ -38,6 +37,16 @@ def _refused(text: str, source: Path | None = Path("scene.yaml")) -> SceneError:
     """The error `parse_scene` raises for `text`, which must be one line."""
     with pytest.raises(SceneError) as caught:
         parse_scene(text, source=source)
+    assert "\n" not in str(caught.value)
+    return caught.value
+
+
+def _refused_here(text: str) -> SceneError:
+    """The error this machine's checks (`preflight.check_machine`) raise for the scene `text`,
+    which loads."""
+    scene = parse_scene(text, source=Path("scene.yaml"))
+    with pytest.raises(SceneError) as caught:
+        preflight.check_machine(scene)
     assert "\n" not in str(caught.value)
     return caught.value
 
@@ -263,8 +272,8 @@ IMAGE_KEYS = {
 def _refused_image(tmp_path: Path, key: str, image: str) -> SceneError:
     path = tmp_path / "scene.yaml"
     path.write_text(ONE + IMAGE_KEYS[key].format(image))
-    with pytest.raises(SceneError) as caught:
-        load_scene(path)
+    with pytest.raises(SceneError) as caught:  # the path's form as it loads, the file after
+        preflight.check_machine(load_scene(path))
     assert caught.value.key == key and caught.value.line == 3 + key.count(".")
     assert "\n" not in str(caught.value)
     return caught.value
@@ -272,7 +281,7 @@ def _refused_image(tmp_path: Path, key: str, image: str) -> SceneError:
 
 @pytest.mark.parametrize("key", IMAGE_KEYS)
 def test_an_image_too_large_by_its_header_is_refused_before_decoding(tmp_path, monkeypatch, key):
-    monkeypatch.setattr(scene_module, "MAX_IMAGE_VALUES", 10_000)
+    monkeypatch.setattr(preflight, "MAX_IMAGE_VALUES", 10_000)
     whole = _image(tmp_path / "whole.exr").read_bytes()  # 64x64x3: 12 288 values
     (tmp_path / "cut.exr").write_bytes(whole[: len(whole) // 2])  # refused unread, by its size
     error = _refused_image(tmp_path, key, "cut.exr")
@@ -489,7 +498,7 @@ def small_machine(monkeypatch):
 
 
 def test_a_scene_too_large_for_the_machine_is_refused_with_the_estimate(small_machine):
-    error = _refused(ONE + "render:\n  resolution: [16384, 16384]\n")
+    error = _refused_here(ONE + "render:\n  resolution: [16384, 16384]\n")
     assert (error.line, error.col, error.key) == (4, 15, "render.resolution")
     assert error.message.startswith("needs about 92 GB of memory, this machine has 8.0 GB: ")
     assert "lower render.resolution (frames of 16384x16384 pixels: 91 GB)" in error.message
@@ -513,7 +522,7 @@ def test_a_scene_too_large_for_the_machine_is_refused_with_the_estimate(small_ma
     ],
 )
 def test_the_refusal_names_the_largest_part(small_machine, addition, key, advice):
-    error = _refused("version: 1\n" + addition + "\n")
+    error = _refused_here("version: 1\n" + addition + "\n")
     assert error.key == key and advice in error.message
 
 
@@ -530,19 +539,21 @@ def test_the_bubbles_sources_will_release_are_held_to_the_budget(small_machine):
         "simulation: {contour_points: 512, bottom: -6, surface: 1000}\n"
         "mesh: {level_of_detail: true}\n"
     )
-    error = _refused(text)
+    error = _refused_here(text)
     assert error.key == "bubbles" and "use fewer bubbles" in error.message
     assert "10000000 bubbles" in error.message  # 10 000 a step over the 1000 steps of the frames
 
 
 def test_overrides_are_held_to_the_budget(small_machine):
     with pytest.raises(SceneError, match=r"^overrides: render.resolution: needs about"):
-        with_overrides(parse_scene(ONE), {"render.resolution": [16384, 16384]})
+        preflight.check_machine(
+            with_overrides(parse_scene(ONE), {"render.resolution": [16384, 16384]})
+        )
 
 
 def test_a_machine_that_does_not_say_its_memory_refuses_nothing(monkeypatch):
     monkeypatch.setattr(budget, "physical_memory", lambda: None)
-    assert parse_scene(ONE + "render: {resolution: [16384, 16384]}\n").render.resolution[0] > 8
+    preflight.check_machine(parse_scene(ONE + "render: {resolution: [16384, 16384]}\n"))
 
 
 def test_the_estimate_counts_the_samples_of_one_call():

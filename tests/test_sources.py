@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bubble_render.scene import Scene, with_overrides
+from bubble_render.scene import Scene
+from bubble_render.scene_file import with_overrides
 from bubble_render.sim import simulate
 from bubble_render.sim.sources import most_bubbles
 

@@ -9,7 +9,7 @@ import pytest
 from bubble_render.cli import run
 from bubble_render.errors import SceneError
 from bubble_render.render.images import read_exr
-from bubble_render.scene import load_scene
+from bubble_render.scene_file import load_scene
 from bubble_render.sim import records, simulate, trajectory
 
 

@@ -14,7 +14,7 @@ from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
 from bubble_render.render.camera import camera_at, frame_cameras
 from bubble_render.render.images import linear_to_srgb, read_exr, read_image
-from bubble_render.scene import parse_scene
+from bubble_render.scene_file import parse_scene
 from bubble_render.sim import simulate
 from bubble_render.sim.mesh import build_meshes
 
