@@ -2,11 +2,12 @@
 this machine) or ``--scheduler ADDRESS`` (an existing cluster, by its address or its scheduler
 file, whose workers see the same output folder and scene file).
 
-The simulation stays here (frame N needs frame N-1): ``all`` writes the simulation files first,
-as ``--stage sim`` does, then the frames go to the workers in chunks, each a task that renders
-its frames with the ``render`` stage, as a farm's chunk job does: from the simulation files, its
-frames committed one by one to the output folder's manifest (`manifest`), so that they are
-byte-identical to a one-process run's. A worker keeps its Mitsuba scene from chunk to chunk
+The simulation stays here (frame N needs frame N-1): the run is simulated once, its simulation
+files written as an ``all`` run writes them (a ``render`` run has read them), then the frames go
+to the workers in chunks, each a task that renders its part of the run (`Prepared.chunk`:
+checked once here, its frames' states at hand, the same numbers the simulation files hold bit
+for bit) as a farm's chunk job renders from those files, its frames committed one by one to the
+output folder's manifest (`manifest`), so that they are byte-identical to a one-process run's. A worker keeps its Mitsuba scene from chunk to chunk
 (`pipeline`), so a scene serves all the frames a worker renders. A worker that dies has its
 chunk run again on another: the frames it had committed are skipped there, so nothing renders
 twice and nothing is lost. Each frame done is reported to this process as a Dask event, so
@@ -25,7 +26,6 @@ from pathlib import Path
 from distributed import Client, LocalCluster, get_worker, wait
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from bubble_render import pipeline
 from bubble_render.errors import RenderError, SceneError
 from bubble_render.files import remove_stale
 from bubble_render.pipeline import FrameDone, Prepared
@@ -87,11 +87,9 @@ def cluster_frames(
 
 
 def _cluster_frames(prepared, variant, overwrite, workers, scheduler) -> Generator[FrameDone]:
-    scene, frames = prepared.scene, prepared.frames
-    if prepared.stage.records:  # the simulation files the workers render from
-        simulated = frames if scene.render.camera else list(range(1, scene.frames.count + 1))
-        for _ in pipeline.run(scene, simulated, "sim"):
-            pass
+    scene = prepared.scene
+    # simulated once here (its files written as an ``all`` run writes them), each chunk a part
+    run = prepared.simulated()
     threads = None
     if workers is not None:
         cluster = LocalCluster(
@@ -103,7 +101,7 @@ def _cluster_frames(prepared, variant, overwrite, workers, scheduler) -> Generat
         cluster = None
         client = _connect(scheduler)
     try:
-        yield from _frames_on(client, scene, frames, variant, overwrite, threads)
+        yield from _frames_on(client, run, variant, overwrite, threads)
     finally:
         client.close()
         if cluster is not None:
@@ -136,9 +134,11 @@ def _connect(scheduler: str) -> Client:
         ) from None
 
 
-def _frames_on(client, scene, frames, variant, overwrite, threads) -> Generator[FrameDone]:
-    """Submit the chunks, then yield each frame as its event arrives, once; `threads`: each
-    worker's render threads (None: drjit's own choice, every core of its machine)."""
+def _frames_on(client, run: Prepared, variant, overwrite, threads) -> Generator[FrameDone]:
+    """Submit the chunks of `run` (a `Prepared.simulated` run), then yield each frame as its
+    event arrives, once; `threads`: each worker's render threads (None: drjit's own choice,
+    every core of its machine)."""
+    frames = run.frames
     client.register_plugin(_Mesher())
     topic = f"bubble-render-{uuid.uuid4().hex[:12]}"
     reports: queue.Queue = queue.Queue()
@@ -149,8 +149,7 @@ def _frames_on(client, scene, frames, variant, overwrite, threads) -> Generator[
     futures = [
         client.submit(
             _render_chunk,
-            scene,
-            chunk,
+            run.chunk(chunk),
             variant,
             overwrite,
             topic,
@@ -192,16 +191,16 @@ def _frames_on(client, scene, frames, variant, overwrite, threads) -> Generator[
         raise RenderError(f"frames {missing[:5]} were not rendered on the cluster")
 
 
-def _render_chunk(scene, frames, variant, overwrite, topic, threads) -> list[int]:
-    """On a worker: render `frames` (the ``render`` stage) on `threads` threads, reporting
-    each on `topic`."""
+def _render_chunk(chunk: Prepared, variant, overwrite, topic, threads) -> list[int]:
+    """On a worker: render `chunk` (a part of a `Prepared.simulated` run, checked and its
+    states at hand) on `threads` threads, reporting each frame on `topic`."""
     from bubble_render.render.variant import choose_variant, set_thread_count
 
     choose_variant(variant)  # this process' libLLVM, before Mitsuba loads
     if threads is not None:
         set_thread_count(threads)
     worker = get_worker()
-    for done in pipeline.run(scene, frames, "render", variant, overwrite):
+    for done in chunk.run(variant, overwrite):
         report = {
             "frame": done.frame,
             "seconds": done.seconds,
@@ -211,4 +210,4 @@ def _render_chunk(scene, frames, variant, overwrite, topic, threads) -> list[int
             "skipped": done.skipped,
         }
         worker.log_event(topic, report)
-    return frames
+    return chunk.frames

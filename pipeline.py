@@ -291,32 +291,49 @@ class Prepared:
             assert rendered.images is not None, "rendered into memory"
             yield rendered.images
 
+    def simulated(self) -> Prepared:
+        """This run as another process renders it: the ``render`` stage, its frames' states at
+        hand (simulated once here and written to the simulation files where the stage records
+        them, or read by `prepare`) and every frame's camera (the default camera's framing
+        included), so that a part of it (`chunk`) renders without being prepared again."""
+        scene = self.scene
+        states = self.states
+        if states is None or self.stage.records:
+            source = (
+                states
+                if states is not None
+                else _simulated(scene, _states_needed(scene, self.frames))
+            )
+            if self.stage.records:
+                source = _recording(scene, source)
+            states = list(source)
+        cameras = self.cameras or _default_cameras(scene, states, self.frames)
+        return replace(self, stage=STAGES["render"], states=states, cameras=cameras)
+
+    def chunk(self, frames: list[int]) -> Prepared:
+        """`frames` of this `simulated` run, with their states alone."""
+        assert self.states is not None and self.cameras is not None, "a simulated run"
+        chosen = set(frames)
+        return replace(
+            self, frames=frames, states=[item for item in self.states if item[0] in chosen]
+        )
+
     def _rendered(self, todo: set[int], variant: str, writes: bool = True) -> Generator[FrameDone]:
         """The `todo` frames rendered, into their files, or into memory without `writes` (of
         the run's, the others meshed for the USD stage)."""
-        from bubble_render.render.camera import default_camera
-        from bubble_render.render.shot import Shot, canvas_scene, widened
-        from bubble_render.render.water import check_water
+        from bubble_render.render.shot import Shot
 
         scene, stage, wanted = self.scene, self.stage, set(self.frames)
-        camera = scene.render.camera
         source: Iterable[FrameState]
         if self.states is not None:
             source = self.states
-        else:  # the default camera frames the whole sequence, whichever frames a run renders
-            assert not stage.reads_records, "prepare reads the simulation files"
-            source = _simulated(scene, self.frames if camera else _every_frame(scene))
-        needed = _with_neighbours(self.frames)
-        if camera is None:
-            states = list(source)
-            framing = default_camera(scene, [bubbles for _, bubbles, _ in states])
-            source = states
-            # as `preflight` does a placed camera's: before writing, over the canvas
-            check_water(canvas_scene(scene), widened(framing, scene))
-            cameras = dict.fromkeys(needed, framing)
         else:
-            assert self.cameras is not None, "prepare reads a scene camera"
-            cameras = self.cameras
+            assert not stage.reads_records, "prepare reads the simulation files"
+            source = _simulated(scene, _states_needed(scene, self.frames))
+        cameras = self.cameras
+        if cameras is None:  # the default camera, framing the states of every frame
+            source = list(source)
+            cameras = _default_cameras(scene, source, self.frames)
         source = (item for item in source if item[0] in wanted)
         if stage.records and writes:
             source = _recording(scene, source)
@@ -325,6 +342,27 @@ class Prepared:
             source = (item for item in source if item[0] in todo)
         finish = _written if writes else _held
         return _render(scene, source, Shot(scene, cameras), variant, todo, finish, usd)
+
+
+def _states_needed(scene: Scene, frames: list[int]) -> list[int]:
+    """The frames whose states a run of `frames` needs: its own, or with the default camera
+    every frame of the sequence, which it frames whichever frames a run renders."""
+    return frames if scene.render.camera is not None else list(range(1, scene.frames.count + 1))
+
+
+def _default_cameras(
+    scene: Scene, states: list[FrameState], frames: list[int]
+) -> dict[int, FrameCamera]:
+    """The default camera (`camera.default_camera`, framing every state's bubbles) at each of
+    `frames`, their neighbours and frame 1, its water checked as `preflight` checks a placed
+    camera's: before anything is written, over the canvas."""
+    from bubble_render.render.camera import default_camera
+    from bubble_render.render.shot import canvas_scene, widened
+    from bubble_render.render.water import check_water
+
+    framing = default_camera(scene, [bubbles for _, bubbles, _ in states])
+    check_water(canvas_scene(scene), widened(framing, scene))
+    return dict.fromkeys(_with_neighbours(frames), framing)
 
 
 def _with_neighbours(frames: Iterable[int]) -> list[int]:
@@ -358,10 +396,6 @@ def _chain(*parts) -> Generator:
         yield from part
 
 
-def _every_frame(scene: Scene) -> list[int]:
-    return list(range(1, scene.frames.count + 1))
-
-
 def _up_to_date(scene: Scene, frames: list[int], variant: str) -> tuple[list[FrameDone], list]:
     """The `frames` whose files the output folder's manifest has whole for this scene and
     variant, as skipped `FrameDone`s, and the others."""
@@ -388,8 +422,8 @@ def prepare(scene: Scene, frames: list[int], stage: str, writes: bool = True) ->
     frames = check_frames(scene, frames)
     states = None
     camera = scene.render.camera
-    if named.reads_records:  # inputs first; the default camera frames the whole sequence
-        states = _recorded(scene, frames if camera else _every_frame(scene))
+    if named.reads_records:  # inputs first
+        states = _recorded(scene, _states_needed(scene, frames))
     cameras = None
     if named.renders and camera is not None:
         from bubble_render.render.camera import frame_cameras

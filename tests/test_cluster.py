@@ -110,3 +110,34 @@ def test_a_worker_killed_mid_run_has_its_frames_rendered_elsewhere(
 def test_the_usd_stage_is_refused_on_a_cluster(write_scene, capsys):
     assert run([str(write_scene(SCENE)), "--workers", "2", "--set", "output.usd=true"]) == 2
     assert "output.usd" in capsys.readouterr().err
+
+
+def test_a_chunk_renders_from_the_prepared_run_without_preparing_or_reading_again(
+    write_scene, tmp_path, reference, monkeypatch
+):
+    """What a worker gets: a part of the run as prepared and simulated once here. It renders
+    the bytes of one process with no check, simulation or simulation file of its own."""
+    from bubble_render import pipeline
+    from bubble_render.scene_file import load_scene
+    from bubble_render.sim import records
+    from bubble_render.sim import simulate as simulation
+
+    scene = load_scene(write_scene(SCENE))
+    run_once = pipeline.prepare(scene, list(range(1, 17)), "all").simulated()
+    assert sorted(path.name for path in (tmp_path / "out" / "sim").iterdir())[-1] == (
+        "frame.0016.json"
+    )  # its simulation files, as an ``all`` run writes them
+
+    def refused(*args, **kwargs):
+        raise AssertionError("a chunk prepares, simulates or reads nothing again")
+
+    for module, name in (
+        (pipeline, "prepare"),
+        (records, "read_frame"),
+        (simulation, "frames"),
+    ):
+        monkeypatch.setattr(module, name, refused)
+    for chunk in ([1, 2, 3, 4, 5], [6, 7, 8], [9, 10, 11, 12, 13, 14, 15, 16]):
+        done = list(run_once.chunk(chunk).run("llvm_ad_rgb"))
+        assert [frame.frame for frame in done] == chunk
+    assert checksums(tmp_path / "out") == reference
