@@ -146,20 +146,24 @@ def _daylight_environment(
     plate_there = float(gradient[row, column] @ LUMINANCE)
     outside = np.degrees(np.arccos(direction[:, :1, 1])) > critical_angle()  # a row each
     weight = behind[..., None]
-    sky = sky_brightness * plate_there / max(model_there, 1e-12) * window
-    light_map = weight * seen + (1.0 - weight) * (gradient * outside[..., None] + sky)
+    sky = np.float32(sky_brightness * plate_there / max(model_there, 1e-12)) * window
+    # the plate's colours a row each, outside the window
+    scattered_there = (gradient[:, :1] * outside[..., None]).astype(np.float32)
+    light_map = weight * seen + (1.0 - weight) * (scattered_there + sky)
     return light_map.astype(np.float32)
 
 
 @functools.lru_cache(maxsize=2)
 def _window_and_scattered(light: Daylight) -> tuple[np.ndarray, np.ndarray]:
-    """`daylight_sky` and its `scattered_light` at `DAYLIGHT_SIZE`, read-only: kept, as the
-    light of a plate sequence or a moving camera is made anew each frame from the same sun."""
+    """`daylight_sky` and its `scattered_light` at `DAYLIGHT_SIZE`, single precision (the map
+    Mitsuba gets), read-only: kept, as the light of a plate sequence or a moving camera is made
+    anew each frame from the same sun."""
     window = daylight_sky(light, *DAYLIGHT_SIZE)
     scattered = scattered_light(light, window)
-    for array in (window, scattered):
+    kept = window.astype(np.float32), scattered.astype(np.float32)
+    for array in kept:
         array.setflags(write=False)
-    return window, scattered
+    return kept
 
 
 def mitsuba_lights(

@@ -225,11 +225,13 @@ def plate_light(
     shape = (PLATE_LIGHT_WIDTH, max(1, round(PLATE_LIGHT_WIDTH * rows / cols)))
     small = _resized(np.maximum(plate, 0.0), *shape, filtername="box")
     direction = directions(width, height)
-    right, upward, forward = view_axes(forward, up)
-    depth = direction @ forward
-    ahead = np.where(depth > 1e-6, depth, 1e-6)
-    x = direction @ right / ahead / tangent
-    y = direction @ upward / ahead / (tangent * rows / cols)
+    # the view's axes as columns: one product gives each direction in the camera's frame, in
+    # single precision (the light is made anew every frame of a moving camera)
+    axes = np.stack(view_axes(forward, up), axis=1).astype(np.float32)
+    across, above, depth = np.moveaxis(direction.astype(np.float32) @ axes, -1, 0)
+    ahead = np.where(depth > 1e-6, depth, np.float32(1e-6))
+    x = across / ahead / np.float32(tangent)
+    y = above / ahead / np.float32(tangent * rows / cols)
     beyond = np.maximum(np.maximum(np.abs(x), np.abs(y)) - 1.0, 0.0)
     behind = np.where(depth > 0, np.exp(-((beyond / 0.5) ** 2)), 0.0)
     col = np.clip(((x + 1) / 2 * small.shape[1]).astype(int), 0, small.shape[1] - 1)

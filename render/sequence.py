@@ -259,7 +259,14 @@ class SequenceRenderer:
         self._pinhole = self._footprint_camera()
         check_water(scene, camera)
         self._sigma = sigma = water_sigma(scene)
-        self._take_plate(plate, sigma)
+        width, height = settings.resolution
+        #: what the plate emits per unit seen: the direct view's water absorption taken back
+        #: (of the view and the water alone: the same for every plate of a sequence)
+        self._emission = np.ones((height, width, 3), dtype=np.float32)
+        if sigma is not None:
+            self._emission = self._water_transmittance(sigma, self._view, width, height)
+        self._margin = self._lens_margin()
+        self._take_plate(plate)
         water = self._load(scene, sky, sigma)
         self._shape_kinds = self._shape_lookup()
         self._tracing = self._tracing_strategy(sigma, water)
@@ -311,7 +318,7 @@ class SequenceRenderer:
         """Render the frames from now on over (h, w, 3) linear `plate` (a plate sequence's
         frame), already the size of the render: it is seen, refracted and reflected."""
         self.moved = True
-        self._take_plate(plate, self._sigma)
+        self._take_plate(plate)
         self.params[PLATE_TEXELS] = type(self.params[PLATE_TEXELS])(self._plate)
         self.params.update()
         self._tracing.set_plate(self.seen_plate, self._plate)
@@ -338,16 +345,10 @@ class SequenceRenderer:
             )
         params.update()
 
-    def _take_plate(self, plate: np.ndarray, sigma: np.ndarray | None) -> None:
+    def _take_plate(self, plate: np.ndarray) -> None:
         """The plate as the view sees it, and the texels the plate emits to show it so."""
-        width, height = self.settings.resolution
         #: what a pixel no bubble can reach shows: the plate as the view sees it
         self.seen_plate = np.ascontiguousarray(plate, dtype=np.float32)
-        #: what the plate emits per unit seen: the direct view's water absorption taken back
-        self._emission = np.ones_like(self.seen_plate)
-        if sigma is not None:
-            self._emission = self._water_transmittance(sigma, self._view, width, height)
-        self._margin = self._lens_margin()
         # what the plate emits (seen through the bubbles) is never negative, though an 8-bit
         # plate's saturated colours may decode below 0 through a display transform's inverse
         self._plate = self._texture(np.maximum(self.seen_plate, 0.0))
