@@ -25,7 +25,7 @@ __version__ = "0.2.0"
 _API = {
     "BubbleMesh": "bubble_render.sim.bubble_mesh",
     "Bubbles": "bubble_render.sim.bubbles",
-    "FrameDone": "bubble_render.pipeline",
+    "FrameDone": "bubble_render.stages",
     "FrameImages": "bubble_render.render.passes",
     "Scene": "bubble_render.scene",
     "SceneError": "bubble_render.errors",

@@ -7,10 +7,11 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from bubble_render.pipeline import FrameDone, prepare
+from bubble_render.pipeline import prepare
 from bubble_render.render.passes import FrameImages
 from bubble_render.scene import Scene
 from bubble_render.sim.bubbles import Bubbles
+from bubble_render.stages import FrameDone
 
 __all__ = ["render_frames", "render_frames_iter", "render_images", "simulate"]
 

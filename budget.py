@@ -3,7 +3,8 @@
 The constants are peak resident memory measured with ``/usr/bin/time -v bubble-render ...
 --frames 1 --variant llvm_ad_rgb`` (Mitsuba 3.9, 2 cores, 24 GB), so that a scene that cannot
 fit the machine is refused at once rather than after its simulation. They are rounded down:
-the estimate is meant to refuse only the impossible.
+the estimate is meant to refuse only the impossible. The warnings (`slow_geometry_warning`,
+`adaptive_sampling_warning`) say where a scene will cost more than its settings suggest.
 """
 
 from __future__ import annotations
@@ -181,3 +182,32 @@ def size_text(size: float) -> str:
     if size >= 1e13:
         return f"{size / 1e12:.0f} TB"
     return f"{size / 1e9:.0f} GB" if size >= 1e10 else f"{size / 1e9:.1f} GB"
+
+
+def adaptive_sampling_warning(scene: Scene, variant: str) -> str | None:
+    """Why `scene`'s ``render.noise`` does not apply in the JIT `variant`: a sub-frame state has
+    fewer samples than adaptive sampling's fewest rounds, so it takes a fixed count. None where
+    it applies, where the scene asks for a fixed count, and in scalar_rgb (where it never
+    applies, as the scene key says)."""
+    from bubble_render.render.integrator import FEWEST_ROUNDS, ROUND
+    from bubble_render.render.shutter import shutter_times
+
+    settings = scene.render
+    if settings.noise is None or variant.startswith("scalar"):
+        return None
+    fewest = FEWEST_ROUNDS * ROUND
+    states = len(shutter_times(scene.shutter, settings.motion_blur.steps))
+    share = -(-settings.spp // states)  # as the renderer shares them, rounding up
+    if share >= fewest:
+        return None
+    if states == 1:
+        short = f"needs {fewest} or more samples a pixel, and render.spp is {settings.spp}"
+    else:
+        short = (
+            f"needs {fewest} or more samples a pixel in each motion blur state, and render.spp "
+            f"{settings.spp} over {states} states gives {share}"
+        )
+    return (
+        f"render.noise is not used: adaptive sampling {short}; every pixel takes {share} "
+        "(raise render.spp, or set render.noise to null)"
+    )

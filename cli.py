@@ -79,8 +79,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from bubble_render.pipeline import STAGES
     from bubble_render.scene import VARIANTS
+    from bubble_render.stages import STAGES
 
     parser = _Parser(
         prog="bubble-render",
@@ -401,11 +401,12 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
     console = Console()
     scene = with_overrides(load_scene(args.scene), _overrides(args), where="command line")
     from bubble_render import budget, pipeline
+    from bubble_render.stages import STAGES
 
     if args.draft:
         scene = pipeline.draft_scene(scene)
 
-    default = pipeline.STAGES[args.stage].default_frames(scene)
+    default = STAGES[args.stage].default_frames(scene)
     # every check before Mitsuba is loaded: a refusal is quick and small
     prepared = pipeline.prepare(scene, _frames(args, scene, default), args.stage)
     frames = prepared.frames
@@ -419,7 +420,7 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
             print(choice.warning, file=sys.stderr, flush=True)
         variant = choice.variant
         for warning in (
-            pipeline.adaptive_sampling_warning(scene, variant),
+            budget.adaptive_sampling_warning(scene, variant),
             budget.slow_geometry_warning(scene),
         ):
             if warning:

@@ -3,15 +3,15 @@ this machine) or ``--scheduler ADDRESS`` (an existing cluster, by its address or
 file, whose workers see the same output folder and scene file).
 
 The simulation stays here (frame N needs frame N-1): the run is simulated once, its simulation
-files written as an ``all`` run writes them (a ``render`` run has read them), then the frames go
-to the workers in chunks, each a task that renders its part of the run (`Prepared.chunk`:
+files written as an ``all`` run writes them (a ``render`` run has read them), then the frames
+go to the workers in chunks, each a task that renders its part of the run (`Prepared.chunk`:
 checked once here, its frames' states at hand, the same numbers the simulation files hold bit
 for bit) as a farm's chunk job renders from those files, its frames committed one by one to the
-output folder's manifest (`manifest`), so that they are byte-identical to a one-process run's. A worker keeps its Mitsuba scene from chunk to chunk
-(`pipeline`), so a scene serves all the frames a worker renders. A worker that dies has its
-chunk run again on another: the frames it had committed are skipped there, so nothing renders
-twice and nothing is lost. Each frame done is reported to this process as a Dask event, so
-progress reads as a one-process run's.
+output folder's manifest (`manifest`), so that they are byte-identical to a one-process run's.
+A worker keeps its Mitsuba scene from chunk to chunk (`render_loop`), so a scene serves all the
+frames a worker renders. A worker that dies has its chunk run again on another: the frames it
+had committed are skipped there, so nothing renders twice and nothing is lost. Each frame done
+is reported to this process as a Dask event, so progress reads as a one-process run's.
 """
 
 from __future__ import annotations
@@ -28,7 +28,8 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 from bubble_render.errors import RenderError, SceneError
 from bubble_render.files import remove_stale
-from bubble_render.pipeline import FrameDone, Prepared
+from bubble_render.pipeline import Prepared
+from bubble_render.stages import FrameDone
 
 __all__ = ["CHUNKS_PER_WORKER", "RETRIES", "cluster_frames"]
 

@@ -167,11 +167,11 @@ def geometry() -> None:
 def _geometry(level_of_detail: bool, variant: str):
     """Frame 3 of 1 000 bubbles at 320x180: its bubbles and triangles, and the medians of its
     meshes' and its geometry update's seconds."""
-    from bubble_render.pipeline import mesh_resolutions
     from bubble_render.render.camera import default_camera
     from bubble_render.render.lighting import environment_pixels
     from bubble_render.render.plate import underwater_plate
     from bubble_render.render.sequence import SequenceRenderer
+    from bubble_render.render_loop import mesh_resolutions
     from bubble_render.sim import simulate
     from bubble_render.sim.mesh import build_meshes
 

@@ -56,7 +56,7 @@ import numpy as np
 import OpenImageIO as oiio
 from scipy import ndimage
 
-from bubble_render import pipeline
+from bubble_render import render_loop
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
 from bubble_render.render import sequence
@@ -328,12 +328,12 @@ def main() -> None:
             states = float("nan")
             if hasattr(sequence, "state_spread"):  # samples at their states' times only
                 spread, sequence.state_spread = sequence.state_spread, lambda *_: 0.0
-                pipeline._KEPT.clear()  # a renderer made with the spread is kept between runs
+                render_loop.KEPT.clear()  # a renderer made with the spread is kept between runs
                 try:
                     states = render_streaks(path, frame, overrides)
                 finally:
                     sequence.state_spread = spread
-                    pipeline._KEPT.clear()
+                    render_loop.KEPT.clear()
             sharp = render_streaks(path, frame, {**overrides, "render.motion_blur.shutter": 0.0})
             name = f"{scene}:{frame}"
             print(f"{name:34s} {blurred:8.3f} {states:8.3f} {sharp:8.3f} {blurred / sharp:6.2f}")

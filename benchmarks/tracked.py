@@ -85,7 +85,7 @@ def _make_shot(folder: Path, frames: int, size: tuple[int, int] = (640, 360)) ->
 
 
 def frame_times(frames: int, rounds: int = 2) -> None:
-    from bubble_render import pipeline
+    from bubble_render import pipeline, render_loop
     from bubble_render.render.variant import choose_variant
 
     variant = choose_variant("auto").variant  # before drjit loads: it finds libLLVM first
@@ -101,7 +101,7 @@ def frame_times(frames: int, rounds: int = 2) -> None:
             times: dict[bool, list[float]] = {False: [], True: []}
             for _ in range(rounds):  # the two interleaved, each run whole (one renderer each)
                 for still in (False, True):
-                    pipeline._KEPT.clear()
+                    render_loop.KEPT.clear()
                     for done in pipeline.run(scenes[still], every, "all", variant, overwrite=True):
                         times[still].append(done.timings["render"] + done.timings["write"])
             moving, still = statistics.median(times[False]), statistics.median(times[True])
@@ -111,7 +111,7 @@ def frame_times(frames: int, rounds: int = 2) -> None:
                 f"frames x {rounds} runs each, interleaved, {variant})"
             )
         scenes = {still: _scene(folder, still) for still in (False, True)}
-        pipeline._KEPT.clear()
+        render_loop.KEPT.clear()
         dr.set_flag(dr.JitFlag.KernelHistory, True)
         dr.kernel_history()  # clear
         list(pipeline.run(scenes[False], every, "all", variant, overwrite=True))

@@ -170,7 +170,7 @@ def test_simulation_files_outlive_a_change_of_look_but_not_of_motion(write_scene
 
 
 def test_a_stage_that_would_write_nothing_or_half_a_run_is_refused():
-    from bubble_render.pipeline import STAGES, Stage
+    from bubble_render.stages import STAGES, Stage
 
     with pytest.raises(ValueError, match="writes nothing"):
         Stage("idle")

@@ -312,7 +312,7 @@ def test_a_still_bubble_under_a_panning_camera_moves_as_the_pan_does(tmp_path, j
 def test_a_moving_camera_over_a_plate_sequence_compiles_one_kernel(tmp_path, jit_variant):
     import drjit as dr
 
-    from bubble_render import pipeline
+    from bubble_render import render_loop
 
     _plates(tmp_path, [(0.2, 0.3, 0.4), (0.3, 0.3, 0.3), (0.4, 0.3, 0.2)])
     scene = _scene(
@@ -323,7 +323,7 @@ def test_a_moving_camera_over_a_plate_sequence_compiles_one_kernel(tmp_path, jit
         count=3,
         shot_start=1001,
     )
-    pipeline._KEPT.clear()
+    render_loop.KEPT.clear()
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     try:
         dr.kernel_history()  # clear
@@ -502,14 +502,14 @@ def test_a_renderer_kept_from_a_moving_run_renders_a_still_frame_as_a_fresh_one(
     """Frames 1 to 5 with the camera moving from frame 3 on, then frame 1 again in the same
     process: the renderer kept from the first run (its last frame's view on it) renders frame
     1 as a fresh one does."""
-    from bubble_render import pipeline
+    from bubble_render import render_loop
 
     keys = (
         "{keys: [{frame: 3, position: [0, 0, 9], target: [0, 0.5, 0]}, "
         "{frame: 5, position: [2, 1, 8], target: [0.5, 0.5, 0]}]}"
     )
     scene = _scene(tmp_path, keys, "  lights: [{type: disc, position: [0, 6, 2], size: 1}]\n")
-    pipeline._KEPT.clear()
+    render_loop.KEPT.clear()
     list(run(scene, [1], "all", jit_variant))
     fresh = read_exr(frame_paths(scene, 1)["exr"])[1]
     list(run(scene, [1, 2, 3, 4, 5], "all", jit_variant, overwrite=True))

@@ -1,0 +1,234 @@
+"""A sequence's frames rendered three stages deep: while Mitsuba renders frame N in a worker
+of its own, another builds frame N+1's meshes and reads its plate, and a third writes frame
+N-1's files (or keeps its pixels); and the one Mitsuba scene a process keeps between runs.
+"""
+
+from __future__ import annotations
+
+import atexit
+import hashlib
+import time
+from collections import deque
+from collections.abc import Callable, Generator
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from bubble_render.hashes import render_hash, render_seed
+from bubble_render.output import RenderedFrame, usd_path, write_frame
+from bubble_render.scene import Scene
+from bubble_render.sim import trajectory
+from bubble_render.sim.bubbles import Bubbles
+from bubble_render.stages import FrameDone
+
+if TYPE_CHECKING:  # the render stage's modules load only when a run renders
+    from bubble_render.render.camera import FrameCamera
+    from bubble_render.render.shot import Shot
+    from bubble_render.sim.bubble_mesh import BubbleMesh
+
+__all__ = ["KEPT", "held", "mesh_resolutions", "render_loop", "written"]
+
+
+def render_loop(
+    scene: Scene,
+    source,
+    shot: Shot,
+    variant: str,
+    todo: set[int],
+    finish: Callable[[RenderedFrame], FrameDone],
+    usd: bool,
+) -> Generator[FrameDone]:
+    """Render the `todo` frames of `source`, three stages deep, each handed to `finish` (it
+    writes the frame's files, or keeps its pixels); the others of `source` are meshed for the
+    USD stage only (`usd`: the run writes one).
+
+    While Mitsuba renders frame N (it releases the GIL) in a worker of its own, one worker
+    builds frame N+1's meshes (pymeshlab releases it too) and reads its plate, and another
+    writes frame N-1's files, so a frame costs little more than its render. A frame is reported
+    done as soon as its files are on disk, while the next one renders.
+    """
+    from bubble_render.render.shot import meshes_in_view, motion_in_view
+    from bubble_render.render.shutter import shutter_times
+    from bubble_render.render.variant import with_jit_flags
+    from bubble_render.sim.mesh import build_meshes
+
+    frames = iter(source)
+    renderer = None
+    usd_stage = None
+    if usd:
+        from bubble_render.sim.usd import UsdSequence
+
+        usd_stage = UsdSequence(float(scene.frames.fps), scene.metres_per_unit)
+    cache: dict = {}  # the mesher's own: unchanged bubbles keep their meshes
+
+    def meshed(item):
+        if item is None:
+            return None
+        frame, bubbles, motion = item
+        start = time.perf_counter()
+        resolutions = mesh_resolutions(shot.canvas, shot.cameras[frame], bubbles)
+        meshes = build_meshes(
+            bubbles,
+            scene.mesh.profile_points,
+            scene.mesh.segments,
+            resolutions=resolutions,
+            cache=cache,
+        )
+        # a plate sequence's frame, and a moving camera's light, read and made here too
+        inputs = shot.inputs(frame) if shot.changes and frame in todo else None
+        return frame, bubbles, motion, meshes, inputs, time.perf_counter() - start
+
+    try:
+        with (
+            ThreadPoolExecutor(max_workers=1) as mesher,
+            ThreadPoolExecutor(max_workers=1) as tracer,
+            ThreadPoolExecutor(max_workers=1) as writer,
+        ):
+            # an open shutter changes each bubble's shape towards the next frame's: its meshes
+            # are wanted before the frame renders, so the mesher works two frames ahead
+            states = len(shutter_times(scene.shutter, scene.render.motion_blur.steps))
+            ahead = 2 if states > 1 else 1
+            upcoming: deque = deque()
+
+            def look_ahead() -> None:
+                while len(upcoming) < ahead:
+                    upcoming.append(mesher.submit(meshed, next(frames, None)))
+
+            look_ahead()
+            pending = None
+            # the frame before's meshes, for the shapes across the shutter
+            previous_meshes: list[BubbleMesh] | None = None
+            plate = np.zeros((0, 0, 3), np.float32)  # the renderer's, once it is made
+            distortion = shot.distortion_source()
+            start = time.perf_counter()
+            while (current := upcoming.popleft().result()) is not None:
+                frame, bubbles, motion, meshes, inputs, mesh_seconds = current
+                look_ahead()
+                before, previous_meshes = previous_meshes, meshes
+                if frame not in todo:  # only meshed, for the USD stage
+                    if usd_stage is not None:
+                        usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
+                    continue
+                render_start = time.perf_counter()
+                if renderer is None:
+                    plate, sky = shot.first(frame)
+                    renderer = _renderer(shot.canvas, shot.reference, plate, sky, variant)
+                    if renderer.moved and not shot.changes:  # kept from a run that moved it
+                        renderer.restore(plate, sky)
+                if inputs is not None:
+                    plate = inputs.plate
+                    if shot.plate_sequence:
+                        renderer.set_plate(plate)
+                    rotation, translation = inputs.view or (np.eye(3), np.zeros(3))
+                    renderer.set_view(inputs.sky, rotation, translation)
+                seed = render_seed(scene, frame)
+                views = (shot.view(frame - 1), shot.view(frame), shot.view(frame + 1))
+                neighbours = None
+                if ahead > 1:
+                    following = upcoming[0].result()  # built while the frame before rendered
+                    neighbours = (
+                        None if before is None else meshes_in_view(before, views[0]),
+                        None if following is None else meshes_in_view(following[3], views[2]),
+                    )
+                centres = trajectory.positions(bubbles)
+                rendering = tracer.submit(
+                    _finished,
+                    with_jit_flags(renderer.render),
+                    meshes_in_view(meshes, views[1]),
+                    seed=seed,
+                    motion=motion_in_view(centres, motion, views),
+                    neighbours=neighbours,
+                )
+                if pending is not None:  # the frame before, reported as soon as it is written
+                    yield replace(pending.result(), seconds=time.perf_counter() - start)
+                    start = time.perf_counter()
+                    pending = None
+                result, rendered_at = rendering.result()
+                if usd_stage is not None:
+                    usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
+                timings = {
+                    "mesh": mesh_seconds,
+                    "render": rendered_at - render_start,
+                    "mitsuba": result.seconds,
+                }
+                job = RenderedFrame(
+                    scene,
+                    frame,
+                    len(bubbles),
+                    meshes,
+                    result,
+                    plate,
+                    seed,
+                    variant,
+                    timings,
+                    distortion,
+                )
+                pending = writer.submit(finish, job)
+            if pending is not None:
+                yield replace(pending.result(), seconds=time.perf_counter() - start)
+    finally:
+        # the frames rendered so far, even when the run stops early
+        if usd_stage is not None and usd_stage.frames:
+            usd_stage.save(usd_path(scene))
+
+
+def written(job: RenderedFrame) -> FrameDone:
+    """The frame's files written (`output.write_frame`)."""
+    paths, timings = write_frame(job)
+    return FrameDone(job.frame, 0.0, job.count, paths, timings)
+
+
+def held(job: RenderedFrame) -> FrameDone:
+    """The frame's pixels, in memory (`passes.frame_images`)."""
+    from bubble_render.render.passes import frame_images
+
+    images = frame_images(job.scene, job.frame, job.result, job.plate)
+    return FrameDone(job.frame, 0.0, job.count, (), job.timings, images=images)
+
+
+def _finished(call: Callable, *args, **kwargs) -> tuple:
+    """`call`'s result and the moment it returned (`time.perf_counter`)."""
+    result = call(*args, **kwargs)
+    return result, time.perf_counter()
+
+
+#: the process's one Mitsuba scene, kept from run to run (a Dask worker renders many chunks):
+#: loading one costs a second, and Mitsuba keeps some memory of every scene it loads
+KEPT: dict = {}
+# let go of it before drjit shuts down at exit (a Dask worker's would crash the process)
+
+
+atexit.register(KEPT.clear)
+
+
+def _renderer(scene: Scene, camera: FrameCamera, plate: np.ndarray, sky: np.ndarray, variant: str):
+    """The `SequenceRenderer` of this scene, camera, plate, environment and variant: the one
+    kept from an earlier run when it is of them, else a new one, kept in its place."""
+    from bubble_render.render.sequence import SequenceRenderer
+
+    key = (
+        render_hash(scene, variant),
+        repr(camera),
+        hashlib.sha256(plate.tobytes() + sky.tobytes()).hexdigest(),
+    )
+    if key not in KEPT:
+        KEPT.clear()
+        KEPT[key] = SequenceRenderer(scene, camera, plate, sky, variant)
+    return KEPT[key]
+
+
+def mesh_resolutions(
+    scene: Scene, camera: FrameCamera, bubbles: Bubbles
+) -> list[tuple[int, int]] | None:
+    """Per-bubble mesh resolutions from their size on screen, when the scene asks for them."""
+    if not scene.mesh.level_of_detail:
+        return None
+    from bubble_render.render.camera import pixels_across
+    from bubble_render.sim.mesh import level_of_detail
+
+    centers = np.column_stack([bubbles.centers, bubbles.depths])
+    radii = bubbles.equivalent_radii(scene.simulation.dimension)
+    across = pixels_across(centers, radii, camera, scene.render.resolution[0])
+    return [level_of_detail(d, scene.mesh.profile_points, scene.mesh.segments) for d in across]
