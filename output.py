@@ -24,7 +24,7 @@ from bubble_render.manifest import commit
 from bubble_render.scene import Scene
 
 if TYPE_CHECKING:
-    from bubble_render.render.sequence import FrameRender
+    from bubble_render.render.frame_render import FrameRender
 
 __all__ = [
     "KEYFRAMES_FILE",

@@ -1,6 +1,6 @@
 """A rendered frame's pixels in memory: the element, the composite and every pass its EXR holds.
 
-`frame_images` makes them from what the renderer gives (`sequence.FrameRender`) and the plate;
+`frame_images` makes them from what the renderer gives (`frame_render.FrameRender`) and the plate;
 `output.write_frame` writes them, and the Python API hands them over without writing a file
 (``bubble_render.render_images``).
 """
@@ -53,7 +53,7 @@ class FrameImages:
 
 
 def frame_images(scene: Scene, frame: int, result, plate: np.ndarray) -> FrameImages:
-    """The frame's `FrameImages` from the renderer's `result` (a `sequence.FrameRender`) and
+    """The frame's `FrameImages` from the renderer's `result` (a `frame_render.FrameRender`) and
     `plate` ((h, w, 3), the canvas's plate as the camera sees it); denoised first when the scene
     asks (`render.denoise`).
 
