@@ -45,8 +45,23 @@ def _resolution(text: str) -> tuple[int, int]:
 
 def _positive(text: str) -> int:
     if not text.isdigit() or int(text) < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a positive whole number")
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a positive whole number")
     return int(text)
+
+
+def _workers(text: str) -> int:
+    """A count of worker processes: at most this machine's cores, past which a worker renders
+    no faster and each costs its own Mitsuba scene's memory."""
+    count, cores = _positive(text), os.cpu_count() or 1
+    if count > cores:
+        raise argparse.ArgumentTypeError(f"{count} is more than this machine's {cores} cores")
+    return count
+
+
+def _address(text: str) -> str:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("is empty: give tcp://HOST:PORT or a scheduler file")
+    return text
 
 
 def _noise(text: str) -> float:
@@ -143,13 +158,14 @@ def build_parser() -> argparse.ArgumentParser:
     engine = parser.add_mutually_exclusive_group()
     engine.add_argument(
         "--workers",
-        type=_positive,
+        type=_workers,
         help="render the frames on a Dask cluster of this many worker processes started on this "
-        "machine (the simulation stays in this process)",
+        "machine, at most its cores (the simulation stays in this process)",
     )
     engine.add_argument(
         "--scheduler",
         metavar="ADDRESS",
+        type=_address,
         help="render the frames on a running Dask cluster: tcp://HOST:PORT or its scheduler "
         "file; its workers must see the output folder and the scene's files",
     )

@@ -16,6 +16,7 @@ is reported to this process as a Dask event, so progress reads as a one-process 
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import queue
@@ -24,10 +25,11 @@ from collections.abc import Generator
 from pathlib import Path
 
 from distributed import Client, LocalCluster, get_worker, wait
+from distributed.comm import parse_address, parse_host_port
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from bubble_render.errors import RenderError, SceneError
-from bubble_render.files import remove_stale
+from bubble_render.errors import RenderError, SceneError, shortened
+from bubble_render.files import read_bounded, remove_stale
 from bubble_render.pipeline import Prepared
 from bubble_render.stages import FrameDone
 
@@ -38,6 +40,8 @@ __all__ = ["CHUNKS_PER_WORKER", "RETRIES", "cluster_frames"]
 CHUNKS_PER_WORKER = 4
 #: how often a chunk that raised is tried again (a worker's death is retried by Dask itself)
 RETRIES = 2
+#: the most a scheduler file may hold (Dask writes some hundreds of bytes)
+MAX_SCHEDULER_FILE_BYTES = 64 << 10
 #: seconds between looks at the chunks while no frame is reported
 _POLL = 0.2
 
@@ -84,24 +88,23 @@ def cluster_frames(
             source="command line",
             key="output.usd",
         )
-    return _cluster_frames(prepared, variant, overwrite, workers, scheduler)
+    # a scheduler that cannot serve is refused before anything is simulated or written
+    client = _connect(scheduler) if scheduler is not None else None
+    return _cluster_frames(prepared, variant, overwrite, workers, client)
 
 
-def _cluster_frames(prepared, variant, overwrite, workers, scheduler) -> Generator[FrameDone]:
+def _cluster_frames(prepared, variant, overwrite, workers, client) -> Generator[FrameDone]:
     scene = prepared.scene
-    # simulated once here (its files written as an ``all`` run writes them), each chunk a part
-    run = prepared.simulated()
-    threads = None
-    if workers is not None:
+    threads = cluster = None
+    if client is None:
         cluster = LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
         )
         client = Client(cluster)
         threads = max(1, (os.cpu_count() or 1) // workers)  # the machine's cores, shared
-    else:
-        cluster = None
-        client = _connect(scheduler)
     try:
+        # simulated once here (its files written as an `all` run writes them), in chunks there
+        run = prepared.simulated()
         yield from _frames_on(client, run, variant, overwrite, threads)
     finally:
         client.close()
@@ -121,18 +124,49 @@ class _Mesher(WorkerPlugin):
 
 
 def _connect(scheduler: str) -> Client:
-    """A client of the scheduler at `scheduler`: an address, or a scheduler file's path."""
-    where = "--scheduler"
+    """A client of the scheduler at `scheduler`: an address, or a scheduler file's path
+    (`scheduler_address`); a `SceneError` naming ``--scheduler`` when it cannot be reached."""
+    address = scheduler_address(scheduler)
     try:
-        if Path(scheduler).is_file():
-            return Client(scheduler_file=scheduler, timeout="20s")
-        return Client(scheduler, timeout="20s")
-    except (OSError, TimeoutError, ValueError) as error:
-        raise SceneError(
-            f"cannot reach the Dask scheduler {scheduler!r}: {error}",
-            source="command line",
-            key=where,
-        ) from None
+        return Client(address, timeout="20s")
+    except (OSError, TimeoutError, ValueError, TypeError) as error:
+        message = f"cannot reach the Dask scheduler {shortened(address, 80)!r}: {error}"
+        raise _refusal(message) from None
+
+
+def scheduler_address(scheduler: str) -> str:
+    """The scheduler's address that `scheduler` gives: itself (``tcp://HOST:PORT``, or
+    ``HOST:PORT``), or the ``address`` of the scheduler file at that path, a JSON file of at
+    most `MAX_SCHEDULER_FILE_BYTES`; a `SceneError` when it is neither."""
+    address = scheduler
+    if os.path.lexists(scheduler):
+        text = read_bounded(Path(scheduler), MAX_SCHEDULER_FILE_BYTES)
+        try:
+            document = json.loads(text) if text is not None else None
+        except (ValueError, RecursionError):
+            document = None
+        written = document.get("address") if isinstance(document, dict) else None
+        if not isinstance(written, str):
+            raise _refusal(
+                f"{shortened(scheduler, 80)!r} is not a Dask scheduler file (a JSON file of at "
+                f"most {MAX_SCHEDULER_FILE_BYTES >> 10} KB with its address)"
+            )
+        address = written
+    try:
+        scheme, location = parse_address(address)
+        port = parse_host_port(location)[1] if scheme in ("tcp", "tls") else 1
+    except (ValueError, TypeError):
+        port = 0
+    if not address.strip() or not 0 < int(port) < 65536:
+        raise _refusal(
+            f"{shortened(address, 80)!r} is not a Dask scheduler's address (tcp://HOST:PORT, a "
+            "port of 1 to 65535) or a scheduler file"
+        )
+    return address
+
+
+def _refusal(message: str) -> SceneError:
+    return SceneError(message, source="command line", key="--scheduler")
 
 
 def _frames_on(client, run: Prepared, variant, overwrite, threads) -> Generator[FrameDone]:

@@ -13,6 +13,7 @@ import errno
 import os
 import re
 import socket
+import stat
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -21,7 +22,14 @@ from typing import BinaryIO
 
 from bubble_render.errors import OutputError
 
-__all__ = ["atomic_path", "atomic_stream", "remove_stale", "staged_path", "write_bytes"]
+__all__ = [
+    "atomic_path",
+    "atomic_stream",
+    "read_bounded",
+    "remove_stale",
+    "staged_path",
+    "write_bytes",
+]
 
 #: the process' umask, read once (reading it means setting it, which threads must not race)
 _UMASK = os.umask(0)
@@ -99,7 +107,7 @@ def remove_stale(directory: str | Path) -> list[Path]:
 def _running(pid: int) -> bool:
     try:
         os.kill(pid, 0)
-    except ProcessLookupError:
+    except (ProcessLookupError, OverflowError):  # no process has it, or none could (20 digits)
         return False
     except PermissionError:  # another user's process
         return True
@@ -135,3 +143,31 @@ def _output_error(path: Path, error: OSError) -> OutputError:
     if error.errno == errno.ENOSPC:
         reason = "no space left on the device"
     return OutputError(f"cannot write {str(path)!r}: {reason}")
+
+
+def read_bounded(path: Path, limit: int) -> str | None:
+    """The text of `path` when it is a regular file (not a link) of at most `limit` bytes in
+    UTF-8, else None; a FIFO or a device is refused as it is opened, without waiting."""
+    try:
+        handle = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:
+        return None
+    try:
+        status = os.fstat(handle)
+        if not stat.S_ISREG(status.st_mode) or status.st_size > limit:
+            return None
+        chunks, size = [], 0
+        while size <= limit and (chunk := os.read(handle, limit + 1 - size)):
+            chunks.append(chunk)
+            size += len(chunk)
+        data = b"".join(chunks)
+    except OSError:
+        return None
+    finally:
+        os.close(handle)
+    if len(data) > limit:
+        return None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        return None

@@ -28,12 +28,15 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from bubble_render.errors import OutputError
-from bubble_render.files import write_bytes
+from bubble_render.files import read_bounded, write_bytes
 
 __all__ = ["MANIFEST", "commit", "done", "file_record", "read_manifest"]
 
 MANIFEST = "manifest.json"
 FORMAT, VERSION = "bubble-render-manifest", 1
+#: the largest manifest read: a frame's entry takes some 150 bytes a file, so this holds some
+#: 100 000 frames of five files; a larger one is not this program's, and its frames render again
+MAX_MANIFEST_BYTES = 64 << 20
 #: bytes read at a time while hashing
 _CHUNK = 1 << 20
 
@@ -48,15 +51,60 @@ def file_record(path: Path) -> dict[str, object]:
 
 
 def read_manifest(directory: Path) -> dict[int, dict]:
-    """The frames' entries of `directory`'s manifest, by frame; none when there is no manifest
-    or it is not one (its frames then render again, and the next commit writes a new one)."""
-    try:
-        document = json.loads((Path(directory) / MANIFEST).read_text(encoding="utf-8"))
-        if document.get("format") != FORMAT or document.get("version") != VERSION:
-            return {}
-        return {int(frame): entry for frame, entry in document["frames"].items()}
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+    """The frames' entries of `directory`'s manifest, by frame, each one of the format's shape;
+    none when there is no manifest or it is not one: not a regular file of at most
+    `MAX_MANIFEST_BYTES` (a link, a FIFO, a device), not JSON (or nested past what the parser
+    takes), not of the format. A frame whose entry is not of the format's shape is left out.
+    Their frames then render again, and the next commit writes a new manifest (over a link, the
+    link itself: what it points at stays as it is)."""
+    text = read_bounded(Path(directory) / MANIFEST, MAX_MANIFEST_BYTES)
+    if text is None:
         return {}
+    try:
+        document = json.loads(text)
+    except (ValueError, RecursionError):
+        return {}
+    if not isinstance(document, dict):
+        return {}
+    frames = document.get("frames")
+    if document.get("format") != FORMAT or document.get("version") != VERSION:
+        return {}
+    if not isinstance(frames, dict):
+        return {}
+    entries = {}
+    for key, entry in frames.items():
+        frame = _frame_number(key)
+        if frame is not None and _is_entry(entry):
+            entries[frame] = entry
+    return entries
+
+
+def _frame_number(key: object) -> int | None:
+    """A manifest's frame key as its frame number (decimal digits, at most nine), or None."""
+    if isinstance(key, str) and key.isdigit() and len(key) <= 9 and key.isascii():
+        return int(key)
+    return None
+
+
+def _is_entry(entry: object) -> bool:
+    """Whether `entry` has the shape of a frame's record: its render hash, its seconds and each
+    file's size and SHA-256."""
+    if not isinstance(entry, dict) or not isinstance(entry.get("render_hash"), str):
+        return False
+    seconds = entry.get("seconds")
+    if isinstance(seconds, bool) or not isinstance(seconds, int | float):
+        return False
+    files = entry.get("files")
+    if not isinstance(files, dict):
+        return False
+    return all(
+        isinstance(name, str)
+        and isinstance(record, dict)
+        and isinstance(record.get("bytes"), int)
+        and not isinstance(record.get("bytes"), bool)
+        and isinstance(record.get("sha256"), str)
+        for name, record in files.items()
+    )
 
 
 def done(directory: Path, entry: dict | None, render_hash: str, paths: list[Path]) -> bool:

@@ -32,6 +32,7 @@ from bubble_render.output import frame_paths, usd_path
 from bubble_render.scene import (
     BUILTIN_BACKGROUND,
     DAYLIGHT_ENVIRONMENT,
+    MAX_INTENSITY,
     PLAIN_DISPLAY,
     PLATE_ENVIRONMENT,
     Scene,
@@ -403,6 +404,13 @@ def _image_problem(path: Path) -> str:
         return f"image {shown} is truncated or damaged: {reason}"
     if not np.isfinite(pixels).all():
         return f"image {shown} has non-finite pixels (NaN or infinity)"
+    largest = float(np.abs(pixels).max()) if pixels.size else 0.0
+    if largest > MAX_INTENSITY:
+        return (
+            f"image {shown} has values up to {largest:.3g}: a plate or an environment holds at "
+            f"most {MAX_INTENSITY:g} (times the scene's intensities and exposure, more would "
+            "overflow the renderer's single precision)"
+        )
     return ""
 
 

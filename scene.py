@@ -101,6 +101,8 @@ def _not_tiny(length: float) -> float:
 
 # Strict: YAML's `true` is not taken for 1 (an int still passes as a float)
 Integer = Annotated[int, Strict()]
+# Strict: a switch is YAML's true or false, not "yes" or 1 (which a typo gives as easily)
+Switch = Annotated[bool, Strict()]
 Real = Annotated[float, Strict(), Field(allow_inf_nan=False)]
 Coordinate = Annotated[Real, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
 Length = Annotated[Real, Field(gt=0, le=MAX_COORDINATE), AfterValidator(_not_tiny)]
@@ -448,7 +450,7 @@ class Mesh(_Model):
         le=1000,
         description="vertices per ring; the defaults give the paper's 1622 vertices and 3240 faces",
     )
-    level_of_detail: bool = Field(
+    level_of_detail: Switch = Field(
         False, description="fewer triangles for bubbles under 64 pixels across on screen"
     )
 
@@ -656,7 +658,7 @@ class Environment(_Model):
         description="`daylight` and `builtin:underwater`: the sun's direction about the vertical, "
         "degrees from -z (ahead of a camera looking along -z) towards +x",
     )
-    sun_from_plate: bool = Field(
+    sun_from_plate: Switch = Field(
         False,
         description="`daylight` and `builtin:underwater`: take the sun's azimuth from the plate's "
         "brightest region (and its elevation too where that region lies inside Snell's window), "
@@ -698,7 +700,7 @@ class Light(_Model):
 
 
 class Water(_Model):
-    absorption: bool = Field(
+    absorption: Switch = Field(
         False,
         description="light is absorbed in the water around the bubbles (Pope and Fry: 0.34, "
         "0.0325, 0.0114 per metre at 650, 510, 475 nm); the plate is emitted brighter by the "
@@ -896,7 +898,7 @@ class Render(_Model):
     )
     water: Water = Water()
     motion_blur: MotionBlur = MotionBlur()
-    denoise: bool = Field(
+    denoise: Switch = Field(
         False,
         description="Intel Open Image Denoise (pyoidn, CPU) on the beauty before compositing, for "
         "quick low-spp looks; needs `.venv/bin/pip install '.[denoise]'` (`./setup.sh --dev` "
@@ -958,7 +960,7 @@ class Output(_Model):
     formats: list[Literal["exr", "png"]] = Field(
         ["exr", "png"], min_length=1, description="which images to write"
     )
-    meshes: bool = Field(True, description="also write `meshes/frame.####.ply`")
+    meshes: Switch = Field(True, description="also write `meshes/frame.####.ply`")
     compression: Literal["zip", "piz"] = Field(
         "zip", description="EXR compression: `zip` or `piz` (lossless)"
     )
@@ -980,7 +982,7 @@ class Output(_Model):
         description="OpenColorIO view for the PNG",
         json_schema_extra={"readme_mode_default": "view"},
     )
-    png_alpha: bool = Field(
+    png_alpha: Switch = Field(
         False,
         description="write the bubble element with unassociated alpha (the coverage) to the PNG "
         "instead of the composite",
@@ -994,7 +996,7 @@ class Output(_Model):
         "built-in one (OpenColorIO's CG config); the PNG is converted for display. Water "
         "absorption (`render.water`) stays in the numbers given",
     )
-    usd: bool = Field(
+    usd: Switch = Field(
         False,
         description="also write `bubbles.usd`, one USD stage of the sequence's meshes (see "
         "Outputs); needs `usd-core`: `.venv/bin/pip install 'bubble-render[usd]'` (the test set-up "

@@ -303,3 +303,77 @@ def test_frames_are_as_readable_as_any_file_the_process_makes(write_scene, tmp_p
     for name in checksums(out)["1"]:
         assert (out / name).stat().st_mode & 0o777 == 0o666 & ~umask, name
     assert (out / MANIFEST).stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def _plant_manifest(out: Path, damage: str, outside: Path) -> None:
+    """A damaged manifest (or what stands in its place) in the output folder `out`."""
+    path = out / MANIFEST
+    header = '{"format": "bubble-render-manifest", "version": 1, "frames": '
+    if damage == "entries of the wrong types":
+        path.write_text(
+            header + '{"1": "whole", "2": {"render_hash": 5, "seconds": "1", "files": []}, '
+            '"x": {}, "-3": null}}'
+        )
+    elif damage == "frames a list":
+        path.write_text(header + "[1, 2]}")
+    elif damage == "nested 100 000 deep":
+        path.write_text(header + "[" * 100_000 + "]" * 100_000 + "}")
+    elif damage == "a link to /dev/zero":
+        path.symlink_to("/dev/zero")
+    elif damage == "a link to a file outside":
+        outside.write_text(header + "{}}")
+        path.symlink_to(outside)
+    elif damage == "a FIFO":
+        os.mkfifo(path)
+    elif damage == "a sparse 10 GB file":
+        with open(path, "wb") as stream:
+            stream.truncate(10 << 30)
+    elif damage == "not UTF-8":
+        path.write_bytes(b"\xff\xfe" + b"\x00" * 64)
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        "entries of the wrong types",
+        "frames a list",
+        "nested 100 000 deep",
+        "a link to /dev/zero",
+        "a link to a file outside",
+        "a FIFO",
+        "a sparse 10 GB file",
+        "not UTF-8",
+    ],
+)
+def test_a_damaged_manifest_only_means_the_frames_render_again(write_scene, tmp_path, damage):
+    """README: a manifest that cannot be read means its frames render again; the next commit
+    writes a whole one in its place (over a link, the link: what it points at stays)."""
+    scene = write_scene(SCENE)
+    out = tmp_path / "out"
+    out.mkdir()
+    outside = tmp_path / "elsewhere.json"
+    _plant_manifest(out, damage, outside)
+    before = outside.read_bytes() if outside.exists() else None
+    assert run([str(scene), "--frames", "1-2"]) == 0
+    assert not (out / MANIFEST).is_symlink()
+    assert sorted(_manifest(out)) == ["1", "2"]
+    assert whole(out)
+    if before is not None:
+        assert outside.read_bytes() == before
+
+
+def test_a_temporary_of_an_impossible_process_id_is_cleared_not_a_crash(write_scene, tmp_path):
+    """A temporary named for a process id no system has (20 digits) was left by nothing that
+    runs: it is removed as stale, and the run goes on."""
+    scene = write_scene(SCENE)
+    out = tmp_path / "out"
+    out.mkdir()
+    real = staged_path(out / "bubbles.0001.exr")
+    host_and_pid = re.search(r"\.([A-Za-z0-9_]+)-(\d+)\.", real.name)
+    assert host_and_pid is not None
+    planted = out / real.name.replace(f"-{host_and_pid[2]}.", "-" + "9" * 20 + ".")
+    planted.write_bytes(b"half a frame")
+    real.unlink()
+    assert run([str(scene), "--frames", "1"]) == 0
+    assert not planted.exists()
+    assert whole(out)
