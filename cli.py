@@ -1,11 +1,11 @@
 """``bubble-render SCENE.yaml``: the only place that parses arguments and prints.
 
 Exit codes: 0 when every requested frame was written, 2 for bad input (scene file, flags,
-simulation files, an output that is an input), 1 for any other failure, 130 after SIGINT and 143
-after SIGTERM. Progress is a bar on a terminal and one flushed line per frame
-otherwise (``FRAME 12 DONE 1.84s renders/bubbles.0012.exr``, or ``FRAME 12 SKIPPED (up to
-date) ...`` for a frame the manifest has whole), which render farms can match; ``--progress``
-adds the percentage in Open Job Description's or Tractor's syntax after each.
+simulation files, an output that is an input), 1 for any other failure, 130 after SIGINT, 143
+after SIGTERM and 129 after SIGHUP (a closed terminal). Progress is a bar on a terminal and one
+flushed line per frame otherwise (``FRAME 12 DONE 1.84s renders/bubbles.0012.exr``, or ``FRAME
+12 SKIPPED (up to date) ...`` for a frame the manifest has whole), which render farms can match;
+``--progress`` adds the percentage in Open Job Description's or Tractor's syntax after each.
 """
 
 from __future__ import annotations
@@ -26,8 +26,8 @@ from bubble_render import __version__
 from bubble_render.errors import BubbleRenderError, SceneError, shortened
 from bubble_render.frames import parse_frame_range
 
-#: the signals that stop a run (exit code 128 + the signal: 130 and 143)
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: the signals that stop a run (exit code 128 + the signal: 130, 143 and 129)
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 #: what follows each FRAME line (``--progress``): the percentage done, in a farm's own syntax
 PROGRESS_FORMATS = {
     "frames": None,
@@ -324,7 +324,7 @@ def _frames(args: argparse.Namespace, scene, default: list[int]) -> list[int]:
 
 
 class Stopped(BaseException):
-    """SIGINT or SIGTERM arrived: the run stops by the one way out (`run`'s)."""
+    """SIGINT, SIGTERM or SIGHUP arrived: the run stops by the one way out (`run`'s)."""
 
     def __init__(self, signum: int):
         super().__init__(signum)
@@ -333,7 +333,7 @@ class Stopped(BaseException):
 
 @contextmanager
 def _stoppable() -> Iterator[list[int]]:
-    """SIGINT and SIGTERM ask the run to stop: the list it gives holds the signal that came,
+    """SIGINT, SIGTERM and SIGHUP ask the run to stop: the list it gives holds the signal that came,
     and the run stops at its next check (`_check_stop`: between frames). A handler that raised
     at once would raise inside whatever runs, a C++ extension's start-up included, which aborts
     the process. A second signal stops at once."""

@@ -58,9 +58,9 @@ def frame_paths(scene: Scene, frame: int) -> dict[str, Path]:
 
 def usd_path(scene: Scene) -> Path:
     """Where `output.usd` writes the sequence's stage: `output.name` without its frame
-    number, ``.usd``."""
-    name = re.sub(r"[._-]?(#+|%0?\d*d)", "", scene.output.name) or "bubbles"
-    return Path(scene.output.directory) / f"{name}.usd"
+    number, ``.usd`` (``bubbles.usd`` where the name is the number alone), in its folder."""
+    folder, _, stem = re.sub(r"[._-]?(#+|%0?\d*d)", "", scene.output.name).rpartition("/")
+    return Path(scene.output.directory) / folder / f"{stem or 'bubbles'}.usd"
 
 
 def frame_files(scene: Scene, frame: int) -> dict[str, Path]:

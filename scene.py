@@ -40,6 +40,7 @@ __all__ = [
     "WATER_TYPES",
     "Scene",
     "expand_home",
+    "path_problem",
 ]
 
 BUILTIN_BACKGROUND = "builtin:underwater"
@@ -113,7 +114,7 @@ Point2 = tuple[Coordinate, Coordinate]
 Point3 = tuple[Coordinate, Coordinate, Coordinate]
 
 
-def _path_problem(text: str) -> str:
+def path_problem(text: str) -> str:
     """Why `text` cannot name a file on this system, or '' when it can."""
     if "\0" in text:
         return "a path cannot hold a NUL character"
@@ -138,7 +139,7 @@ def expand_home(text: str) -> str:
 
 def _input_path(text: str) -> str:
     """An image path as written (resolved later against the scene file's folder), checked."""
-    problem = _path_problem(text)
+    problem = path_problem(text)
     if problem:
         raise ValueError(problem)
     expand_home(text)
@@ -150,7 +151,7 @@ _CONTROL_PROBLEM = "control characters (NUL, a newline, a tab) are not allowed i
 
 def _output_directory(text: str) -> str:
     """`output.directory`, checked, a leading ``~`` expanded."""
-    problem = _CONTROL_PROBLEM if _CONTROL.search(text) else _path_problem(text)
+    problem = _CONTROL_PROBLEM if _CONTROL.search(text) else path_problem(text)
     if problem:
         raise ValueError(problem)
     return expand_home(text)
@@ -170,7 +171,7 @@ def _output_name(text: str) -> str:
     elif _CONTROL.search(text):
         problem = _CONTROL_PROBLEM
     else:
-        problem = _path_problem(text)
+        problem = path_problem(text)
     if problem:
         raise ValueError(problem)
     return text

@@ -26,7 +26,13 @@ from ruamel.yaml.reader import ReaderError
 
 from bubble_render.errors import SceneError, file_kind, one_line, os_reason, quoted
 from bubble_render.frames import expand_template
-from bubble_render.scene import DAYLIGHT_ENVIRONMENT, PLATE_ENVIRONMENT, Scene, expand_home
+from bubble_render.scene import (
+    DAYLIGHT_ENVIRONMENT,
+    PLATE_ENVIRONMENT,
+    Scene,
+    expand_home,
+    path_problem,
+)
 
 __all__ = [
     "EXTENDS_DESCRIPTION",
@@ -122,7 +128,13 @@ def _extended(document: Any, name: str, source: Path | None, seen: tuple[str, ..
     if not isinstance(base_name, str) or not base_name.strip():
         raise SceneError("extends names a scene file (a path)", name, line, col, "extends")
     folder = source.parent if source is not None else Path.cwd()
-    base_path = folder / expand_home(base_name)
+    try:
+        problem = path_problem(base_name)
+        if problem:
+            raise ValueError(problem)
+        base_path = folder / expand_home(base_name)
+    except ValueError as error:
+        raise SceneError(str(error), name, line, col, "extends") from None
     real = os.path.realpath(base_path)
     if real in seen or (source is not None and real == os.path.realpath(source)):
         raise SceneError("extends itself, through the files it extends", name, line, col, "extends")

@@ -32,6 +32,7 @@ from test_hostile import CASES, _make  # noqa: E402  (the corpus's own set-up)
 from test_scene_limits import ONE, _laughs, _png_header  # noqa: E402
 
 from bubble_render.errors import SceneError  # noqa: E402
+from bubble_render.preflight import check_machine  # noqa: E402
 from bubble_render.scene_file import load_scene, parse_scene  # noqa: E402
 
 
@@ -102,11 +103,65 @@ def _loader_refusals() -> None:
                 1.0,
             ),
             ("FIFO with no writer", lambda: load_scene(fifo), 0.5),
-            ("PNG header of 20 000^2", lambda: load_scene(scene), 0.5),
+            ("PNG header of 20 000^2", lambda: check_machine(load_scene(scene)), 0.5),
         ]
         for name, refuse, target in cases:
             seconds = _refusal_seconds(refuse)
             print(f"   {name:40s} {seconds:8.3f} s (target under {target} s)")
+
+
+#: scenes whose sources release more than they can place: a box burst of a million bubbles
+#: and a point source of 50 000 a second (realistic mode), whose first frame must be refused or
+#: simulated in time (target: refused under 2 s or simulated under 60 s)
+FLOODS = {
+    "box burst of 1 000 000": (
+        "  sources: [{name: flood, shape: box, center: [0, -2], size: [8, 1], burst: 1000000, "
+        "radius: {distribution: uniform, range: [0.01, 0.02]}}]\n"
+        "simulation: {bottom: -3, surface: 3, contour_points: 16}\n"
+    ),
+    "box burst of 32 000": (
+        "  sources: [{name: flood, shape: box, center: [0, -2], size: [8, 1], burst: 32000, "
+        "radius: {distribution: uniform, range: [0.01, 0.02]}}]\n"
+        "simulation: {bottom: -3, surface: 3, contour_points: 16}\n"
+    ),
+    "point source at 50 000 a second": (
+        "  sources: [{name: jet, shape: point, center: [0, -0.1], rate: 50000, "
+        "radius: {distribution: uniform, range: [0.001, 0.002]}}]\n"
+        "simulation: {mode: realistic, bottom: -0.2, surface: 0.2}\n"
+    ),
+}
+
+
+def _floods() -> None:
+    print("sources that release more than they can place: frame 1 of 48, its own process")
+    for name, lines in FLOODS.items():
+        with tempfile.TemporaryDirectory() as folder:
+            scene = Path(folder) / "scene.yaml"
+            scene.write_text(
+                "version: 1\nframes: {count: 48}\nbubbles:\n"
+                + lines
+                + "mesh: {level_of_detail: true}\nrender: {camera: {position: [0, 0, 12]}}\n"
+                + f"output: {{directory: {folder}/out}}\n"
+            )
+            start = time.perf_counter()
+            done = subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "bubble_render.cli",
+                    str(scene),
+                    "--stage",
+                    "sim",
+                    "--frames",
+                    "1",
+                ],
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+            seconds = time.perf_counter() - start
+            what = "simulated" if done.returncode == 0 else f"refused (exit {done.returncode})"
+            print(f"   {name:40s} {what:18s} {seconds:8.2f} s")
 
 
 def main() -> None:
@@ -121,6 +176,7 @@ def main() -> None:
     print(f"worst time   {worst_seconds[0]:.2f} s ({worst_seconds[1]}); target under 2 s")
     print(f"worst memory {worst_memory[0]:.0f} MB ({worst_memory[1]}); target under 200 MB")
     _loader_refusals()
+    _floods()
 
 
 if __name__ == "__main__":

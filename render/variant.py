@@ -100,14 +100,16 @@ def configure_libllvm() -> str:
 
 
 def configure_kernel_cache() -> str | None:
-    """Choose where drjit keeps its compiled kernels, unless ``DRJIT_CACHE_DIR`` is set or
-    drjit is loaded already (it read its folder then); the folder, if known.
+    """Choose where drjit keeps its compiled kernels, unless ``DRJIT_CACHE_DIR`` names a folder
+    (an absolute path) or drjit is loaded already (it read its folder then); the folder, if
+    known.
 
     ``$XDG_CACHE_HOME/bubble-render/kernels``, else ``~/.cache/bubble-render/kernels`` when
     the home folder is there to write to, else a folder of this user's in the temporary folder:
     never a warning, nor a ``.drjit`` in a home that is not there (a farm's ``nobody``).
     """
-    if CACHE_ENV not in os.environ and "drjit" not in sys.modules:
+    # an empty or relative DRJIT_CACHE_DIR is as good as unset: drjit would take $HOME/.drjit
+    if not os.path.isabs(os.environ.get(CACHE_ENV, "")) and "drjit" not in sys.modules:
         folder = kernel_cache_dir(os.environ)
         try:
             folder.mkdir(parents=True, exist_ok=True)

@@ -10,7 +10,10 @@ the standard deviation of its log, as real bubble sizes are, kept within a quart
 times the mean). A bubble is born only where it overlaps no bubble in the plane (coalescence
 would merge it at once; a bubble reaches as far as its contour's farthest point): one that
 finds no free place in `PLACES` tries waits for the next step, so births are never lost, only
-delayed while the source is crowded.
+delayed while the source is crowded; once `CROWDED` in a row find none, the source is full for
+the step and the rest wait untried. Free places are looked up in a grid of cells a new bubble
+across (`_Occupancy`), so a step's work follows the bubbles it places, not their square: a
+burst of 32 000 into a box that holds a few thousand takes 3 s, 8 000 took 13 s before.
 
 Every source draws from its own random stream, seeded by the scene's seed and its name: adding
 or removing a source changes the births of no other (their motion, which the bubbles share,
@@ -32,6 +35,10 @@ __all__ = ["PLACES", "Releases", "most_bubbles", "starting_bubbles", "steps_of"]
 
 #: positions tried for a bubble in a step before it waits for the next
 PLACES = 12
+#: bubbles in a row that find no place before a source counts as full for the step: the rest
+#: of its waiting bubbles wait for the next step untried (a burst of a million into a full
+#: source would otherwise try them all, every step)
+CROWDED = 32
 #: log-normal radii are kept within this factor of their mean
 RADIUS_FACTOR = 4.0
 
@@ -85,6 +92,11 @@ class Releases:
         ]
         #: radii waiting for a free place, per source
         self._waiting: list[list[float]] = [[] for _ in self._sources]
+        #: the side of the grid's cells that free places are looked up in: a new bubble's
+        #: largest diameter
+        self._cell = 2.0 * max(
+            (_largest_radius(source) for source in scene.bubbles.sources), default=1.0
+        )
 
     def at(self, step: int, bubbles: Bubbles, first_id: int) -> Bubbles:
         """The bubbles released at `step` (ids from `first_id`, born `step`), placed where they
@@ -94,7 +106,7 @@ class Releases:
         radii: list[float] = []
         depths: list[float] = []
         phases: list[np.ndarray] = []
-        taken = None  # measured once a bubble is to be placed: most steps place none
+        occupied = None  # filed once a bubble is to be placed: most steps place none
         for index, (source, first, last, per_step, stream) in enumerate(self._sources):
             waiting = self._waiting[index]
             if first <= step <= last:
@@ -102,14 +114,22 @@ class Releases:
                 count -= math.floor(per_step * (step - first))
                 count += source.burst if step == first else 0
                 waiting.extend(_radii(source, stream, count))
-            still = []
-            for radius in waiting:
-                taken = _reaches(bubbles) if taken is None else taken
-                place = _free_place(source, stream, radius, taken, centers, radii)
+            still: list[float] = []
+            failures = 0  # one after another
+            for number, radius in enumerate(waiting):
+                if failures == CROWDED:  # the source is full: the rest wait for the next step
+                    still.extend(waiting[number:])
+                    break
+                if occupied is None:
+                    occupied = _Occupancy(*_reaches(bubbles), self._cell)
+                place = _free_place(source, stream, radius, occupied)
                 if place is None:
                     still.append(radius)
+                    failures += 1
                     continue
+                failures = 0
                 (x, y, z) = place
+                occupied.add(x, y, radius)
                 centers.append((x, y))
                 radii.append(radius)
                 depths.append(z)
@@ -154,10 +174,16 @@ def _radii(source: Source, stream: np.random.Generator, count: int) -> list[floa
     return np.clip(radii, law.mean / RADIUS_FACTOR, law.mean * RADIUS_FACTOR).tolist()
 
 
-def _free_place(source, stream, radius, taken, centers, radii):
+def _largest_radius(source: Source) -> float:
+    """The largest radius `source` releases (`_radii`)."""
+    law = source.radius
+    return law.range[1] if law.distribution == "uniform" else law.mean * RADIUS_FACTOR
+
+
+def _free_place(source, stream, radius, occupied: _Occupancy):
     """A point (x, y, depth) of the source's shape where a bubble of `radius` overlaps none of
-    `taken` (centres and radii) nor the bubbles placed this step; None after `PLACES` tries."""
-    (cx, cy), placed = source.center, (np.array(centers).reshape(-1, 2), np.array(radii))
+    the circles `occupied` holds; None after `PLACES` tries."""
+    cx, cy = source.center
     for _ in range(PLACES if source.shape != "point" else 1):
         if source.shape == "point":
             x, y, z = cx, cy, 0.0
@@ -169,9 +195,54 @@ def _free_place(source, stream, radius, taken, centers, radii):
             width, height = source.size
             x = cx + stream.uniform(-width / 2, width / 2)
             y, z = cy + stream.uniform(-height / 2, height / 2), 0.0
-        if all(
-            not np.any(np.hypot(*(others - (x, y)).T) < others_radii + radius)
-            for others, others_radii in (taken, placed)
-        ):
+        if occupied.free(x, y, radius):
             return x, y, z
     return None
+
+
+class _Occupancy:
+    """Circles in the plane (the bubbles there and those placed this step), each filed under
+    every cell of a square grid its bounding square touches: two circles that overlap share a
+    cell, so a new one is checked against the few filed where it would lie, and placing n
+    bubbles costs some n checks, not n squared.
+
+    Parameters
+    ----------
+    centers : (N, 2) float
+    radii : (N,) float
+        How far each reaches from its centre.
+    cell : float
+        The grid's cell side (about a new bubble's diameter).
+    """
+
+    def __init__(self, centers: np.ndarray, radii: np.ndarray, cell: float):
+        self._cell = cell
+        self._cells: dict[tuple[int, int], list[int]] = {}
+        self._centers: list[tuple[float, float]] = []
+        self._radii: list[float] = []
+        for (x, y), radius in zip(centers.tolist(), radii.tolist(), strict=True):
+            self.add(x, y, radius)
+
+    def _span(self, x: float, y: float, radius: float):
+        """The cells the square about (x, y) of half side `radius` touches."""
+        low_i, high_i = math.floor((x - radius) / self._cell), math.floor((x + radius) / self._cell)
+        low_j, high_j = math.floor((y - radius) / self._cell), math.floor((y + radius) / self._cell)
+        return ((i, j) for i in range(low_i, high_i + 1) for j in range(low_j, high_j + 1))
+
+    def add(self, x: float, y: float, radius: float) -> None:
+        """File the circle about (x, y) of `radius`."""
+        index = len(self._radii)
+        self._centers.append((x, y))
+        self._radii.append(radius)
+        for key in self._span(x, y, radius):
+            self._cells.setdefault(key, []).append(index)
+
+    def free(self, x: float, y: float, radius: float) -> bool:
+        """Whether a circle about (x, y) of `radius` overlaps none of those filed."""
+        near = {index for key in self._span(x, y, radius) for index in self._cells.get(key, ())}
+        if not near:
+            return True
+        chosen = sorted(near)
+        centers = np.array([self._centers[index] for index in chosen])
+        radii = np.array([self._radii[index] for index in chosen])
+        return not np.any(np.hypot(*(centers - (x, y)).T) < radii + radius)

@@ -136,7 +136,9 @@ def _cli(scene: Path, *flags: str, **options) -> subprocess.Popen:
     )
 
 
-@pytest.mark.parametrize(("stop", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+@pytest.mark.parametrize(
+    ("stop", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130), (signal.SIGHUP, 129)]
+)
 def test_a_signal_stops_the_run_with_whole_frames_and_no_temporaries(
     write_scene, tmp_path, stop, code
 ):
@@ -206,6 +208,22 @@ def test_with_no_home_the_kernel_cache_goes_to_a_folder_of_the_users(write_scene
     assert done.stderr == ""  # drjit's "HOME is not set" warning included
     kernels = tmp_path / "tmp" / f"bubble-render-{os.getuid()}" / "kernels"
     assert kernels.is_dir()
+
+
+def test_an_empty_drjit_cache_dir_is_taken_as_unset(tmp_path):
+    """README: kernels never land in ``$HOME/.drjit``; an empty DRJIT_CACHE_DIR (an unset
+    shell variable exported) would make drjit put them there."""
+    home = tmp_path / "home"
+    home.mkdir()
+    environment = {**os.environ, "HOME": str(home), "DRJIT_CACHE_DIR": ""}
+    environment.pop("XDG_CACHE_HOME", None)
+    shown = _python(
+        "import os\nfrom bubble_render.render import variant\n"
+        "print(os.environ['DRJIT_CACHE_DIR'])\n",
+        environment,
+    )
+    assert shown.returncode == 0, shown.stderr
+    assert shown.stdout.strip() == str(home / ".cache" / "bubble-render" / "kernels")
 
 
 @pytest.mark.parametrize(

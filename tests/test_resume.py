@@ -377,3 +377,21 @@ def test_a_temporary_of_an_impossible_process_id_is_cleared_not_a_crash(write_sc
     assert run([str(scene), "--frames", "1"]) == 0
     assert not planted.exists()
     assert whole(out)
+
+
+@pytest.mark.parametrize(
+    ("name", "stage"),
+    [
+        ("bubbles.####", "bubbles.usd"),
+        ("shot_%04d", "shot.usd"),
+        ("sub/####", "sub/bubbles.usd"),
+        ("sub/take-####", "sub/take.usd"),
+        ("####", "bubbles.usd"),
+    ],
+)
+def test_the_usd_stage_is_named_for_the_frames_beside_them(name, stage):
+    from bubble_render.output import usd_path
+    from bubble_render.scene_file import parse_scene, with_overrides
+
+    scene = with_overrides(parse_scene(SCENE.replace("OUT", "/out")), output={"name": name})
+    assert usd_path(scene) == Path("/out") / stage

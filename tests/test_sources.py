@@ -7,7 +7,7 @@ import pytest
 
 from bubble_render.scene import Scene
 from bubble_render.scene_file import with_overrides
-from bubble_render.sim import simulate
+from bubble_render.sim import bspline, simulate
 from bubble_render.sim.sources import most_bubbles
 
 #: a source low in tall water, so that nothing bursts in the frames the tests look at
@@ -220,3 +220,58 @@ def test_a_realistic_source_releases_its_rate_a_second_whatever_the_steps_a_fram
         # 48 a second over the 11/24 s from the first frame to the twelfth is 22, and up to a
         # frame's (2) more as a step releases what its whole interval is owed at its start
         assert 22 <= released <= 24, (steps, released)
+
+
+def test_a_burst_larger_than_its_source_fills_it_without_an_overlap_and_the_rest_wait():
+    """A box that holds some hundreds of bubbles given a burst of 20 000: its first step
+    places bubbles until the box is full, none overlapping another, and tries no more than a
+    full source needs (the others wait, untried): a step's work follows what it places."""
+    from bubble_render.sim import sources
+
+    flood = {**AIRSTONE, "burst": 20_000, "rate": 0.0, "size": [6.0, 2.0]}
+    scene = _scene(flood)
+    releases = sources.Releases(scene)
+    tries = []
+    free = sources._Occupancy.free
+
+    def counted(self, *args):
+        tries.append(1)
+        return free(self, *args)
+
+    sources._Occupancy.free = counted
+    try:
+        empty = simulate.initial_bubbles(scene, np.random.default_rng(0))
+        born = releases.at(0, empty, first_id=1)
+    finally:
+        sources._Occupancy.free = free
+    box = flood["size"][0] * flood["size"][1]
+    smallest, largest = flood["radius"]["range"]
+    # full, as random placement fills a plane (about half its area), and not overfull
+    assert 0.3 * box / (np.pi * largest**2) < len(born) < box / (np.pi * smallest**2)
+    distances = np.hypot(*(born.centers[:, None] - born.centers[None]).transpose(2, 0, 1))
+    # each placed as a circle of its drawn radius, which its contour (a B-spline of the volume
+    # of that sphere) passes by a few tenths of a per cent: the radius of the contour's area
+    x, y = np.moveaxis(bspline.dense(born.control_points, 8), -1, 0)
+    area = 0.5 * np.abs(np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1))
+    radius = np.sqrt(area / np.pi)
+    apart = distances >= (radius[:, None] + radius[None]) * (1 - 1e-2)
+    np.fill_diagonal(apart, True)
+    assert apart.all()
+    # each placed bubble tried at most PLACES places, and the source gave up after CROWDED
+    # failures in a row: far fewer tries than one per waiting bubble
+    assert len(tries) <= sources.PLACES * (len(born) + sources.CROWDED) * 2
+    assert len(releases._waiting[0]) == 20_000 - len(born)
+
+
+def test_the_occupancy_grid_answers_as_a_check_against_every_circle():
+    """The grid a source looks for free places in says what a check of a new circle against
+    every circle there would say, a circle far larger than the cells included."""
+    from bubble_render.sim import sources
+
+    rng = np.random.default_rng(5)
+    centers = rng.uniform(-3, 3, (300, 2))
+    radii = np.r_[rng.uniform(0.01, 0.2, 299), 1.7]  # the last spans many cells
+    occupied = sources._Occupancy(centers, radii, cell=0.25)
+    for x, y, radius in rng.uniform([-4, -4, 0.01], [4, 4, 0.3], (2000, 3)):
+        everything = not np.any(np.hypot(*(centers - (x, y)).T) < radii + radius)
+        assert occupied.free(x, y, radius) == everything
