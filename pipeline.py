@@ -102,11 +102,11 @@ class Prepared:
         manifest has whole for this scene and variant (first, each a `FrameDone` with
         ``skipped``), unless `overwrite`."""
         scene, frames, stage = self.scene, self.frames, self.stage
+        remove_stale(scene.output.directory)  # what a killed run of this host left, any stage's
         if stage.writes_run is not None:
             return stage.writes_run(scene, frames)
         if not stage.renders:  # it records (`Stage` checks): the simulation files alone
             return simulation_stage(scene, recording(scene, simulated(scene, frames)))
-        remove_stale(scene.output.directory)
         skipped, todo = ([], frames) if overwrite else _up_to_date(scene, frames, variant)
         # the USD stage holds every frame of the run, skipped or not
         rendered = self._rendered(set(todo), variant) if todo or scene.output.usd else ()

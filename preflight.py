@@ -42,7 +42,13 @@ if TYPE_CHECKING:
     from bubble_render.pipeline import Stage
     from bubble_render.render.camera import FrameCamera
 
-__all__ = ["MAX_IMAGE_VALUES", "check_machine", "check_render", "preflight"]
+__all__ = [
+    "MAX_IMAGE_VALUES",
+    "check_machine",
+    "check_render",
+    "image_problem",
+    "preflight",
+]
 
 #: values an image may hold (width x height x channels, decoded as float32: 1.6 GB), checked
 #: from its header before it is decoded: 100 megapixels of RGBA
@@ -84,6 +90,8 @@ def preflight(
     RenderError
         ``render.denoise`` or ``output.usd`` without its package.
     """
+    if stage.checks_inputs is not None:
+        stage.checks_inputs(scene, frames)
     outputs = _outputs(scene, frames, stage)
     inputs = _inputs(scene, frames, stage)
     directory = Path(scene.output.directory)
@@ -307,7 +315,7 @@ def _check_images(scene: Scene) -> None:
         elif loc[-1] == "background" and has_frame_number(image):
             problem = _sequence_problem(scene)
         else:
-            problem = _image_problem(scene.resolve_input(image))
+            problem = image_problem(scene.resolve_input(image))
         if problem:
             raise _refusal(scene, loc, problem)
     distortion = scene.output.distortion
@@ -321,7 +329,7 @@ def _stmap_problem(path: Path, size: tuple[int, int]) -> str:
     """Why `path` cannot serve as the distortion STMap of a `size` frame, or '' when it can."""
     import OpenImageIO as oiio
 
-    problem = _image_problem(path)
+    problem = image_problem(path)
     if problem:
         return problem
     spec = oiio.ImageBuf(str(path)).spec()
@@ -336,18 +344,18 @@ def _stmap_problem(path: Path, size: tuple[int, int]) -> str:
 
 def _sequence_problem(scene: Scene) -> str:
     """Why the plate sequence cannot serve every frame of the scene, or '' when it can: each
-    frame's file as `_image_problem` checks it, all of one size."""
+    frame's file as `image_problem` checks it, all of one size."""
     import OpenImageIO as oiio
 
     first_size: tuple[int, int] | None = None
     for frame in range(1, scene.frames.count + 1):
         path = scene.plate_file(frame)
-        problem = _image_problem(path)
+        problem = image_problem(path)
         if problem:
             return f"frame {frame}'s plate (shot frame {scene.shot_frame(frame)}): {problem}"
         with _quiet_stderr():
             image = oiio.ImageInput.open(str(path))
-            assert image is not None, "_image_problem opened it"
+            assert image is not None, "image_problem opened it"
             size = (image.spec().width, image.spec().height)
             image.close()
         first_size = first_size or size
@@ -360,7 +368,7 @@ def _sequence_problem(scene: Scene) -> str:
     return ""
 
 
-def _image_problem(path: Path) -> str:
+def image_problem(path: Path) -> str:
     """Why `path` cannot serve as a plate or an environment, or '' when it can.
 
     It must be a regular file that OpenImageIO opens, of at most `MAX_IMAGE_VALUES` by its

@@ -53,6 +53,8 @@ class Stage:
     #: no files per frame, and what writes them from the scene and the frames
     run_files: tuple[str, ...] = ()
     writes_run: Callable[[Scene, list[int]], Generator[FrameDone]] | None = None
+    #: what it checks of its own inputs, before anything is written (`preflight`)
+    checks_inputs: Callable[[Scene, list[int]], None] | None = None
     #: with no frames asked for, it takes the key frames rather than the whole sequence
     keyframes_by_default: bool = False
 
@@ -137,13 +139,7 @@ def _preview(scene: Scene, frames: list[int]) -> Generator[FrameDone]:
 
     start = time.perf_counter()
     directory = Path(scene.output.directory)
-    present = [frame for frame in frames if frame_paths(scene, frame)["png"].is_file()]
-    if not present:
-        raise SceneError(
-            "no rendered PNG frames to preview among those asked for: render them first",
-            source="command line",
-            key="--frames",
-        )
+    present = _previewed(scene, frames)
     images = {frame: preview.read_display(frame_paths(scene, frame)["png"]) for frame in present}
     paths = {name: directory / relative for name, relative in PREVIEW.items()}
     preview.write_movie(paths["movie"], [images[frame] for frame in present], scene.frames.fps)
@@ -171,6 +167,53 @@ def _preview(scene: Scene, frames: list[int]) -> Generator[FrameDone]:
     yield FrameDone(present[-1], time.perf_counter() - start, 0, tuple(paths.values()))
 
 
+def _previewed(scene: Scene, frames: list[int]) -> list[int]:
+    """The frames of `frames` whose PNG is there."""
+    return [frame for frame in frames if frame_paths(scene, frame)["png"].is_file()]
+
+
+def _check_preview(scene: Scene, frames: list[int]) -> None:
+    """Refuse a preview of a scene that writes no PNG, of frames none of which is rendered, or
+    of a PNG frame that is damaged or of another size: before the first file of the review."""
+    from bubble_render.preflight import image_problem
+
+    if "png" not in scene.output.formats:
+        raise SceneError(
+            "--stage preview shows the PNG frames, and the scene writes none: add png",
+            source=scene.source_name,
+            key="output.formats",
+        )
+    present = _previewed(scene, frames)
+    if not present:
+        raise SceneError(
+            "no rendered PNG frames to preview among those asked for: render them first",
+            source="command line",
+            key="--frames",
+        )
+    for frame in present:
+        png = frame_paths(scene, frame)["png"]
+        problem = image_problem(png) or _size_problem(png, scene.render.resolution)
+        if problem:
+            raise SceneError(
+                f"frame {frame}'s PNG: {problem}: render it again (--overwrite)",
+                source="command line",
+                key="--frames",
+            )
+
+
+def _size_problem(path: Path, size: tuple[int, int]) -> str:
+    """Why the image at `path` (one `image_problem` passed) is not a frame of `size`, or ''."""
+    import OpenImageIO as oiio
+
+    image = oiio.ImageInput.open(str(path))
+    assert image is not None, "image_problem opened it"
+    spec = image.spec()
+    image.close()
+    if (spec.width, spec.height) != tuple(size):
+        return f"{spec.width}x{spec.height} pixels, the scene renders {size[0]}x{size[1]}"
+    return ""
+
+
 #: the stages by name (``--stage``)
 STAGES = {
     stage.name: stage
@@ -184,7 +227,12 @@ STAGES = {
             writes_run=_keyframes,
             keyframes_by_default=True,
         ),
-        Stage("preview", run_files=tuple(PREVIEW.values()), writes_run=_preview),
+        Stage(
+            "preview",
+            run_files=tuple(PREVIEW.values()),
+            writes_run=_preview,
+            checks_inputs=_check_preview,
+        ),
     )
 }
 
