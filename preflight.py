@@ -61,6 +61,7 @@ def check_machine(scene: Scene) -> None:
     OpenColorIO config lacks, an image (plate, plate sequence, environment, STMap) that is
     missing or does not decode."""
     _check_budget(scene)
+    _check_config()
     _check_display(scene)
     _check_colorspace(scene)
     _check_images(scene)
@@ -254,6 +255,32 @@ def _check_budget(scene: Scene) -> None:
         f"needs about {budget.size_text(need.bytes)} of memory, this machine has "
         f"{budget.size_text(have)}: {part.advice} ({part.what}: {budget.size_text(part.bytes)})",
     )
+
+
+#: the largest OpenColorIO config read from ``$OCIO`` (the ACES configs are some 100 KB)
+MAX_CONFIG_BYTES = 16 << 20
+
+
+def _check_config() -> None:
+    """Refuse an ``$OCIO`` that names no config file (a FIFO, a folder, a device, a file larger
+    than `MAX_CONFIG_BYTES`), before OpenColorIO reads it: it would wait on a FIFO for ever.
+    A built-in config's name (``ocio://...``) is OpenColorIO's own to check."""
+    config = os.environ.get("OCIO", "")
+    if not config or config.startswith("ocio://"):
+        return
+    try:
+        status = os.stat(config)
+        problem = file_kind(status.st_mode)
+        if not problem and status.st_size > MAX_CONFIG_BYTES:
+            problem = f"{status.st_size >> 20} MB, more than any config"
+    except OSError as error:
+        problem = os_reason(error)
+    if problem:
+        raise SceneError(
+            f"$OCIO names {quoted(config, 80)}, which is not an OpenColorIO config: {problem}",
+            source="environment",
+            key="OCIO",
+        )
 
 
 def _check_display(scene: Scene) -> None:

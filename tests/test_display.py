@@ -94,3 +94,28 @@ def test_the_plate_comes_out_of_the_png_as_it_went_in(tmp_path, mode):
     assert away.mean() > 0.5
     difference = np.abs(_png(paths["png"])[away] - plate[away].astype(int))
     assert difference.max() <= 1  # the 8-bit round trip, at most one code value
+
+
+@pytest.mark.parametrize("kind", ["a FIFO", "a directory"])
+def test_an_ocio_that_names_no_config_is_one_line_not_a_hang(tmp_path, kind):
+    """OpenColorIO would wait on a FIFO for ever (``validate`` too); a folder is no config."""
+    import os
+    import subprocess
+    import sys
+
+    named = tmp_path / "config.ocio"
+    if kind == "a FIFO":
+        os.mkfifo(named)
+    else:
+        named.mkdir()
+    scene = tmp_path / "scene.yaml"
+    scene.write_text("version: 1\nbubbles: {placed: [{center: [0, 0], radius: 0.5}]}\n")
+    done = subprocess.run(
+        [sys.executable, "-m", "bubble_render.cli", "validate", str(scene)],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "OCIO": str(named)},
+        timeout=60,  # a watchdog, not a measure: the unfixed run never returns
+    )
+    assert done.returncode == 2
+    assert done.stderr.strip().endswith(f"which is not an OpenColorIO config: {kind}")
