@@ -805,8 +805,8 @@ class Render(_Model):
         "blur state: with fewer every pixel takes them all, and the run says so). Deterministic: a "
         "frame re-renders identically. The default scene sets `0.03` (at most 128): its pixels "
         "take about 70 samples on average, more at the edges and the sun's glints where the noise "
-        "is, for the noise of a fixed 64 spp or less (RMSE 0.018-0.039 against 0.025-0.045 on "
-        "frames 1, 26 and 48) in about its time, 0.85-1.10x (`benchmarks/rendering.py`)",
+        "is: RMSE 0.029, 0.016 and 0.022 on frames 1, 26 and 48 against a fixed 64 spp's 0.042, "
+        "0.026 and 0.021, in 1.07-1.18x its time (`benchmarks/rendering.py`)",
     )
     max_depth: Integer = Field(
         17,
