@@ -79,6 +79,7 @@ def draft_scene(scene: Scene) -> Scene:
             "render.motion_blur.steps": max(2, steps // DRAFT_SCALE) if steps > 1 else steps,
             "output.directory": str(Path(scene.output.directory) / "draft"),
         },
+        where="--draft",
     )
 
 

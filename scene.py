@@ -1045,6 +1045,7 @@ class Scene(_Model):
     # where errors found after reading point (`locate`, `where`)
     _origin: str = PrivateAttr("")
     _places: dict[tuple[str | int, ...], tuple[int, int]] = PrivateAttr(default_factory=dict)
+    _overridden: dict[tuple[str | int, ...], str] = PrivateAttr(default_factory=dict)
 
     @property
     def background_distance(self) -> float:
@@ -1105,13 +1106,23 @@ class Scene(_Model):
 
     def locate(self, origin: str, places: dict[tuple[str | int, ...], tuple[int, int]]) -> None:
         """Keep where the scene came from, for errors found after it was read (`where`): the
-        name errors give it (its file, or what overrode it), and the line and column of each
-        key its file holds (`scene_file.parse_scene`); none for an overridden scene."""
+        name errors give it (its file) and the line and column of each key the file holds
+        (`scene_file.parse_scene`)."""
         self._origin, self._places = origin, places
+
+    def locate_overrides(self, base: Scene, keys: set[tuple[str, ...]], where: str) -> None:
+        """Keep `base`'s places (`locate`), the `keys` (paths of keys) that `where` overrode in
+        it excepted: errors name `where` for those and for any key below them."""
+        self._origin, self._places = base._origin, base._places
+        self._overridden = {**base._overridden, **dict.fromkeys(keys, where)}
 
     def where(self, loc: tuple[str | int, ...]) -> tuple[str, int, int]:
         """What errors name as the source of `loc` (a key's path) and its line and column in
-        the scene file: the deepest part of `loc` that the file holds, (0, 0) with no file."""
+        the scene file: the deepest part of `loc` that the file holds, (0, 0) with no file; for
+        an overridden key, what overrode it, (0, 0)."""
+        for depth in range(len(loc), 0, -1):
+            if loc[:depth] in self._overridden:
+                return (self._overridden[loc[:depth]], 0, 0)
         for depth in range(len(loc), 0, -1):
             if loc[:depth] in self._places:
                 return (self._origin, *self._places[loc[:depth]])

@@ -193,7 +193,10 @@ def with_overrides(
         An unknown key, or a value the scene refuses, naming the key.
     """
     data = scene.model_dump()
-    for dotted, value in _dotted({**(overrides or {}), **sections}, data).items():
+    changes = _dotted({**(overrides or {}), **sections}, data)
+    if not changes:
+        return scene
+    for dotted, value in changes.items():
         node: Any = data
         *parents, leaf = dotted.split(".")
         for part in parents:
@@ -210,7 +213,7 @@ def with_overrides(
     except ValidationError as error:
         raise _scene_error(error, {}, where) from None
     _check(updated, {}, where)
-    updated.locate(where, {})
+    updated.locate_overrides(scene, {tuple(dotted.split(".")) for dotted in changes}, where)
     return updated
 
 

@@ -182,3 +182,16 @@ def test_loading_a_scene_reads_the_scene_file_and_nothing_else(tmp_path):
     )
     assert libllvm == "None"
     assert not any(home.iterdir())  # no cache folder made
+
+
+def test_a_refusal_after_overrides_points_at_the_file_unless_the_key_was_overridden(tmp_path):
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(MINIMAL + "render:\n  background: plates/missing.png\n")
+    other_key = with_overrides(load_scene(scene), {"render.spp": 4}, where="command line")
+    with pytest.raises(SceneError, match=r"scene.yaml:5:15: render.background: .*missing.png"):
+        check_machine(other_key)
+    same_key = with_overrides(
+        load_scene(scene), {"render.background": "gone.png"}, where="command line"
+    )
+    with pytest.raises(SceneError, match=r"^command line: render.background: .*gone.png"):
+        check_machine(same_key)
