@@ -11,6 +11,7 @@ flushed line per frame otherwise (``FRAME 12 DONE 1.84s renders/bubbles.0012.exr
 from __future__ import annotations
 
 import argparse
+import contextlib
 import io
 import os
 import signal
@@ -373,7 +374,9 @@ MESSAGE_LIMIT = 400
 
 def _stopped(signum: int) -> int:
     name = signal.Signals(signum).name
-    print(f"stopped by {name}: the frames written so far are complete", file=sys.stderr)
+    # a hung-up terminal takes no more lines: the exit code still says it
+    with contextlib.suppress(OSError):
+        print(f"stopped by {name}: the frames written so far are complete", file=sys.stderr)
     return 128 + signum
 
 

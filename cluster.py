@@ -88,15 +88,20 @@ def cluster_frames(
             source="command line",
             key="output.usd",
         )
-    # a scheduler that cannot serve is refused before anything is simulated or written
-    client = _connect(scheduler) if scheduler is not None else None
-    return _cluster_frames(prepared, variant, overwrite, workers, client)
+    if (workers is None) == (scheduler is None):
+        raise ValueError("give workers or a scheduler, one of the two")
+    # a scheduler that is none is refused before the run is announced; one that does not
+    # answer, as the run starts, before anything is simulated or written
+    address = scheduler_address(scheduler) if scheduler is not None else None
+    return _cluster_frames(prepared, variant, overwrite, workers, address)
 
 
-def _cluster_frames(prepared, variant, overwrite, workers, client) -> Generator[FrameDone]:
+def _cluster_frames(prepared, variant, overwrite, workers, address) -> Generator[FrameDone]:
     scene = prepared.scene
     threads = cluster = None
-    if client is None:
+    if address is not None:
+        client = _connect(address)
+    else:
         cluster = LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
         )
@@ -123,10 +128,9 @@ class _Mesher(WorkerPlugin):
         import bubble_render.sim.mesh  # noqa: F401
 
 
-def _connect(scheduler: str) -> Client:
-    """A client of the scheduler at `scheduler`: an address, or a scheduler file's path
-    (`scheduler_address`); a `SceneError` naming ``--scheduler`` when it cannot be reached."""
-    address = scheduler_address(scheduler)
+def _connect(address: str) -> Client:
+    """A client of the scheduler at `address` (`scheduler_address`); a `SceneError` naming
+    ``--scheduler`` when it cannot be reached."""
     try:
         return Client(address, timeout="20s")
     except (OSError, TimeoutError, ValueError, TypeError) as error:

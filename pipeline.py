@@ -41,6 +41,9 @@ __all__ = ["Prepared", "check_frames", "draft_scene", "prepare", "run"]
 
 def check_frames(scene: Scene, frames: list[int]) -> list[int]:
     """The requested frames, refused unless all lie within the scene's ``frames.count``."""
+    not_whole = [frame for frame in frames if isinstance(frame, bool) or not isinstance(frame, int)]
+    if not_whole:
+        raise SceneError(f"frames are whole numbers, not {not_whole[0]!r}", key="frames")
     outside = [frame for frame in frames if not 1 <= frame <= scene.frames.count]
     if not frames or outside:
         named = ", ".join(map(str, outside[:5])) + (", ..." if len(outside) > 5 else "")

@@ -28,7 +28,7 @@ if TYPE_CHECKING:  # the render stage's modules load only when a run renders
     from bubble_render.render.shot import Shot
     from bubble_render.sim.bubble_mesh import BubbleMesh
 
-__all__ = ["KEPT", "held", "mesh_resolutions", "render_loop", "written"]
+__all__ = ["IN_USE", "KEPT", "held", "mesh_resolutions", "render_loop", "written"]
 
 
 def render_loop(
@@ -101,7 +101,8 @@ def render_loop(
             # the frame before's meshes, for the shapes across the shutter
             previous_meshes: list[BubbleMesh] | None = None
             plate = np.zeros((0, 0, 3), np.float32)  # the renderer's, once it is made
-            distortion = shot.distortion_source()
+            # the distorted copies are files: a frame kept in memory is the plate's frame alone
+            distortion = shot.distortion_source() if finish is written else None
             start = time.perf_counter()
             while (current := upcoming.popleft().result()) is not None:
                 frame, bubbles, motion, meshes, inputs, mesh_seconds = current
@@ -115,6 +116,7 @@ def render_loop(
                 if renderer is None:
                     plate, sky = shot.first(frame)
                     renderer = _renderer(shot.canvas, shot.reference, plate, sky, variant)
+                    IN_USE.add(id(renderer))
                     if renderer.moved and not shot.changes:  # kept from a run that moved it
                         renderer.restore(plate, sky)
                 if inputs is not None:
@@ -169,6 +171,8 @@ def render_loop(
             if pending is not None:
                 yield replace(pending.result(), seconds=time.perf_counter() - start)
     finally:
+        if renderer is not None:
+            IN_USE.discard(id(renderer))
         # the frames rendered so far, even when the run stops early
         if usd_stage is not None and usd_stage.frames:
             usd_stage.save(usd_path(scene))
@@ -194,6 +198,8 @@ def _finished(call: Callable, *args, **kwargs) -> tuple:
     return result, time.perf_counter()
 
 
+#: the renderers a render loop of this process is using now (by id)
+IN_USE: set[int] = set()
 #: the process's one Mitsuba scene, kept from run to run (a Dask worker renders many chunks):
 #: loading one costs a second, and Mitsuba keeps some memory of every scene it loads
 KEPT: dict = {}
@@ -205,7 +211,8 @@ atexit.register(KEPT.clear)
 
 def _renderer(scene: Scene, camera: FrameCamera, plate: np.ndarray, sky: np.ndarray, variant: str):
     """The `SequenceRenderer` of this scene, camera, plate, environment and variant: the one
-    kept from an earlier run when it is of them, else a new one, kept in its place."""
+    kept from an earlier run when it is of them and no loop uses it now (`IN_USE`: a run left
+    suspended has its next frame rendering), else a new one, kept in its place if none is."""
     from bubble_render.render.sequence import SequenceRenderer
 
     key = (
@@ -213,10 +220,14 @@ def _renderer(scene: Scene, camera: FrameCamera, plate: np.ndarray, sky: np.ndar
         repr(camera),
         hashlib.sha256(plate.tobytes() + sky.tobytes()).hexdigest(),
     )
-    if key not in KEPT:
+    kept = KEPT.get(key)
+    if kept is not None and id(kept) not in IN_USE:
+        return kept
+    renderer = SequenceRenderer(scene, camera, plate, sky, variant)
+    if kept is None:
         KEPT.clear()
-        KEPT[key] = SequenceRenderer(scene, camera, plate, sky, variant)
-    return KEPT[key]
+        KEPT[key] = renderer
+    return renderer
 
 
 def mesh_resolutions(

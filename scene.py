@@ -643,7 +643,8 @@ class Environment(_Model):
         "plate itself: the plate behind the bubbles, a gradient of its colours elsewhere, "
         "brightest overhead in Snell's window, so swapping the plate alone relights the rims), "
         "or an equirectangular image. "
-        "`daylight` and `plate` are laid out from the camera's view and take no `rotation`",
+        "`plate`, and `daylight` over a plate, are laid out from the camera's view and take no "
+        "`rotation`",
         json_schema_extra={"readme_mode_default": "environment"},
     )
     rotation: Real = Field(0.0, ge=-360, le=360, description="degrees about the vertical axis")

@@ -27,6 +27,7 @@ from ruamel.yaml.reader import ReaderError
 from bubble_render.errors import SceneError, file_kind, one_line, os_reason, quoted
 from bubble_render.frames import expand_template
 from bubble_render.scene import (
+    BUILTIN_BACKGROUND,
     DAYLIGHT_ENVIRONMENT,
     PLATE_ENVIRONMENT,
     Scene,
@@ -224,7 +225,7 @@ def _dotted(overrides: dict[str, Any], data: Any, prefix: str = "") -> dict[str,
     for key, value in overrides.items():
         name = f"{prefix}{key}"
         section = data.get(key) if isinstance(data, dict) and "." not in key else None
-        if isinstance(value, dict) and isinstance(section, dict) and value:
+        if isinstance(value, dict) and isinstance(section, dict):
             dotted.update(_dotted(value, section, f"{name}."))
         else:
             dotted[name] = value
@@ -496,10 +497,14 @@ def _check(scene: Scene, document: Any, name: str) -> None:
 
 
 def _check_rotation(scene: Scene, document: Any, name: str) -> None:
-    """Refuse a rotation of light laid out from the camera's view (`plate`, `daylight`, the
-    mode's default included)."""
+    """Refuse a rotation of light laid out from the camera's view (`plate`, and `daylight` over
+    a plate: the mode's default included); daylight over the built-in plate is the built-in
+    sky, fixed in the world, which turns."""
     image = scene.environment_image
-    if image in (PLATE_ENVIRONMENT, DAYLIGHT_ENVIRONMENT) and scene.render.environment.rotation:
+    laid_out = image == PLATE_ENVIRONMENT or (
+        image == DAYLIGHT_ENVIRONMENT and scene.render.background != BUILTIN_BACKGROUND
+    )
+    if laid_out and scene.render.environment.rotation:
         given = "" if scene.render.environment.image is not None else " (the mode's default)"
         line, col = _position(document, ("render", "environment", "rotation"))
         raise SceneError(

@@ -47,7 +47,10 @@ import json, sys, time
 import numpy as np
 sys.path.insert(0, sys.argv[1])
 import rendering
-from bubble_render.scene_file import with_overrides
+try:
+    from bubble_render.scene_file import with_overrides
+except ImportError:  # a commit from before the scene file's reader had a module of its own
+    from bubble_render.scene import with_overrides
 from bubble_render.sim.mesh import BubbleMesh
 from bubble_render.render.variant import choose_variant
 job = json.loads(sys.argv[2])

@@ -41,7 +41,11 @@ from bubble_render.render.images import read_image
 from bubble_render.render.plate import fit_to_view, underwater_plate
 from bubble_render.render.sequence import SequenceRenderer
 from bubble_render.render.variant import choose_variant
-from bubble_render.scene_file import load_scene, with_overrides
+
+try:
+    from bubble_render.scene_file import load_scene, with_overrides
+except ImportError:  # --package: a checkout from before the scene file's reader was its own
+    from bubble_render.scene import load_scene, with_overrides  # type: ignore[no-redef]
 from bubble_render.sim import simulate
 from bubble_render.sim.mesh import build_meshes
 

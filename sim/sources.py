@@ -39,6 +39,10 @@ PLACES = 12
 #: of its waiting bubbles wait for the next step untried (a burst of a million into a full
 #: source would otherwise try them all, every step)
 CROWDED = 32
+#: a circle wider than this many cells of the placement grid is checked against every new
+#: bubble rather than filed under the cells it covers (a rock-sized bubble over a source of
+#: fine ones would take millions)
+LARGE_CELLS = 8
 #: log-normal radii are kept within this factor of their mean
 RADIUS_FACTOR = 4.0
 
@@ -220,6 +224,9 @@ class _Occupancy:
         self._cells: dict[tuple[int, int], list[int]] = {}
         self._centers: list[tuple[float, float]] = []
         self._radii: list[float] = []
+        #: the circles too large to file by cell (each would take some hundreds): checked
+        #: every time, few as they are
+        self._large: list[int] = []
         for (x, y), radius in zip(centers.tolist(), radii.tolist(), strict=True):
             self.add(x, y, radius)
 
@@ -234,12 +241,16 @@ class _Occupancy:
         index = len(self._radii)
         self._centers.append((x, y))
         self._radii.append(radius)
+        if radius > LARGE_CELLS * self._cell:
+            self._large.append(index)
+            return
         for key in self._span(x, y, radius):
             self._cells.setdefault(key, []).append(index)
 
     def free(self, x: float, y: float, radius: float) -> bool:
         """Whether a circle about (x, y) of `radius` overlaps none of those filed."""
         near = {index for key in self._span(x, y, radius) for index in self._cells.get(key, ())}
+        near.update(self._large)
         if not near:
             return True
         chosen = sorted(near)

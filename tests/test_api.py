@@ -111,3 +111,41 @@ def test_images_in_memory_are_the_files_pixels_and_write_nothing(tmp_path):
     png = oiio.ImageBuf(str(written.paths[1])).get_pixels(oiio.FLOAT)[..., :3]
     # the PNG: the composite through the plain sRGB curve (paper mode), clipped, 8 bits
     assert np.abs(np.clip(linear_to_srgb(images.composite), 0, 1) - png).max() <= 1 / 255
+
+
+def test_a_run_left_suspended_does_not_share_its_renderer_with_another(tmp_path, monkeypatch):
+    """A run iterated a frame at a time has its next frame rendering while it waits: a second
+    run of the same scene in the process renders on a renderer of its own, never on the one
+    in use (two renders at once on one Mitsuba scene)."""
+    import threading
+    import time
+
+    from bubble_render.render.sequence import SequenceRenderer
+
+    rendering: dict[int, int] = {}
+    overlaps = []
+    lock = threading.Lock()
+    render = SequenceRenderer.render
+
+    calls = []
+
+    def watched(self, *args, **kwargs):
+        with lock:
+            calls.append(id(self))
+            rendering[id(self)] = rendering.get(id(self), 0) + 1
+            overlaps.append(rendering[id(self)] > 1)
+        try:
+            if len(calls) == 2:  # the suspended run's frame 2: long enough for the other to come
+                time.sleep(2)
+            return render(self, *args, **kwargs)
+        finally:
+            with lock:
+                rendering[id(self)] -= 1
+
+    monkeypatch.setattr(SequenceRenderer, "render", watched)
+    scene = _small(tmp_path)
+    suspended = bubble_render.render_frames_iter(scene, frames=[1, 2, 3])
+    next(suspended)  # frame 2 renders in the background now
+    (images,) = list(bubble_render.render_images(scene, frames=[5]))
+    suspended.close()
+    assert images.frame == 5 and overlaps and not any(overlaps)

@@ -277,3 +277,16 @@ def test_the_built_in_sky_takes_the_water_types_colour_and_not_the_plates(tmp_pa
     assert blue_over_red["II"] > 3.0 > 1.0 > blue_over_red["9C"], blue_over_red
     # paper mode's water is type II unless the scene names one
     assert scene.render.water.type is None and scene.water_type == "II"
+
+
+def test_daylight_over_the_built_in_plate_is_the_built_in_sky_and_turns(tmp_path):
+    """Fixed in the world, it takes a rotation (over a plate it cannot: a hostile case)."""
+    text = PAPER.replace('image: "builtin:underwater"', "image: daylight, rotation: 90")
+    scene = load_scene(scene_file(tmp_path, text))
+    builtin = load_scene(scene_file(tmp_path, PAPER, name="builtin.yaml"))
+    plate = np.full((36, 64, 3), 0.1, dtype=np.float32)
+    np.testing.assert_array_equal(
+        environment_pixels(scene, plate, camera_at(scene)),
+        environment_pixels(builtin, plate, camera_at(builtin)),
+    )
+    assert scene.render.environment.rotation == 90.0  # taken, as the built-in sky takes it

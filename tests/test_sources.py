@@ -270,7 +270,8 @@ def test_the_occupancy_grid_answers_as_a_check_against_every_circle():
 
     rng = np.random.default_rng(5)
     centers = rng.uniform(-3, 3, (300, 2))
-    radii = np.r_[rng.uniform(0.01, 0.2, 299), 1.7]  # the last spans many cells
+    # the last two span many cells: the one filed under them, the other checked every time
+    radii = np.r_[rng.uniform(0.01, 0.2, 298), 1.7, 3.0]
     occupied = sources._Occupancy(centers, radii, cell=0.25)
     for x, y, radius in rng.uniform([-4, -4, 0.01], [4, 4, 0.3], (2000, 3)):
         everything = not np.any(np.hypot(*(centers - (x, y)).T) < radii + radius)
