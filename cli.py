@@ -23,7 +23,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from bubble_render import __version__
+from bubble_render import __version__, stopping
 from bubble_render.errors import BubbleRenderError, SceneError, shortened
 from bubble_render.frames import parse_frame_range
 
@@ -324,14 +324,6 @@ def _frames(args: argparse.Namespace, scene, default: list[int]) -> list[int]:
         raise SceneError(error.message, source="command line", key="--frames") from None
 
 
-class Stopped(BaseException):
-    """SIGINT, SIGTERM or SIGHUP arrived: the run stops by the one way out (`run`'s)."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = signum
-
-
 @contextmanager
 def _stoppable() -> Iterator[list[int]]:
     """SIGINT, SIGTERM and SIGHUP ask the run to stop: the list it gives holds the signal that came,
@@ -350,6 +342,7 @@ def _stoppable() -> Iterator[list[int]]:
             )
             os._exit(128 + signum)
         came.append(signum)
+        stopping.ask(signum)  # for long work before the first frame, which checks it
 
     if threading.current_thread() is not threading.main_thread():
         yield came
@@ -360,12 +353,13 @@ def _stoppable() -> Iterator[list[int]]:
     finally:
         for signum, handler in previous.items():
             signal.signal(signum, handler)
+        stopping.clear()
 
 
 def _check_stop(came: list[int]) -> None:
     """Stop here if a signal came."""
     if came:
-        raise Stopped(came[0])
+        raise stopping.StopRequested(came[0])
 
 
 #: the longest error line printed: what a hostile value quoted in it may grow to
@@ -395,9 +389,9 @@ def run(argv: list[str] | None = None) -> int:
                 return _validate(args) if validating else _run(args, came)
             except Exception:
                 if came:  # a failure once a stop was asked for: the stop is the news
-                    raise Stopped(came[0]) from None
+                    raise stopping.StopRequested(came[0]) from None
                 raise
-    except Stopped as stop:
+    except stopping.StopRequested as stop:
         return _stopped(stop.signum)
     except KeyboardInterrupt:  # in the few moments before the handler is in place
         return _stopped(signal.SIGINT)

@@ -12,6 +12,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from bubble_render import stopping
 from bubble_render.errors import SimulationError
 from bubble_render.hashes import simulation_hash
 from bubble_render.output import frame_paths
@@ -31,7 +32,8 @@ def simulated(scene: Scene, frames: list[int]) -> Iterator[FrameState]:
     the motion).
 
     When a step fails, the frame before it still comes (its motion to the next taken from the
-    previous), and the failure is raised only if it is in a requested frame.
+    previous), and the failure is raised only if it is in a requested frame. A stop asked for
+    (`stopping`) stops it at a frame on the way to one requested.
     """
     wanted, last = set(frames), frames[-1]
     from bubble_render.sim import simulate
@@ -49,6 +51,8 @@ def simulated(scene: Scene, frames: list[int]) -> Iterator[FrameState]:
             raise
         if current is not None and current[0] in wanted:
             yield _with_motion(current, previous, following)
+        elif current is not None:  # simulated on the way to a frame asked for: long, at times
+            stopping.check()
         if frame is None or frame > last:
             return
         previous, current = (current[1] if current else None), (frame, following)

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from bubble_render import stopping
 from bubble_render.errors import SceneError
 from bubble_render.files import remove_stale
 from bubble_render.frame_states import FrameState, recorded, recording, simulated
@@ -140,7 +141,7 @@ class Prepared:
             )
             if self.stage.records:
                 source = recording(scene, source)
-            states = list(source)
+            states = _every_state(source)
         cameras = self.cameras or _default_cameras(scene, states, self.frames)
         return replace(self, stage=STAGES["render"], states=states, cameras=cameras)
 
@@ -166,7 +167,7 @@ class Prepared:
             source = simulated(scene, _states_needed(scene, self.frames))
         cameras = self.cameras
         if cameras is None:  # the default camera, framing the states of every frame
-            source = list(source)
+            source = _every_state(source)
             cameras = _default_cameras(scene, source, self.frames)
         source = (item for item in source if item[0] in wanted)
         if stage.records and writes:
@@ -176,6 +177,16 @@ class Prepared:
             source = (item for item in source if item[0] in todo)
         finish = written if writes else held
         return render_loop(scene, source, Shot(scene, cameras), variant, todo, finish, usd)
+
+
+def _every_state(source: Iterable[FrameState]) -> list[FrameState]:
+    """The states of `source`, all of them before any frame renders (the default camera frames
+    them all): a stop asked for (`stopping`) stops them between two."""
+    states = []
+    for state in source:
+        stopping.check()
+        states.append(state)
+    return states
 
 
 def _states_needed(scene: Scene, frames: list[int]) -> list[int]:

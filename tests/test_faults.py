@@ -160,6 +160,20 @@ def test_a_signal_stops_the_run_with_whole_frames_and_no_temporaries(
         assert read_exr(frame)[1]["A"].shape == (16, 24)
 
 
+def test_a_signal_stops_the_default_cameras_framing_of_a_long_sequence(write_scene, tmp_path):
+    """The default camera frames every frame, so `--frames 1` of a long sequence simulates all
+    of it before its one frame renders: a SIGTERM then stops it there, nothing written."""
+    scene = write_scene(LONG_SCENE, changes={"frames.count": 100_000})
+    process = _cli(scene, "--frames", "1")
+    assert process.stdout.readline().startswith("bubble-render ")  # the framing has begun
+    time.sleep(1.0)
+    process.send_signal(signal.SIGTERM)
+    _, errors = process.communicate(timeout=60)  # a watchdog: the unfixed run goes on for long
+    assert process.returncode == 143, errors
+    assert "stopped by SIGTERM" in errors
+    assert not list((tmp_path / "out").glob("bubbles.*"))
+
+
 def test_a_reader_that_goes_away_does_not_stop_the_render(write_scene, tmp_path):
     scene = write_scene(LONG_SCENE, changes={"frames.count": 6})
     read, write = os.pipe()
