@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bubble_render.errors import OutputError, one_line
 from bubble_render.files import atomic_path
 from bubble_render.sim.bubble_mesh import BubbleMesh
 
@@ -122,8 +123,14 @@ class UsdSequence:
 
     def save(self, path: str | Path) -> None:
         """Write the stage to `path` (``.usd``: binary crate), atomically, with each bubble's
-        birth and burst frames and the stage's time range."""
-        from pxr import Sdf
+        birth and burst frames and the stage's time range.
+
+        Raises
+        ------
+        OutputError
+            USD could not write it (a full disk): one line, no temporary left.
+        """
+        from pxr import Sdf, Tf
 
         if self.frames:
             self.stage.SetStartTimeCode(min(self.frames))
@@ -133,8 +140,12 @@ class UsdSequence:
             prim.CreateAttribute("bubble:birthFrame", Sdf.ValueTypeNames.Int).Set(min(frames))
             prim.CreateAttribute("bubble:burstFrame", Sdf.ValueTypeNames.Int).Set(max(frames))
         with atomic_path(path) as temporary:
-            if not self.stage.GetRootLayer().Export(str(temporary)):
-                raise OSError(f"USD could not write {str(path)!r}")
+            try:
+                written, reason = self.stage.GetRootLayer().Export(str(temporary)), "it failed"
+            except Tf.ErrorException as error:  # a full disk, say: USD's own text, one line
+                written, reason = False, one_line(str(error)).split(": ", 1)[-1].strip("'")
+            if not written:
+                raise OutputError(f"cannot write {str(path)!r}: USD says {reason}")
 
 
 def _prim_path(bubble_id: int) -> str:

@@ -354,3 +354,25 @@ def test_ctrl_c_while_the_run_starts_up_gives_one_line(write_scene, tmp_path, de
     assert errors.strip() == "stopped by SIGINT: the frames written so far are complete"
     out = tmp_path / "out"
     assert not out.exists() or _leftovers(out) == []
+
+
+def test_a_usd_stage_that_cannot_be_written_is_one_line_and_leaves_no_temporary(tmp_path):
+    """A disk that fills while the stage is written: USD raises its own exception, whose text
+    is several lines of its call site; the run says it in one, and keeps no half file."""
+    from pxr import Tf
+
+    from bubble_render.sim.usd import UsdSequence
+
+    sequence = UsdSequence(24.0, 1.0)
+
+    class FullDisk:
+        def Export(self, path):  # USD's name
+            Tf.RaiseRuntimeError("No space left on device")
+
+    sequence.stage.GetRootLayer = FullDisk  # type: ignore[method-assign]
+    with pytest.raises(OutputError) as refused:
+        sequence.save(tmp_path / "bubbles.usd")
+    message = str(refused.value)
+    assert message.startswith(f"cannot write {str(tmp_path / 'bubbles.usd')!r}: USD says ")
+    assert message.endswith("No space left on device") and "\n" not in message
+    assert list(tmp_path.iterdir()) == []
