@@ -26,7 +26,7 @@ from bubble_render.hashes import render_hash
 from bubble_render.manifest import done, read_manifest
 from bubble_render.output import frame_files
 from bubble_render.preflight import check_machine, check_render, preflight
-from bubble_render.render_loop import held, render_loop, written
+from bubble_render.render_loop import render_loop
 from bubble_render.scene import Scene
 from bubble_render.stages import STAGES, FrameDone, Stage, simulation_stage, stage_named
 
@@ -172,11 +172,9 @@ class Prepared:
         source = (item for item in source if item[0] in wanted)
         if stage.records and writes:
             source = recording(scene, source)
-        usd = scene.output.usd and writes
-        if not usd:
+        if not (scene.output.usd and writes):
             source = (item for item in source if item[0] in todo)
-        finish = written if writes else held
-        return render_loop(scene, source, Shot(scene, cameras), variant, todo, finish, usd)
+        return render_loop(scene, source, Shot(scene, cameras), variant, todo, writes)
 
 
 def _every_state(source: Iterable[FrameState]) -> list[FrameState]:

@@ -28,7 +28,7 @@ if TYPE_CHECKING:  # the render stage's modules load only when a run renders
     from bubble_render.render.shot import Shot
     from bubble_render.sim.bubble_mesh import BubbleMesh
 
-__all__ = ["IN_USE", "KEPT", "held", "mesh_resolutions", "render_loop", "written"]
+__all__ = ["IN_USE", "KEPT", "mesh_resolutions", "render_loop"]
 
 
 def render_loop(
@@ -37,12 +37,11 @@ def render_loop(
     shot: Shot,
     variant: str,
     todo: set[int],
-    finish: Callable[[RenderedFrame], FrameDone],
-    usd: bool,
+    writes: bool = True,
 ) -> Generator[FrameDone]:
-    """Render the `todo` frames of `source`, three stages deep, each handed to `finish` (it
-    writes the frame's files, or keeps its pixels); the others of `source` are meshed for the
-    USD stage only (`usd`: the run writes one).
+    """Render the `todo` frames of `source`, three stages deep, each written to its files
+    (`_written`), or with `writes` off kept in memory (`_held`: no file, no distorted copy, no
+    USD stage); the others of `source` are meshed for the USD stage only.
 
     While Mitsuba renders frame N (it releases the GIL) in a worker of its own, one worker
     builds frame N+1's meshes (pymeshlab releases it too) and reads its plate, and another
@@ -56,8 +55,9 @@ def render_loop(
 
     frames = iter(source)
     renderer = None
+    finish = _written if writes else _held
     usd_stage = None
-    if usd:
+    if writes and scene.output.usd:
         from bubble_render.sim.usd import UsdSequence
 
         usd_stage = UsdSequence(float(scene.frames.fps), scene.metres_per_unit)
@@ -102,7 +102,7 @@ def render_loop(
             previous_meshes: list[BubbleMesh] | None = None
             plate = np.zeros((0, 0, 3), np.float32)  # the renderer's, once it is made
             # the distorted copies are files: a frame kept in memory is the plate's frame alone
-            distortion = shot.distortion_source() if finish is written else None
+            distortion = shot.distortion_source() if writes else None
             start = time.perf_counter()
             while (current := upcoming.popleft().result()) is not None:
                 frame, bubbles, motion, meshes, inputs, mesh_seconds = current
@@ -178,13 +178,13 @@ def render_loop(
             usd_stage.save(usd_path(scene))
 
 
-def written(job: RenderedFrame) -> FrameDone:
+def _written(job: RenderedFrame) -> FrameDone:
     """The frame's files written (`output.write_frame`)."""
     paths, timings = write_frame(job)
     return FrameDone(job.frame, 0.0, job.count, paths, timings)
 
 
-def held(job: RenderedFrame) -> FrameDone:
+def _held(job: RenderedFrame) -> FrameDone:
     """The frame's pixels, in memory (`passes.frame_images`)."""
     from bubble_render.render.passes import frame_images
 
