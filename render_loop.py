@@ -115,7 +115,7 @@ def render_loop(
                 render_start = time.perf_counter()
                 if renderer is None:
                     plate, sky = shot.first(frame)
-                    renderer = _renderer(shot.canvas, shot.reference, plate, sky, variant)
+                    renderer = _renderer(shot, plate, sky, variant)
                     IN_USE.add(id(renderer))
                     if renderer.moved and not shot.changes:  # kept from a run that moved it
                         renderer.restore(plate, sky)
@@ -125,6 +125,7 @@ def render_loop(
                         renderer.set_plate(plate)
                     rotation, translation = inputs.view or (np.eye(3), np.zeros(3))
                     renderer.set_view(inputs.sky, rotation, translation)
+                    renderer.set_lens(shot.cameras[frame])
                 seed = render_seed(scene, frame)
                 views = (shot.view(frame - 1), shot.view(frame), shot.view(frame + 1))
                 neighbours = None
@@ -209,21 +210,24 @@ KEPT: dict = {}
 atexit.register(KEPT.clear)
 
 
-def _renderer(scene: Scene, camera: FrameCamera, plate: np.ndarray, sky: np.ndarray, variant: str):
-    """The `SequenceRenderer` of this scene, camera, plate, environment and variant: the one
-    kept from an earlier run when it is of them and no loop uses it now (`IN_USE`: a run left
-    suspended has its next frame rendering), else a new one, kept in its place if none is."""
+def _renderer(shot: Shot, plate: np.ndarray, sky: np.ndarray, variant: str):
+    """The `SequenceRenderer` of this shot (its scene, reference camera and lenses), plate,
+    environment and variant: the one kept from an earlier run when it is of them and no loop
+    uses it now (`IN_USE`: a run left suspended has its next frame rendering), else a new one,
+    kept in its place if none is."""
     from bubble_render.render.sequence import SequenceRenderer
 
+    lenses = shot.lenses
     key = (
-        render_hash(scene, variant),
-        repr(camera),
+        render_hash(shot.canvas, variant),
+        repr(shot.reference),
+        repr([camera.lens() for camera in lenses]),
         hashlib.sha256(plate.tobytes() + sky.tobytes()).hexdigest(),
     )
     kept = KEPT.get(key)
     if kept is not None and id(kept) not in IN_USE:
         return kept
-    renderer = SequenceRenderer(scene, camera, plate, sky, variant)
+    renderer = SequenceRenderer(shot.canvas, shot.reference, plate, sky, variant, lenses)
     if kept is None:
         KEPT.clear()
         KEPT[key] = renderer

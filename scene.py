@@ -486,6 +486,8 @@ class CameraKey(_Model):
     position: Point3
     target: Point3
     roll: Annotated[Real, Field(ge=-360, le=360)] = 0.0
+    focal_length: Annotated[Real, Field(gt=0, le=10_000)] | None = None
+    focus_distance: Length | None = None
 
     @model_validator(mode="after")
     def _apart(self) -> CameraKey:
@@ -542,12 +544,17 @@ class Camera(_Model):
     keys: list[CameraKey] = Field(
         default_factory=list,
         max_length=100_000,
-        description="an animated camera: `[{frame, position, target, roll}, ...]`, at each "
+        description="an animated camera: `[{frame, position, target, roll, focal_length, "
+        "focus_distance}, ...]`, at each "
         "key's `frame` standing at its `position`, looking at its `target` and turned by its "
         "`roll` about the view (degrees, 0 by default: up is +y; positive turns the camera's up "
         "towards its left, as Nuke's rotation about z does a camera looking along -z); between "
         "the keys a natural cubic spline through them (each coordinate, and the roll), held "
-        "before the first key and after the last. Refused with `position`, `target` or `track`",
+        "before the first key and after the last. A zoom: `focal_length` (mm, on the camera's "
+        "`sensor_width` or `filmback`) on every key, none for the camera; a focus pull: "
+        "`focus_distance` (scene units) on every key, none for the camera; both go between the "
+        "keys by a monotone cubic (PCHIP: no overshoot past a key), and an `f_stop` gives each "
+        "frame's lens radius from its focal length. Refused with `position`, `target` or `track`",
     )
     track: InputPath | None = Field(
         None,
@@ -588,7 +595,19 @@ class Camera(_Model):
         for first, second in refused:
             if first in given and second in given:
                 raise ValueError(f"give {first} or {second}, not both")
-        if self.focal_length is None:
+        keyed = {
+            name
+            for name in ("focal_length", "focus_distance")
+            for key in self.keys
+            if getattr(key, name) is not None
+        }
+        for name in sorted(keyed):
+            if any(getattr(key, name) is None for key in self.keys):
+                raise ValueError(f"keys: give {name} on every key or on none")
+            held = sorted(given & ({"fov", name} if name == "focal_length" else {name}))
+            if held:
+                raise ValueError(f"give {name} on the keys or {held[0]} for the camera, not both")
+        if self.focal_length is None and "focal_length" not in keyed:
             for needs in ("sensor_width", "filmback"):
                 if needs in given:
                     raise ValueError(f"{needs} needs a focal_length")
@@ -616,10 +635,16 @@ class Camera(_Model):
         """The horizontal field of view the scene gives (`fov`, or from `focal_length`), in
         degrees; None where a track's own lens decides."""
         if self.focal_length is not None:
-            return math.degrees(2 * math.atan(self.filmback_width / (2 * self.focal_length)))
+            return self.fov_of(self.focal_length)
         if self.fov is not None:
             return self.fov
+        if self.keys and self.keys[0].focal_length is not None:
+            return None  # each key's own
         return None if self.track else DEFAULT_FOV
+
+    def fov_of(self, focal_length: float) -> float:
+        """The horizontal field of view, degrees, of `focal_length` mm on this filmback."""
+        return math.degrees(2 * math.atan(self.filmback_width / (2 * focal_length)))
 
     @property
     def filmback_width(self) -> float:

@@ -161,6 +161,8 @@ def main() -> None:
     arguments = parser.parse_args()
     frames = [int(f) for f in arguments.frames.split(",")]
     sys.path.insert(0, str(ROOT / "benchmarks"))
+    from worktree import checked_out
+
     from bubble_render.scene_file import load_scene
 
     default = load_scene(ROOT / "scenes" / "default.yaml").render
@@ -172,33 +174,11 @@ def main() -> None:
             "references": _references(frames, folder),
             "folder": str(folder / "out"),
         }
-        worktree = folder / "before"
-        added = subprocess.run(
-            [
-                "git",
-                "-C",
-                str(ROOT),
-                "worktree",
-                "add",
-                "--detach",
-                str(worktree),
-                arguments.commit,
-            ],
-            capture_output=True,
-            text=True,
-        )
-        if added.returncode:
-            raise SystemExit(f"no worktree of {arguments.commit}:\n{added.stderr}")
-        try:
+        with checked_out(arguments.commit, folder / "before") as worktree:
             # its own default scene: the earlier one knows no `render.noise`
             fixed = [(f"{spp}", {"render.spp": spp}) for spp in BEFORE]
             scene = str(worktree / "scenes" / "default.yaml")
             before = _measure(worktree, {**job, "scene": scene, "settings": fixed})
-        finally:
-            subprocess.run(
-                ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(worktree)],
-                check=True,
-            )
         settings = [(f"{spp}", {"render.spp": spp, "render.noise": None}) for spp in NOW]
         settings.append(("default", {"render.spp": default.spp, "render.noise": default.noise}))
         scene = str(ROOT / "scenes" / "default.yaml")

@@ -32,14 +32,6 @@ shipped, as shipped with each sample at its state's time (the states alone, as b
 sample had its own time; "states"), and with the shutter closed (the same bubbles rendered
 sharp), and the first over the last: a row of dots, or speckle, where a highlight should draw a
 line varies from row to row far more than the sharp bubble's rim does.
-
-``--noise``: each frame's noise over its bubbles at the scene's own samples per pixel, as the
-picture shows it: the RMS difference of the PNG composite (through the scene's display
-transform, 0-1) from a render of 8 times the samples, over the pixels a bubble covers (A over
-0.05), corrected for the reference's own noise (an eighth of the variance). Measured on the
-picture rather than the linear EXR because the sun's glints, hundreds of times the water's
-radiance, dominate any linear measure while the display's shoulder shows them white either way;
-noise goes as one over the square root of the samples, which gives the time at equal noise.
 """
 
 from __future__ import annotations
@@ -249,30 +241,6 @@ def _exr_pixels(path: Path) -> np.ndarray:
     return pixels
 
 
-def render_noise(scene_path: Path, frame: int, overrides: dict) -> float:
-    """The noise over a frame's bubbles as the picture shows it (``--noise``)."""
-    scene = with_overrides(load_scene(scene_path), overrides)
-    pictures, coverage = {}, None
-    for factor in (1, 8):
-        with tempfile.TemporaryDirectory() as folder:
-            changed = with_overrides(
-                scene,
-                {
-                    "output.directory": folder,
-                    "output.formats": ["exr", "png"],
-                    "output.meshes": False,
-                    "render.spp": scene.render.spp * factor,
-                },
-            )
-            list(run(changed, [frame], "all", "llvm_ad_rgb", True))
-            paths = frame_paths(changed, frame)
-            pictures[factor] = oiio.ImageBuf(str(paths["png"])).get_pixels(oiio.FLOAT)[..., :3]
-            coverage = _exr_pixels(paths["exr"])[..., 3]
-    bubbles = coverage > 0.05
-    difference = (pictures[1] - pictures[8])[bubbles]
-    return float(np.sqrt((difference**2).mean() / (1 + 1 / 8)))
-
-
 def summary(looks: list[BubbleLook]) -> dict[str, float]:
     return {
         "whiteness": statistics.median(look.whiteness for look in looks),
@@ -298,7 +266,6 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], help="KEY=VALUE for every scene")
     parser.add_argument("--keep", type=Path, help="render into this folder and keep the frames")
     parser.add_argument("--streaks", action="store_true", help="streak continuity instead")
-    parser.add_argument("--noise", action="store_true", help="noise over the bubbles instead")
     arguments = parser.parse_args()
     overrides = {}
     for item in arguments.set:
@@ -311,12 +278,6 @@ def main() -> None:
         for scene, _, frame in (shot.rpartition(":") for shot in arguments.shots)
     ] or [(scene, frame) for scene in SCENES for frame in FRAMES]
 
-    if arguments.noise:
-        print(f"{'frame':34s} {'noise':>8s} (RMS over the bubbles, display values 0-1)")
-        for scene, frame in shots:
-            noise = render_noise(ROOT / "scenes" / scene, frame, overrides)
-            print(f"{scene + ':' + str(frame):34s} {noise:8.4f}", flush=True)
-        return
     if arguments.streaks:
         print(
             f"{'frame':34s} {'blurred':>8s} {'states':>8s} {'sharp':>8s} {'ratio':>6s} "

@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from bubble_render.errors import SceneError
 from bubble_render.render.track import Track, TrackError, read_track
@@ -53,6 +53,11 @@ class FrameCamera:
     aperture: float = 0.0
     focus_distance: float | None = None
 
+    def lens(self) -> tuple[float, float, float | None]:
+        """(fov, aperture, focus_distance): what a zoom or a focus pull changes (a pinhole's
+        focus is none: it has none to pull)."""
+        return self.fov, self.aperture, self.focus_distance if self.aperture > 0 else None
+
     def axes(self) -> np.ndarray:
         """(3, 3) camera to world: the columns are its right, up and back (it looks along
         minus the third), as `Track.rotations`."""
@@ -61,11 +66,6 @@ class FrameCamera:
         right = np.cross(forward, self.up)
         right = right / np.linalg.norm(right)
         return np.column_stack([right, np.cross(right, forward), -forward])
-
-    def lens(self) -> tuple[float, float, float | None]:
-        """(fov, aperture, focus_distance): what a sequence keeps fixed (a pinhole's focus
-        is none)."""
-        return self.fov, self.aperture, self.focus_distance if self.aperture > 0 else None
 
 
 def up_vector(position, target) -> list[float]:
@@ -130,7 +130,7 @@ def frame_cameras(scene: Scene, frames) -> dict[int, FrameCamera]:
     ------
     SceneError
         A track that cannot be read or lacks some of the shot's frames; a track without a
-        distance to look at; a lens that changes over the frames (a zoom or a focus pull).
+        distance to look at.
     """
     camera = scene.render.camera
     assert camera is not None, "a scene without a camera gets default_camera"
@@ -142,20 +142,6 @@ def frame_cameras(scene: Scene, frames) -> dict[int, FrameCamera]:
     else:
         still = _placed(camera, scene)
         cameras = {frame: still for frame in frames}
-    lenses = {frame: shot.lens() for frame, shot in cameras.items()}
-    first_frame = min(lenses)
-    first = lenses[first_frame]
-    for frame, lens in lenses.items():
-        if np.allclose(lens[:2], first[:2]) and lens[2] == first[2]:
-            continue
-        raise _camera_error(
-            scene,
-            "track" if camera.track else "keys",
-            f"the lens changes over the frames (frame {frame}: a field of view of {lens[0]:.4g} "
-            f"degrees, a lens radius of {lens[1]:.4g}, focus at {lens[2]}; frame {first_frame}: "
-            f"{first[0]:.4g}, {first[1]:.4g}, {first[2]}): a zoom or a focus pull is not "
-            "supported; give render.camera.fov or focal_length, and focus_distance, to hold it",
-        )
     return cameras
 
 
@@ -192,29 +178,47 @@ def _lens_radius(camera: Camera, scene: Scene, focal_length: float | None = None
 
 def _keyed(scene: Scene, camera: Camera, frames: list[int]) -> dict[int, FrameCamera]:
     """The camera through its keys: a natural cubic spline through each coordinate, held
-    before the first key and after the last."""
-    fov = camera.lens_fov
-    assert fov is not None, "keys take the scene's lens"
-    key_frames = np.array([key.frame for key in camera.keys], dtype=np.float64)
-    poses = np.array(
-        [[*key.position, *key.target, key.roll] for key in camera.keys], dtype=np.float64
-    )
+    before the first key and after the last; the keys' focal lengths and focus distances,
+    where they give them, by a monotone cubic (no zoom or focus past a key's)."""
+    keys = camera.keys
+    key_frames = np.array([key.frame for key in keys], dtype=np.float64)
+    poses = np.array([[*key.position, *key.target, key.roll] for key in keys], dtype=np.float64)
     held = np.clip(np.asarray(frames, dtype=np.float64), key_frames[0], key_frames[-1])
-    if len(key_frames) > 1:
-        values = CubicSpline(key_frames, poses, bc_type="natural")(held)
-    else:
-        values = np.repeat(poses, len(frames), axis=0)
-    aperture = _lens_radius(camera, scene)
+    values = _through(key_frames, poses, held, CubicSpline, bc_type="natural")
+    focal_lengths = focus_distances = None
+    if keys[0].focal_length is not None:
+        lengths = np.array([[key.focal_length] for key in keys], dtype=np.float64)
+        focal_lengths = _through(key_frames, lengths, held, PchipInterpolator)[:, 0]
+    if keys[0].focus_distance is not None:
+        distances = np.array([[key.focus_distance] for key in keys], dtype=np.float64)
+        focus_distances = _through(key_frames, distances, held, PchipInterpolator)[:, 0]
     cameras = {}
-    for frame, row in zip(frames, values, strict=True):
+    for index, (frame, row) in enumerate(zip(frames, values, strict=True)):
         position, target = tuple(row[:3].tolist()), tuple(row[3:6].tolist())
         if math.dist(position, target) < 1e-5:
             raise _camera_error(
                 scene, "keys", f"at frame {frame} the spline brings the camera onto its target"
             )
         up = _rolled(position, target, float(row[6]))
-        cameras[frame] = FrameCamera(position, target, up, fov, aperture, camera.focus_distance)
+        if focal_lengths is None:
+            fov, aperture = camera.lens_fov, _lens_radius(camera, scene)
+        else:
+            focal = float(focal_lengths[index])
+            fov, aperture = camera.fov_of(focal), _lens_radius(camera, scene, focal)
+        assert fov is not None, "keys take the scene's lens or their own"
+        focus = camera.focus_distance
+        if focus_distances is not None:
+            focus = float(focus_distances[index])
+        cameras[frame] = FrameCamera(position, target, up, fov, aperture, focus)
     return cameras
+
+
+def _through(key_frames: np.ndarray, values: np.ndarray, at: np.ndarray, kind, **options):
+    """(len(at), k) the (keys, k) `values` interpolated to frames `at` by `kind` (a scipy
+    interpolator class); a single key's values held."""
+    if len(key_frames) == 1:
+        return np.repeat(values, len(at), axis=0)
+    return kind(key_frames, values, **options)(at)
 
 
 def _rolled(position, target, roll: float) -> tuple[float, ...]:

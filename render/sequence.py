@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterable
+from dataclasses import replace
 
 import numpy as np
 
@@ -58,6 +60,7 @@ from bubble_render.render.tracing import (
 )
 from bubble_render.render.vectors import motion_vectors
 from bubble_render.render.view import (
+    View,
     camera_view,
     footprint_pinhole,
     lens_margin,
@@ -89,6 +92,9 @@ class SequenceRenderer:
         Linear equirectangular environment.
     variant : str
         A Mitsuba variant this machine can run.
+    lenses : iterable of FrameCamera
+        Other frames' cameras whose lenses it will be given (`set_lens`: a zoom, a focus
+        pull): the plate's margin, the water's extent and the kind of lens make room for them.
     """
 
     def __init__(
@@ -98,6 +104,7 @@ class SequenceRenderer:
         plate: np.ndarray,
         sky: np.ndarray,
         variant: str,
+        lenses: Iterable[FrameCamera] = (),
     ):
         variants.set_variant(variant)
         import drjit as dr
@@ -116,15 +123,24 @@ class SequenceRenderer:
         self.spread = state_spread(scene.shutter, settings.motion_blur.steps) if self.jit else 0.0
         #: samples per pixel of each sub-frame state: one count for all, so one kernel
         self.state_spp = math.ceil(settings.spp / len(self.times))  # `_load` rounds it
+        self._scene_view = scene
+        self._camera = camera
         self._view = camera_view(scene, camera, self.origin, self.scale)
+        #: the lens it renders with now, and the view of every lens it may be given (`set_lens`)
+        self._lens = camera.lens()
+        self._lens_views = {self._lens: self._view}
+        for other in lenses:
+            self._lens_views.setdefault(other.lens(), self._lens_view(other))
         #: the camera as the footprint projects with it, Mitsuba units
         self._pinhole = footprint_pinhole(self._view, settings.resolution)
         check_water(scene, camera)
-        sigma = water_sigma(scene)
+        self._sigma = sigma = water_sigma(scene)
         #: what the plate emits per unit seen: the direct view's water absorption taken back
-        #: (of the view and the water alone: the same for every plate of a sequence)
+        #: (of the view and the water alone: the same for every plate of a lens)
         self._emission = plate_emission(self._view, sigma, self.scale, settings.resolution)
-        self._margin = lens_margin(self._view, settings.resolution)
+        self._margin = max(
+            lens_margin(view, settings.resolution) for view in self._lens_views.values()
+        )
         self._take_plate(plate)
         water = self._load(scene, sky, sigma)
         self._shape_kinds = self._shape_lookup()
@@ -145,9 +161,43 @@ class SequenceRenderer:
     def restore(self, plate: np.ndarray, sky: np.ndarray) -> None:
         """Back to the plate and environment it was made with (the same ones, given again),
         unmoved: a renderer kept from a run whose frames moved it (`set_plate`, `set_view`)."""
+        self.set_lens(self._camera)
         self.set_plate(plate)
         self.set_view(sky, np.eye(3), np.zeros(3))
         self.moved = False
+
+    def _lens_view(self, camera: FrameCamera) -> View:
+        """The reference camera's view with `camera`'s lens (field of view, lens radius, focus)."""
+        lensed = replace(
+            self._camera,
+            fov=camera.fov,
+            aperture=camera.aperture,
+            focus_distance=camera.focus_distance,
+        )
+        return camera_view(self._scene_view, lensed, self.origin, self.scale)
+
+    def set_lens(self, camera: FrameCamera) -> None:
+        """Render the frames from now on with `camera`'s lens (a zoom's field of view, a focus
+        pull's distance, the lens radius; made room for as `lenses`), the plate laid out anew
+        to fill its view; nothing changes where it is the current one."""
+        lens = camera.lens()
+        if lens == self._lens:
+            return
+        if lens not in self._lens_views:
+            raise ValueError(f"a lens the renderer was not made for: {lens}")
+        self.moved = True
+        self._lens, self._view = lens, self._lens_views[lens]
+        view = self._view
+        self._pinhole = footprint_pinhole(view, self.settings.resolution)
+        params = self.params
+        params["sensor.x_fov"] = view.fov
+        if "sensor.focus_distance" in params:
+            params["sensor.aperture_radius"] = view.aperture
+            params["sensor.focus_distance"] = view.focus_distance
+        params["plate.to_world"] = self._plate_to_world()
+        self._emission = plate_emission(view, self._sigma, self.scale, self.settings.resolution)
+        self._tracing.set_lens(self._pinhole)
+        self.set_plate(self.seen_plate)
 
     def set_plate(self, plate: np.ndarray) -> None:
         """Render the frames from now on over (h, w, 3) linear `plate` (a plate sequence's
@@ -231,7 +281,7 @@ class SequenceRenderer:
             )
         water_view: dict = {}
         if sigma is not None:
-            center, half = water_extent(self._view, self.settings.resolution)
+            center, half = self._water_extent()
             water_view = {
                 "water_sigma": sigma / self.scale,
                 "water_center": center,
@@ -290,15 +340,15 @@ class SequenceRenderer:
         }
         # camera rays must reach the plate, however many Mitsuba units away it is
         sensor["far_clip"] = 2.0 * self._view.plate_distance
-        if self._view.aperture > 0:
+        if any(view.aperture > 0 for view in self._lens_views.values()):
             sensor["type"] = "thinlens"
             sensor["aperture_radius"] = self._view.aperture
             sensor["focus_distance"] = self._view.focus_distance
         return sensor
 
-    def _plate_shape(self) -> dict:
-        """The emitting plate rectangle that fills the view at the plate's depth (and the thin
-        lens' margin beyond it, the plate's edge texels repeated there)."""
+    def _plate_to_world(self):
+        """Where the plate rectangle stands: filling the view at the plate's depth, and the
+        thin lens' margin beyond it (the plate's edge texels repeated there)."""
         mi = self._mi
         width, height = self.settings.resolution
         distance = self._view.plate_distance
@@ -307,14 +357,23 @@ class SequenceRenderer:
         half_height = texel * (height / 2 + self._margin)
         # Rectangle frame = camera frame turned 180 degrees about its up axis: faces the camera,
         # and its u axis runs to the camera's right like the image's columns.
-        plate_to_world = (
+        return (
             self._camera_to_world()
             @ mi.ScalarTransform4f().translate([0.0, 0.0, distance])
             @ mi.ScalarTransform4f().scale([-half_width, half_height, -1.0])
         )
+
+    def _water_extent(self) -> tuple[np.ndarray, float]:
+        """The water's cube (`view.water_extent`) around the widest of the lenses' views."""
+        widest = max(self._lens_views.values(), key=lambda view: view.tangent)
+        return water_extent(widest, self.settings.resolution)
+
+    def _plate_shape(self) -> dict:
+        """The emitting plate rectangle (`_plate_to_world`)."""
+        mi = self._mi
         return {
             "type": "rectangle",
-            "to_world": plate_to_world,
+            "to_world": self._plate_to_world(),
             # The plate only emits, so directly seen pixels are the plate itself. A black mirror,
             # not a black diffuse surface: a path that meets it ends without sampling a light.
             "bsdf": {"type": "conductor", "specular_reflectance": {"type": "rgb", "value": 0.0}},
@@ -343,7 +402,7 @@ class SequenceRenderer:
         )
         description["sensor"]["medium"] = water
         description["plate"]["exterior"] = water
-        center, half = water_extent(self._view, self.settings.resolution)
+        center, half = self._water_extent()
         description["water"] = {
             "type": "cube",
             "to_world": mi.ScalarTransform4f().translate(center.tolist()).scale(half),

@@ -96,6 +96,15 @@ class Shot:
         self._still_plate: np.ndarray | None = None
 
     @property
+    def lenses(self) -> list[FrameCamera]:
+        """The frames' cameras, one for each lens (field of view, lens radius, focus) of the
+        shot: more than one for a zoom or a focus pull."""
+        lenses: dict[tuple, FrameCamera] = {}
+        for camera in self.cameras.values():
+            lenses.setdefault(camera.lens(), camera)
+        return list(lenses.values())
+
+    @property
     def changes(self) -> bool:
         """Whether any frame renders with other inputs than the first one rendered."""
         return self.plate_sequence or self.moving

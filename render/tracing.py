@@ -114,6 +114,11 @@ class Tracing(Protocol):
         sees it, and its texels as the plate emits them."""
         ...
 
+    def set_lens(self, camera: Pinhole) -> None:
+        """A new lens (a zoom's field of view, a focus pull), already the scene's sensor's:
+        the camera as the footprint projects with it; `set_plate` follows."""
+        ...
+
     def trace(
         self, footprint: Footprint, seed: int, motion: StateMotion | None = None
     ) -> TracedState:
@@ -151,6 +156,9 @@ class JitTracing:
     def set_plate(self, seen_plate: np.ndarray, plate_texels: np.ndarray) -> None:
         self._seen_plate = seen_plate.reshape(-1, 3)
         self._tracer.set_plate_luminance(seen_plate @ LUMINANCE)
+
+    def set_lens(self, camera: Pinhole) -> None:
+        self._camera = camera
 
     def trace(
         self, footprint: Footprint, seed: int, motion: StateMotion | None = None
@@ -242,30 +250,41 @@ class ScalarTracing:
             {"type": "aov", "aovs": "dd:depth,nn:sh_normal,id:shape_index,pi:prim_index"}
         )
         width, height = resolution
-        self._width = width
-        self._pixel_cosine = pixel_cosines(tangent, width, height)
+        self._width, self._height = width, height
+        self._texture = texture
         #: the seen plate coordinate of each pixel: STMap's u, v (v up)
         self._coordinates = np.dstack(
             np.meshgrid((np.arange(width) + 0.5) / width, 1.0 - (np.arange(height) + 0.5) / height)
         ).astype(np.float32)
-        seen = np.ones((height, width, 3), dtype=np.float32)
         self._plate_texels = plate_texels
         self._white = np.ones_like(plate_texels)
-        #: plates the light is linear in: black (no plate light), white, and u, v, 1 in R, G, B
-        self._probe_plates = {
-            "black": texture(0.0 * seen),
-            "white": texture(seen),
-            "ramp": texture(np.dstack([self._coordinates, seen[..., :1]])),
-        }
         self._face_slots = np.zeros(1, dtype=np.float32)
         #: crop sensors by rectangle: in scalar a new sensor compiles nothing
         self._crop_sensors: dict[Crop, object] = {}
+        self._take_lens(tangent)
+
+    def _take_lens(self, tangent: float) -> None:
+        """What follows the lens: each pixel's cosine, the probe plates (the texels follow the
+        view's water path) and the crop sensors."""
+        width, height = self._width, self._height
+        self._pixel_cosine = pixel_cosines(tangent, width, height)
+        seen = np.ones((height, width, 3), dtype=np.float32)
+        #: plates the light is linear in: black (no plate light), white, and u, v, 1 in R, G, B
+        self._probe_plates = {
+            "black": self._texture(0.0 * seen),
+            "white": self._texture(seen),
+            "ramp": self._texture(np.dstack([self._coordinates, seen[..., :1]])),
+        }
+        self._crop_sensors.clear()
 
     def set_face_slots(self, face_slots: np.ndarray) -> None:
         self._face_slots = face_slots
 
     def set_plate(self, seen_plate: np.ndarray, plate_texels: np.ndarray) -> None:
         self._plate_texels = plate_texels
+
+    def set_lens(self, camera: Pinhole) -> None:
+        self._take_lens(camera.tangent)
 
     def trace(
         self, footprint: Footprint, seed: int, motion: StateMotion | None = None

@@ -460,9 +460,9 @@ def test_a_lens_model_distorts_and_its_own_inverse_undoes_it(tmp_path, jit_varia
     assert np.abs(_centroid(undone) - original).max() < 0.5
 
 
-def test_a_pinhole_ignores_a_tracked_focus_pull_and_a_lens_refuses_it(tmp_path):
+def test_a_pinhole_ignores_a_tracked_focus_pull_and_a_lens_follows_it(tmp_path):
     """A USD camera whose focusDistance changes: its first frame's is the distance the camera
-    looks; a pinhole has no focus to hold, a lens with an fStop does and is refused."""
+    looks; a pinhole has no focus to pull, a lens with an fStop pulls it frame by frame."""
     usd = """#usda 1.0
 def Camera "shot"
 {
@@ -479,8 +479,12 @@ def Camera "shot"
     cameras = frame_cameras(_scene(tmp_path, "{track: pinhole.usda}", count=3), range(1, 4))
     assert cameras[1].target == pytest.approx((0.0, 0.0, 0.0))  # 10 in front of it
     assert cameras[3].target == cameras[1].target
-    with pytest.raises(SceneError, match="a zoom or a focus pull is not supported"):
-        frame_cameras(_scene(tmp_path, "{track: lens.usda}", count=3), range(1, 4))
+    assert cameras[1].lens() == cameras[3].lens()
+    scene = _scene(tmp_path, "{track: lens.usda}", count=3)
+    lens = frame_cameras(scene, range(1, 4))
+    assert [lens[frame].focus_distance for frame in (1, 2, 3)] == pytest.approx([10, 12, 14])
+    # f / 2N of a 35 mm lens, in scene units
+    assert lens[1].aperture == pytest.approx(0.035 / (2 * 2.8) / scene.metres_per_unit)
 
 
 def test_a_keyed_roll_turns_the_camera_as_a_chan_rotation_about_z_does(tmp_path):
@@ -517,3 +521,79 @@ def test_a_renderer_kept_from_a_moving_run_renders_a_still_frame_as_a_fresh_one(
     again = read_exr(frame_paths(scene, 1)["exr"])[1]
     for name in ("reflect.R", "reflect.G", "reflect.B", "A"):
         np.testing.assert_array_equal(again[name], fresh[name])
+
+
+def _zoomed_scene(folder, lens: str, keys: str):
+    """A bubble off the view's centre, filmed from 9 units by a keyed camera whose keys
+    (frames 1 and 3) carry `keys`' lens values ({1: ..., 3: ...} for each key's fields)."""
+    return _scene(
+        folder,
+        f"{{{lens}keys: [{{frame: 1, position: [0, 0.5, 9], target: [0, 0.5, 0], {keys[0]}}}, "
+        f"{{frame: 3, position: [0, 0.5, 9], target: [0, 0.5, 0], {keys[1]}}}]}}",
+        count=3,
+        centre="0.6, 0.5",
+    )
+
+
+def test_a_keyed_zoom_renders_each_frame_with_its_own_field_of_view(tmp_path, jit_variant):
+    """Keys zooming from 35 to 70 mm on a full-frame filmback: on frames 1 and 3 the bubble
+    lands where the test's own pinhole of that focal length projects it, frame 2 lies
+    between, frame 3 is what a camera holding 70 mm renders (the plate laid out anew for the
+    narrower view: refraction and reflections alike), and the zoom compiles one kernel."""
+    import drjit as dr
+
+    from bubble_render import render_loop
+
+    scene = _zoomed_scene(tmp_path, "", ("focal_length: 35", "focal_length: 70"))
+    render_loop.KEPT.clear()
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()  # clear
+        kernels = set()
+        for _ in run(scene, [1, 2, 3], "all", jit_variant):
+            kernels |= {
+                kernel["hash"]
+                for kernel in dr.kernel_history()
+                if kernel["type"] == dr.KernelType.JIT and kernel["operation_count"] > 500
+            }
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    assert len(kernels) == 1
+    states = dict(simulate.frames(scene, np.random.default_rng(scene.seed)))
+    columns = {}
+    for frame, focal_length in ((1, 35.0), (2, None), (3, 70.0)):
+        measured = _alpha_centre(frame_paths(scene, frame)["exr"])
+        columns[frame] = measured[0]
+        if focal_length is None:
+            continue
+        [mesh] = build_meshes(states[frame], scene.mesh.profile_points, scene.mesh.segments)
+        seen = mesh.vertices.astype(np.float64).mean(axis=0) - np.array([0.0, 0.5, 9.0])
+        focal = WIDTH * focal_length / 36.0  # pixels: the filmback's 36 mm across the width
+        expected = [WIDTH / 2 + focal * seen[0] / -seen[2], HEIGHT / 2 - focal * seen[1] / -seen[2]]
+        assert np.abs(measured - expected).max() < 0.5, (frame, measured, expected)
+    assert columns[1] < columns[2] < columns[3]
+
+    (tmp_path / "held").mkdir()
+    held = _zoomed_scene(tmp_path / "held", "", ("focal_length: 70", "focal_length: 70"))
+    list(run(held, [3], "all", jit_variant))
+    zoomed = read_exr(frame_paths(scene, 3)["exr"])[1]
+    still = read_exr(frame_paths(held, 3)["exr"])[1]
+    for layer in ("R", "G", "B", "A", "stmap.u", "stmap.v", "reflect.G"):
+        np.testing.assert_allclose(zoomed[layer], still[layer], atol=1e-3, err_msg=layer)
+
+
+def test_a_keyed_focus_pull_blurs_the_bubble_as_it_leaves_the_focus(tmp_path, jit_variant):
+    """A 50 mm lens at f/8 focused on the bubble at frame 1 and pulled to 4 units by frame 3:
+    the bubble's soft rim (alpha between 0.05 and 0.95) widens as the focus leaves it."""
+    scene = _zoomed_scene(
+        tmp_path,
+        "focal_length: 50, f_stop: 8, ",
+        ("focus_distance: 9", "focus_distance: 4"),
+    )
+    list(run(scene, [1, 2, 3], "all", jit_variant))
+    rims = []
+    for frame in (1, 2, 3):
+        alpha = read_exr(frame_paths(scene, frame)["exr"])[1]["A"]
+        rims.append(int(((alpha > 0.05) & (alpha < 0.95)).sum()))
+    assert rims[0] < rims[1] < rims[2], rims
+    assert rims[2] > 3 * rims[0], rims
