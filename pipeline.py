@@ -100,6 +100,9 @@ class Prepared:
     #: the scene camera at each frame rendered, its neighbours and frame 1 (`frame_cameras`);
     #: None for the default framing or a stage that does not render
     cameras: dict[int, FrameCamera] | None = None
+    #: one camera for each lens of the whole shot (`render.shot.shot_lenses`), whichever frames
+    #: a run renders: the renderer makes room for them all; None with `cameras`
+    lenses: list[FrameCamera] | None = None
 
     def run(self, variant: str = "", overwrite: bool = False) -> Generator[FrameDone]:
         """The frames, each yielded when done; `variant` (a Mitsuba variant) is needed by the
@@ -174,7 +177,8 @@ class Prepared:
             source = recording(scene, source)
         if not (scene.output.usd and writes):
             source = (item for item in source if item[0] in todo)
-        return render_loop(scene, source, Shot(scene, cameras), variant, todo, writes)
+        shot = Shot(scene, cameras, self.lenses)
+        return render_loop(scene, source, shot, variant, todo, writes)
 
 
 def _every_state(source: Iterable[FrameState]) -> list[FrameState]:
@@ -267,21 +271,27 @@ def prepare(scene: Scene, frames: list[int], stage: str, writes: bool = True) ->
     camera = scene.render.camera
     if named.reads_records:  # inputs first
         states = recorded(scene, _states_needed(scene, frames))
-    cameras = None
+    cameras = lenses = None
     if named.renders and camera is not None:
         from bubble_render.render.camera import frame_cameras
+        from bubble_render.render.shot import shot_lenses
 
-        cameras = frame_cameras(scene, _with_neighbours(frames))  # a track read once, here
+        # every frame's (a track read once, here): a zoom's lenses are the whole shot's
+        wanted = _with_neighbours(frames)
+        every = frame_cameras(scene, {*wanted, *range(1, scene.frames.count + 1)})
+        cameras = {frame: every[frame] for frame in wanted}
+        lenses = shot_lenses(every.values())
     check_machine(scene)
     if writes:
         preflight(scene, frames, named, cameras)
     elif named.renders:
         check_render(scene, cameras)
-    if cameras is not None and len(set(cameras.values())) > 1:
+    poses = {(c.position, c.target, c.up) for c in (cameras or {}).values()}
+    if cameras is not None and len(poses) > 1:
         # a moving camera may fly into a bubble: each frame is checked before any is written
         states = states if states is not None else list(simulated(scene, frames))
         _check_camera_outside(scene, states, cameras)
-    return Prepared(scene, frames, named, states, cameras)
+    return Prepared(scene, frames, named, states, cameras, lenses)
 
 
 def run(

@@ -156,6 +156,15 @@ def _check_distortion(scene: Scene, cameras: dict[int, FrameCamera] | None) -> N
     if distortion.stmap is not None:
         return
     fov = cameras[1].fov if cameras is not None else DEFAULT_FOV
+    fovs = {camera.fov for camera in (cameras or {}).values()}
+    if len(fovs) > 1:
+        raise SceneError(
+            f"a lens model's coefficients hold for one focal length, and the shot zooms (a field "
+            f"of view of {min(fovs):.4g} to {max(fovs):.4g} degrees): give an STMap, or hold "
+            "the lens",
+            source=scene.source_name,
+            key="output.distortion",
+        )
     problem = check_model(distortion.coefficients, *scene.render.resolution, fov)
     if problem:
         raise SceneError(

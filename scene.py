@@ -607,6 +607,8 @@ class Camera(_Model):
             held = sorted(given & ({"fov", name} if name == "focal_length" else {name}))
             if held:
                 raise ValueError(f"give {name} on the keys or {held[0]} for the camera, not both")
+        if "focus_distance" in keyed and not given & {"aperture", "f_stop"}:
+            raise ValueError("keys: a focus pull needs a lens: give aperture or f_stop")
         if self.focal_length is None and "focal_length" not in keyed:
             for needs in ("sensor_width", "filmback"):
                 if needs in given:
@@ -633,7 +635,7 @@ class Camera(_Model):
     @property
     def lens_fov(self) -> float | None:
         """The horizontal field of view the scene gives (`fov`, or from `focal_length`), in
-        degrees; None where a track's own lens decides."""
+        degrees; None where a track's or the keys' own lens decides."""
         if self.focal_length is not None:
             return self.fov_of(self.focal_length)
         if self.fov is not None:

@@ -160,7 +160,8 @@ class SequenceRenderer:
 
     def restore(self, plate: np.ndarray, sky: np.ndarray) -> None:
         """Back to the plate and environment it was made with (the same ones, given again),
-        unmoved: a renderer kept from a run whose frames moved it (`set_plate`, `set_view`)."""
+        unmoved and with its first lens: a renderer kept from a run whose frames moved it
+        (`set_plate`, `set_view`, `set_lens`)."""
         self.set_lens(self._camera)
         self.set_plate(plate)
         self.set_view(sky, np.eye(3), np.zeros(3))
@@ -190,10 +191,7 @@ class SequenceRenderer:
         view = self._view
         self._pinhole = footprint_pinhole(view, self.settings.resolution)
         params = self.params
-        params["sensor.x_fov"] = view.fov
-        if "sensor.focus_distance" in params:
-            params["sensor.aperture_radius"] = view.aperture
-            params["sensor.focus_distance"] = view.focus_distance
+        self._set_lens_parameters()
         params["plate.to_world"] = self._plate_to_world()
         self._emission = plate_emission(view, self._sigma, self.scale, self.settings.resolution)
         self._tracing.set_lens(self._pinhole)
@@ -250,6 +248,9 @@ class SequenceRenderer:
         description["bubbles"] = self._bubble_mesh(water)
         self.scene = mi.load_dict(description)
         self.params = mi.traverse(self.scene)
+        if len(self._lens_views) > 1:
+            self._set_lens_parameters()
+            self.params.update()
         # what the sampler makes of the count (multijitter: a product of two near-equal
         # numbers), for the header
         sampler = self.scene.sensors()[0].sampler().clone()
@@ -313,7 +314,7 @@ class SequenceRenderer:
         )
 
     def _sensor(self, crop: Crop | None = None) -> dict:
-        """A pinhole, or a thin lens when the camera has an aperture; its film cropped to the
+        """A pinhole, or a thin lens when any of its lenses has an aperture; its film cropped to the
         ``column_start, row_start, column_stop, row_stop`` rectangle `crop` if given."""
         width, height = self.settings.resolution
         film = {
@@ -345,6 +346,22 @@ class SequenceRenderer:
             sensor["aperture_radius"] = self._view.aperture
             sensor["focus_distance"] = self._view.focus_distance
         return sensor
+
+    def _set_lens_parameters(self) -> None:
+        """The sensor's field of view, and a thin lens' radius and focus, the current view's;
+        data to the kernel, not constants in it (Mitsuba makes the field of view opaque
+        itself), so that a zoom or a focus pull compiles nothing."""
+        import drjit as dr
+
+        params, view = self.params, self._view
+        params["sensor.x_fov"] = view.fov
+        if "sensor.focus_distance" in params:
+            kind = type(params["sensor.focus_distance"])
+            for name, value in (
+                ("aperture_radius", view.aperture),
+                ("focus_distance", view.focus_distance),
+            ):
+                params[f"sensor.{name}"] = dr.opaque(kind, value) if dr.is_jit_v(kind) else value
 
     def _plate_to_world(self):
         """Where the plate rectangle stands: filling the view at the plate's depth, and the

@@ -6,12 +6,16 @@ frame is the world moved by `camera.view_transform` into that camera's view: the
 motion across the shutter, the environment and the lights. The plate, the water and everything
 else the renderer lays out from its camera stay as they are, so a moving camera compiles no new
 kernel, and its motion during the shutter is in the bubbles' (the footprint, the streaks and
-the motion vectors follow it).
+the motion vectors follow it). A lens that changes (a zoom, a focus pull) is the one camera's
+own, set each frame, with the plate laid out anew for its view (`SequenceRenderer.set_lens`);
+the renderer makes room for every lens of the shot (`shot_lenses`), whichever frames a run
+renders.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -36,6 +40,7 @@ __all__ = [
     "canvas_scene",
     "meshes_in_view",
     "motion_in_view",
+    "shot_lenses",
     "widened",
 ]
 
@@ -73,9 +78,16 @@ class Shot:
     cameras : dict of int to FrameCamera
         The camera of every frame rendered and of the frames beside them (their motion), frame
         1's among them (the reference: what a run renders never changes it).
+    lenses : list of FrameCamera, optional
+        One camera for each lens of the whole shot (`shot_lenses`); `cameras`' by default.
     """
 
-    def __init__(self, scene: Scene, cameras: dict[int, FrameCamera]):
+    def __init__(
+        self,
+        scene: Scene,
+        cameras: dict[int, FrameCamera],
+        lenses: list[FrameCamera] | None = None,
+    ):
         self.scene = scene
         #: the scene as it renders: `render.resolution` widened by the overscan
         self.canvas = canvas_scene(scene)
@@ -83,6 +95,8 @@ class Shot:
         #: of view widened by the overscan)
         self._plate_cameras = cameras
         self.cameras = {frame: widened(camera, scene) for frame, camera in cameras.items()}
+        #: one camera for each lens the renderer makes room for, widened as `cameras`
+        self.lenses = [widened(camera, scene) for camera in shot_lenses(lenses or cameras.values())]
         self.reference = self.cameras[1] if 1 in cameras else self.cameras[min(cameras)]
         background = scene.render.background
         #: each frame has a plate file of its own
@@ -94,15 +108,6 @@ class Shot:
             image == DAYLIGHT_ENVIRONMENT and background != BUILTIN_BACKGROUND
         )
         self._still_plate: np.ndarray | None = None
-
-    @property
-    def lenses(self) -> list[FrameCamera]:
-        """The frames' cameras, one for each lens (field of view, lens radius, focus) of the
-        shot: more than one for a zoom or a focus pull."""
-        lenses: dict[tuple, FrameCamera] = {}
-        for camera in self.cameras.values():
-            lenses.setdefault(camera.lens(), camera)
-        return list(lenses.values())
 
     @property
     def changes(self) -> bool:
@@ -174,6 +179,15 @@ class Shot:
     def _sky(self, plate: np.ndarray, frame: int) -> np.ndarray:
         sky = environment_pixels(self.scene, plate, self._plate_cameras[frame])
         return convert(sky, "rec709", self.scene.output.colorspace)
+
+
+def shot_lenses(cameras: Iterable[FrameCamera]) -> list[FrameCamera]:
+    """One of `cameras` for each lens among them (`FrameCamera.lens`): more than one for a
+    zoom or a focus pull."""
+    lenses: dict[tuple, FrameCamera] = {}
+    for camera in cameras:
+        lenses.setdefault(camera.lens(), camera)
+    return list(lenses.values())
 
 
 def canvas_scene(scene: Scene) -> Scene:

@@ -11,7 +11,7 @@ import pytest
 
 from bubble_render.errors import SceneError
 from bubble_render.output import frame_paths
-from bubble_render.pipeline import run
+from bubble_render.pipeline import prepare, run
 from bubble_render.render.camera import camera_at, frame_cameras
 from bubble_render.render.images import linear_to_srgb, read_exr, read_image
 from bubble_render.scene_file import parse_scene
@@ -523,28 +523,34 @@ def test_a_renderer_kept_from_a_moving_run_renders_a_still_frame_as_a_fresh_one(
         np.testing.assert_array_equal(again[name], fresh[name])
 
 
-def _zoomed_scene(folder, lens: str, keys: str):
+def _zoomed_scene(folder, lens: str, keys: tuple[str, str], extra: str = ""):
     """A bubble off the view's centre, filmed from 9 units by a keyed camera whose keys
-    (frames 1 and 3) carry `keys`' lens values ({1: ..., 3: ...} for each key's fields)."""
+    (frames 1 and 3) carry `keys`' lens values, through `extra`'s render keys."""
     return _scene(
         folder,
         f"{{{lens}keys: [{{frame: 1, position: [0, 0.5, 9], target: [0, 0.5, 0], {keys[0]}}}, "
         f"{{frame: 3, position: [0, 0.5, 9], target: [0, 0.5, 0], {keys[1]}}}]}}",
+        extra,
         count=3,
         centre="0.6, 0.5",
     )
 
 
+#: a zoom from 35 to 70 mm at f/8 through absorbing water: the lens radius, the plate's margin
+#: and the water's path to each plate texel all change with the focal length
+ZOOM = ("f_stop: 8, focus_distance: 9, ", ("focal_length: 35", "focal_length: 70"))
+ZOOM_WATER = "  water: {absorption: true}\n"
+
+
 def test_a_keyed_zoom_renders_each_frame_with_its_own_field_of_view(tmp_path, jit_variant):
     """Keys zooming from 35 to 70 mm on a full-frame filmback: on frames 1 and 3 the bubble
     lands where the test's own pinhole of that focal length projects it, frame 2 lies
-    between, frame 3 is what a camera holding 70 mm renders (the plate laid out anew for the
-    narrower view: refraction and reflections alike), and the zoom compiles one kernel."""
+    between, and the zoom compiles one kernel."""
     import drjit as dr
 
     from bubble_render import render_loop
 
-    scene = _zoomed_scene(tmp_path, "", ("focal_length: 35", "focal_length: 70"))
+    scene = _zoomed_scene(tmp_path, *ZOOM, ZOOM_WATER)
     render_loop.KEPT.clear()
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     try:
@@ -573,13 +579,36 @@ def test_a_keyed_zoom_renders_each_frame_with_its_own_field_of_view(tmp_path, ji
         assert np.abs(measured - expected).max() < 0.5, (frame, measured, expected)
     assert columns[1] < columns[2] < columns[3]
 
-    (tmp_path / "held").mkdir()
-    held = _zoomed_scene(tmp_path / "held", "", ("focal_length: 70", "focal_length: 70"))
-    list(run(held, [3], "all", jit_variant))
+
+def test_a_zoomed_frame_renders_as_a_camera_holding_its_lens_and_alone_as_in_the_shot(
+    tmp_path, variant
+):
+    """Frame 3 of the zoom (70 mm, its lens radius, the water's path to the plate laid out for
+    its view) is what a camera holding 70 mm renders, in every layer; and frame 3 rendered
+    alone (a farm's chunk) is the whole run's frame 3, bit for bit: the renderer makes room
+    for the shot's lenses, not the run's."""
+    from bubble_render import render_loop
+
+    extra = ZOOM_WATER
+    scene = _zoomed_scene(tmp_path, *ZOOM, extra)
+    lenses = prepare(scene, [1], "all").lenses
+    render_loop.KEPT.clear()
+    list(run(scene, [1, 2, 3], "all", variant))
     zoomed = read_exr(frame_paths(scene, 3)["exr"])[1]
-    still = read_exr(frame_paths(held, 3)["exr"])[1]
-    for layer in ("R", "G", "B", "A", "stmap.u", "stmap.v", "reflect.G"):
-        np.testing.assert_allclose(zoomed[layer], still[layer], atol=1e-3, err_msg=layer)
+    # frame 1 alone makes room for frame 3's lens too, though it renders none of its neighbours
+    focal_lengths = [36.0 / 2 / math.tan(math.radians(camera.fov / 2)) for camera in lenses]
+    assert sorted(focal_lengths) == pytest.approx([35.0, 52.5, 70.0])
+    for name, keys in (("held", ("focal_length: 70", "focal_length: 70")), ("alone", ZOOM[1])):
+        (tmp_path / name).mkdir()
+        other = _zoomed_scene(tmp_path / name, ZOOM[0], keys, extra)
+        render_loop.KEPT.clear()
+        list(run(other, [3], "all", variant))
+        layers = read_exr(frame_paths(other, 3)["exr"])[1]
+        for layer in ("R", "G", "B", "A", "stmap.u", "stmap.v", "reflect.G", "transmit.G"):
+            if name == "alone":
+                np.testing.assert_array_equal(zoomed[layer], layers[layer], err_msg=layer)
+            else:
+                np.testing.assert_allclose(zoomed[layer], layers[layer], atol=2e-3, err_msg=layer)
 
 
 def test_a_keyed_focus_pull_blurs_the_bubble_as_it_leaves_the_focus(tmp_path, jit_variant):
