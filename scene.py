@@ -257,7 +257,7 @@ class Frames(_Model):
 
 
 class PlacedBubble(_Model):
-    center: Point2
+    center: Point2 | Point3
     radius: Length
 
 
@@ -265,6 +265,11 @@ class RandomBubbles(_Model):
     count: Integer = Field(ge=1, le=1_000_000)
     radius: tuple[Length, Length] = Field(description="smallest and largest radius")
     region: tuple[Point2, Point2] = Field(description="lower-left and upper-right corner")
+    z: tuple[Coordinate, Coordinate] = Field(
+        (0.0, 0.0),
+        description="the range `[back, front]` the centres' z (towards the camera) is drawn "
+        "from, uniform: a crowd that fills a volume; `[0, 0]`, all in one plane",
+    )
 
     @model_validator(mode="after")
     def _ordered(self) -> RandomBubbles:
@@ -273,6 +278,8 @@ class RandomBubbles(_Model):
         (x0, y0), (x1, y1) = self.region
         if x0 >= x1 or y0 >= y1:
             raise ValueError("region must be [[left, bottom], [right, top]] with left < right")
+        if self.z[0] > self.z[1]:
+            raise ValueError("z must be [back, front]")
         return self
 
 
@@ -328,13 +335,14 @@ class Bubbles(_Model):
     # no default shown for placed and random: a scene gives one of them, or sources
     placed: list[PlacedBubble] | None = Field(
         None,
-        description="a list of `{center: [x, y], radius: r}`",
+        description="a list of `{center: [x, y], radius: r}`; a centre `[x, y, z]` also "
+        "places it in depth (z towards the camera)",
         json_schema_extra={"readme_default": ""},
     )
     random: RandomBubbles | None = Field(
         None,
-        description="`{count, radius: [min, max], region: [[left, bottom], [right, top]]}`, "
-        "uniform; give `placed` or `random` (or neither, with sources)",
+        description="`{count, radius: [min, max], region: [[left, bottom], [right, top]], z: "
+        "[back, front]}`, uniform; give `placed` or `random` (or neither, with sources)",
         json_schema_extra={"readme_default": ""},
     )
     sources: list[Source] = Field(

@@ -29,8 +29,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -115,27 +113,6 @@ def _references(frames, folder: Path) -> dict[str, str]:
     return paths
 
 
-def _measure(package_root: Path, job: dict) -> dict[str, tuple[float, float]]:
-    """Run `MEASURE` with the package at `package_root` (a folder named ``bubble_render``'s
-    parent is put on the path)."""
-    with tempfile.TemporaryDirectory() as parent:
-        link = Path(parent) / "bubble_render"
-        link.symlink_to(package_root)
-        # run from `parent`: the repository root on the path would put its modules (scene.py,
-        # render/) beside the package's
-        paths = (parent, os.environ.get("PYTHONPATH", ""))
-        done = subprocess.run(
-            [sys.executable, "-c", MEASURE, str(package_root / "benchmarks"), json.dumps(job)],
-            env={**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, paths))},
-            cwd=parent,
-            capture_output=True,
-            text=True,
-        )
-    if done.returncode:
-        raise SystemExit(f"measuring {package_root} failed:\n{done.stderr}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
-
-
 def _time_at(noise: float, ladder: list[tuple[int, float, float]]) -> float:
     """Seconds to `noise` along (spp, seconds, RMSE) `ladder`, log-log between its neighbours;
     the first rung's time where it is already less noisy."""
@@ -161,7 +138,7 @@ def main() -> None:
     arguments = parser.parse_args()
     frames = [int(f) for f in arguments.frames.split(",")]
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from worktree import checked_out
+    from worktree import checked_out, run_with_package
 
     from bubble_render.scene_file import load_scene
 
@@ -178,11 +155,13 @@ def main() -> None:
             # its own default scene: the earlier one knows no `render.noise`
             fixed = [(f"{spp}", {"render.spp": spp}) for spp in BEFORE]
             scene = str(worktree / "scenes" / "default.yaml")
-            before = _measure(worktree, {**job, "scene": scene, "settings": fixed})
+            job_before = json.dumps({**job, "scene": scene, "settings": fixed})
+            before = run_with_package(worktree, MEASURE, str(worktree / "benchmarks"), job_before)
         settings = [(f"{spp}", {"render.spp": spp, "render.noise": None}) for spp in NOW]
         settings.append(("default", {"render.spp": default.spp, "render.noise": default.noise}))
         scene = str(ROOT / "scenes" / "default.yaml")
-        now = _measure(ROOT, {**job, "scene": scene, "settings": settings})
+        job_now = json.dumps({**job, "scene": scene, "settings": settings})
+        now = run_with_package(ROOT, MEASURE, str(ROOT / "benchmarks"), job_now)
     print(f"before: {arguments.commit}, every pixel; now: this commit (llvm, seconds and RMSE)")
     print(f"   {'frame':>5}" + "".join(f"{f'before {spp}':>18}" for spp in BEFORE), end="")
     print("".join(f"{f'now {spp}':>16}" for spp in NOW) + f"{'now default':>18}", end="")

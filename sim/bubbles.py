@@ -100,6 +100,7 @@ class Bubbles:
         wobble_phases: np.ndarray | None = None,
         first_id: int = 0,
         born: int = 0,
+        depths: np.ndarray | None = None,
     ) -> Bubbles:
         """Round bubbles at rest, with vertical axes and ids ``first_id ..``, appearing at step
         `born`.
@@ -115,6 +116,8 @@ class Bubbles:
         dimension : {2, 3}
         phases, wobble_phases : (N,) float, optional
             Initial phases of the path and shape oscillations (default 0).
+        depths : (N,) float, optional
+            Their z (default 0: the simulation plane).
         """
         centers = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
         radii = np.asarray(radii, dtype=np.float64).reshape(-1)
@@ -132,11 +135,11 @@ class Bubbles:
             axes=axes,
             areas=contour.signed_area(points),
             volumes=revolution.revolved_volume(points, centers, axes),
-            depths=np.zeros(count),
-            phases=_phases(phases, count),
+            depths=_or_zeros(depths, count),
+            phases=_or_zeros(phases, count),
             turns=np.zeros(count),
             speeds=np.zeros(count),
-            wobble_phases=_phases(wobble_phases, count),
+            wobble_phases=_or_zeros(wobble_phases, count),
             born=np.full(count, born, dtype=np.int64),
         )
 
@@ -153,5 +156,5 @@ class Bubbles:
 _PER_BUBBLE = tuple(field.name for field in fields(Bubbles) if field.name != "parents")
 
 
-def _phases(phases: np.ndarray | None, count: int) -> np.ndarray:
-    return np.zeros(count) if phases is None else np.asarray(phases, dtype=np.float64)
+def _or_zeros(values: np.ndarray | None, count: int) -> np.ndarray:
+    return np.zeros(count) if values is None else np.asarray(values, dtype=np.float64)

@@ -6,6 +6,11 @@ decides which candidates really touch (tangent contact and containment included)
 groups them into clusters, so three or more bubbles touching in one step become one. The union of
 a cluster's polygons stands for the paper's intersection points and inner-point removal; its
 outline is refitted with the closed B-spline by the caller (step 9).
+
+In depth (realistic mode), bubbles that overlap on screen may pass each other: each pair is
+judged, and each cluster merged, in the vertical plane through the centres (`depth_shifts`),
+where two bodies of revolution about vertical axes touch if they touch anywhere. The paper's
+bubbles all lie in one plane, where that plane is the screen's.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ __all__ = [
     "candidate_pairs",
     "clusters",
     "contact_tolerance",
+    "depth_shifts",
     "merge_outline",
     "merged_axis",
     "touching_pairs",
@@ -48,8 +54,12 @@ def candidate_pairs(points: np.ndarray, centers: np.ndarray) -> np.ndarray:
     return pairs[gap <= reach[pairs[:, 0]] + reach[pairs[:, 1]]]
 
 
-def touching_pairs(points: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-    """The candidate pairs whose contours touch or overlap (one inside the other counts).
+def touching_pairs(
+    points: np.ndarray, pairs: np.ndarray, shifts: np.ndarray | None = None
+) -> np.ndarray:
+    """The candidate pairs whose contours touch or overlap (one inside the other counts); with
+    `shifts` ((k,) float), each pair's second contour moved that far along x first
+    (`depth_shifts`).
 
     Tangent curves touch: their polygons count as touching within `contact_tolerance`.
     """
@@ -61,7 +71,27 @@ def touching_pairs(points: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     tolerance = np.zeros(len(points))
     tolerance[involved] = contact_tolerance(points[involved], contour.centroid(points[involved]))
     a, b = pairs[:, 0], pairs[:, 1]
-    return pairs[shapely.dwithin(polygons[a], polygons[b], tolerance[a] + tolerance[b])]
+    seconds = polygons[b]
+    if shifts is not None:
+        seconds = shapely.polygons(points[b] + np.stack([shifts, 0 * shifts], axis=-1)[:, None])
+    return pairs[shapely.dwithin(polygons[a], seconds, tolerance[a] + tolerance[b])]
+
+
+def depth_shifts(centers: np.ndarray, depths: np.ndarray, first: np.ndarray, others: np.ndarray):
+    """How far along x each of `others` moves to stand as far from `first` as it is in the
+    horizontal plane, ``sign(dx) hypot(dx, dz) - dx``: the bubbles seen in the vertical plane
+    through both centres instead of the screen's (0 for bubbles at one depth).
+
+    Parameters
+    ----------
+    centers : (N, 2) float
+    depths : (N,) float
+    first, others : (k,) int
+        Indices: each of `others` is moved against its `first`.
+    """
+    dx = centers[others, 0] - centers[first, 0]
+    reach = np.hypot(dx, depths[others] - depths[first])
+    return np.where(dx < 0, -reach, reach) - dx
 
 
 def clusters(pairs: np.ndarray) -> list[list[int]]:

@@ -43,19 +43,30 @@ def initial_bubbles(scene: Scene, rng: np.random.Generator) -> Bubbles:
     """
     spec = scene.bubbles
     centers, radii = np.zeros((0, 2)), np.zeros(0)  # sources alone: none at the start
+    depths = None
     if spec.placed is not None:
-        centers = np.array([bubble.center for bubble in spec.placed], dtype=np.float64)
+        centers = np.array([bubble.center[:2] for bubble in spec.placed], dtype=np.float64)
         radii = np.array([bubble.radius for bubble in spec.placed], dtype=np.float64)
+        depths = np.array([(*bubble.center, 0.0)[2] for bubble in spec.placed])
     elif spec.random is not None:
         (x0, y0), (x1, y1) = spec.random.region
         radii = rng.uniform(*spec.random.radius, size=spec.random.count)
         centers = rng.uniform((x0, y0), (x1, y1), size=(spec.random.count, 2))
+        back, front = spec.random.z
+        if front > back:  # a crowd in one plane draws nothing more: its stream is unchanged
+            depths = rng.uniform(back, front, size=spec.random.count)
     parameters = scene.simulation
     phases = wobble_phases = None
     if parameters.mode == "realistic":
         phases, wobble_phases = rng.uniform(0, 2 * np.pi, (2, len(radii)))
     return Bubbles.circles(
-        centers, radii, parameters.contour_points, parameters.dimension, phases, wobble_phases
+        centers,
+        radii,
+        parameters.contour_points,
+        parameters.dimension,
+        phases,
+        wobble_phases,
+        depths=depths,
     )
 
 
@@ -190,6 +201,11 @@ class Simulator:
             candidates = coalescence.candidate_pairs(bubbles.control_points, centers)
         with self._timed("union"):
             pairs = coalescence.touching_pairs(bubbles.control_points, candidates)
+            if self.parameters.mode == "realistic" and len(pairs):
+                # overlapping on screen, they may yet pass each other in depth
+                shifts = coalescence.depth_shifts(centers, bubbles.depths, *pairs.T)
+                if shifts.any():
+                    pairs = coalescence.touching_pairs(bubbles.control_points, pairs, shifts)
             pairs = self._after_contact(bubbles, pairs, radii)
             groups = coalescence.clusters(pairs)
             if not groups:
@@ -221,18 +237,11 @@ class Simulator:
         p = self.parameters
         count = bubbles.control_points.shape[1]
         held = bubbles.areas if p.dimension == 2 else bubbles.volumes
-        outlines = np.array(
-            [coalescence.merge_outline(bubbles.control_points[g], count) for g in groups]
-        )
-        merged_points = bspline.resample_even(outlines)
-        axes = np.array(
-            [
-                coalescence.merged_axis(bubbles.control_points[g], held[g], bubbles.axes[g])
-                for g in groups
-            ]
-        )
+        shapes = [self._merged_shape(bubbles, g, held[g], count) for g in groups]
+        merged_points = bspline.resample_even(np.array([outline for outline, _, _ in shapes]))
+        axes = np.array([axis for _, axis, _ in shapes])
+        depths = np.array([depth for _, _, depth in shapes])
         sizes = np.array([held[g].sum() for g in groups])
-        depths = np.array([np.average(bubbles.depths[g], weights=held[g]) for g in groups])
         # the added mass, most of a bubble's inertia, is proportional to its volume
         speeds = np.array([np.average(bubbles.speeds[g], weights=held[g]) for g in groups])
         merged_away = np.zeros(len(bubbles), dtype=bool)
@@ -260,6 +269,46 @@ class Simulator:
             wobble_phases=np.concatenate([kept.wobble_phases, wobble_phases]),
             born=np.concatenate([kept.born, np.full(new_count, self.steps + 1)]),
         )
+
+    def _merged_shape(
+        self, bubbles: Bubbles, group: list[int], held: np.ndarray, count: int
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """A cluster's merged outline ((count, 2), `coalescence.merge_outline`), axis and depth
+        (its parents' mean, weighted by their held measure).
+
+        In realistic mode a cluster whose bubbles lie at several depths merges in the vertical
+        plane through its largest bubble's centre and the others' (`coalescence.depth_shifts`),
+        and comes back to the world along the cluster's mean direction in that plane: the
+        merged bubble stands on the chord between a pair's centres, where the union's centroid
+        is, and its axis leans across the screen as much as that chord does."""
+        points = bubbles.control_points[group]
+        depths = bubbles.depths[group]
+        shifts = np.zeros(len(group))
+        if self.parameters.mode == "realistic":
+            centers = contour.centroid(points)
+            largest = int(np.argmax(held))
+            shifts = coalescence.depth_shifts(
+                centers, depths, np.full(len(group), largest), np.arange(len(group))
+            )
+        if not shifts.any():
+            outline = coalescence.merge_outline(points, count)
+            axis = coalescence.merged_axis(points, held, bubbles.axes[group])
+            return outline, axis, float(np.average(depths, weights=held))
+        points = points + np.stack([shifts, 0 * shifts], axis=-1)[:, None]
+        outline = coalescence.merge_outline(points, count)
+        axis = coalescence.merged_axis(points, held, bubbles.axes[group])
+        across = centers[:, 0] - centers[largest, 0]
+        # the cluster's horizontal direction in the plane: per unit of its signed reach there,
+        # how far across the screen and in depth
+        reach = float(np.dot(held, across + shifts))
+        direction = np.array([np.dot(held, across), np.dot(held, depths - depths[largest])])
+        direction = direction / reach if reach else np.array([1.0, 0.0])
+        offset = contour.centroid(outline[None])[0, 0] - centers[largest, 0]
+        outline[:, 0] += offset * (direction[0] - 1.0)
+        axis = axis * [direction[0], 1.0]
+        if np.linalg.norm(axis) < 1e-12:
+            axis = bubbles.axes[group][largest]
+        return outline, axis / np.linalg.norm(axis), float(depths[largest] + offset * direction[1])
 
     def _conserve(self, bubbles: Bubbles) -> Bubbles:
         """Scale every contour about its centroid to its held area (2D) or volume (3D)."""

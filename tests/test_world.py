@@ -1,0 +1,94 @@
+"""Bubbles in a 3D world (realistic mode): contact in depth, crowds that fill a volume.
+
+Two bodies of revolution about vertical axes touch if and only if their sections by the
+vertical plane through both axes do; that is what these tests hold the simulator to, with
+expected values from the bubbles' own placement (the test's geometry), not from the simulator.
+"""
+
+import numpy as np
+import pytest
+
+from bubble_render.scene_file import parse_scene
+from bubble_render.sim import contour, simulate
+
+SCENE = """\
+version: 1
+seed: 4
+frames: {{count: {count}, fps: {fps}}}
+bubbles:
+  placed:
+    - {{center: [0.0, 0.0, 0.0], radius: {large}}}
+    - {{center: [{x}, {y}, {z}], radius: {small}}}
+simulation:
+  mode: realistic
+  water: contaminated
+  contact_time: 0
+"""
+
+
+def _states(x: float, z: float, y=0.006, radii=(0.0025, 0.001), count=150, fps=250.0):
+    """The bubbles of each frame: a large bubble rising fast under a small one (`radii`), `x`
+    across, `y` up and `z` apart in depth (metres)."""
+    large, small = radii
+    text = SCENE.format(count=count, fps=fps, x=x, y=y, z=z, large=large, small=small)
+    scene = parse_scene(text)
+    return [bubbles for _, bubbles in simulate.frames(scene, np.random.default_rng(scene.seed))]
+
+
+def test_two_bubbles_on_one_vertical_line_at_different_depths_pass_each_other():
+    """1 cm apart in depth (their radii sum to 3.5 mm), the large one overtakes the small one
+    through the same place on screen, and neither merges."""
+    states = _states(0.0, 0.01)
+    assert all(len(bubbles) == 2 and not any(bubbles.parents) for bubbles in states)
+    heights = [contour.centroid(bubbles.control_points)[:, 1] for bubbles in states]
+    large, small = np.array([[h[0], h[1]] for h in heights]).T
+    assert large[0] < small[0] and large[-1] > small[-1]  # it went past
+
+
+def test_the_same_pair_at_one_depth_merges():
+    states = _states(0.0, 0.0)
+    assert len(states[-1]) == 1 and len(states[-1].parents[0]) == 2
+
+
+@pytest.mark.parametrize("z, merges", [(0.0005, True), (-0.0005, True), (0.0015, False)])
+def test_a_pair_overlapping_on_screen_merges_only_if_it_touches_in_depth(z, merges):
+    """0.9 and 0.5 mm bubbles 1.03 mm apart on screen (their radii sum to 1.4 mm), `z` apart in
+    depth, in 0.05 ms steps from rest (they barely move): 1.14 mm apart in 3D they merge in
+    the first step, and the merged bubble stands on the chord between their centres, nearer
+    the larger; 1.82 mm apart they stay two."""
+    states = _states(0.0005, z, y=0.0009, radii=(0.0009, 0.0005), count=2, fps=20000.0)
+    before, after = states
+    assert len(after) == (1 if merges else 2)
+    if not merges:
+        return
+    # each bubble's place across the screen and in depth
+    places = np.column_stack([contour.centroid(before.control_points)[:, 0], before.depths])
+    place = np.array([contour.centroid(after.control_points)[0, 0], after.depths[0]])
+    chord = places[1] - places[0]
+    along = float(np.dot(place - places[0], chord) / np.dot(chord, chord))
+    across = np.linalg.norm(place - places[0] - along * chord)
+    assert 0.0 < along < 0.5
+    assert across < 0.02 * np.linalg.norm(chord)
+
+
+def test_a_random_crowd_fills_its_depth_and_one_in_a_plane_draws_as_before():
+    """`bubbles.random.z` spreads the centres over its range; a crowd without it is the same
+    crowd, drawn from the same random stream, as one with `z: [0, 0]`."""
+    text = """\
+version: 1
+seed: 5
+frames: {{count: 1}}
+bubbles:
+  random: {{count: 400, radius: [0.5, 1.0], region: [[-40, -40], [40, 40]]{z}}}
+"""
+    deep = simulate.initial_bubbles(
+        parse_scene(text.format(z=", z: [-30, 10]")), np.random.default_rng(5)
+    )
+    assert deep.depths.min() >= -30 and deep.depths.max() <= 10
+    assert np.ptp(deep.depths) > 35  # uniform over 40 units: 400 draws reach near both ends
+    flat, zero = (
+        simulate.initial_bubbles(parse_scene(text.format(z=extra)), np.random.default_rng(5))
+        for extra in ("", ", z: [0, 0]")
+    )
+    np.testing.assert_array_equal(flat.control_points, zero.control_points)
+    assert not flat.depths.any()
