@@ -104,8 +104,9 @@ def pixels_across(
 def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> FrameCamera:
     """A camera that frames the region the bubbles cover over the frames, at the plate's aspect.
 
-    It looks along -z at the centre of that region, from as far as the horizontal field of view
-    needs to show the region with a tenth of its size to spare on each side.
+    It looks along -z at the centre of that region, from as far in front of the nearest bubble
+    as the horizontal field of view needs to show the region with a tenth of its size to spare
+    on each side (a crowd that fills a volume: the farther bubbles fit too).
     """
     points = [b.control_points.reshape(-1, 2) for b in bubbles_per_frame if len(b)]
     if not points:
@@ -114,11 +115,13 @@ def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> FrameCamer
     low, high = every.min(axis=0), every.max(axis=0)
     center = (low + high) / 2
     half = (high - low) / 2 * 1.2 + 1e-9
+    depths = np.concatenate([b.depths for b in bubbles_per_frame if len(b)])
+    back, front = float(depths.min()), float(depths.max())
     width, height = scene.render.resolution
     tangent = np.tan(np.radians(DEFAULT_FOV) / 2)
     distance = max(half[0] / tangent, half[1] * width / height / tangent)
-    target = (float(center[0]), float(center[1]), 0.0)
-    position = (target[0], target[1], float(distance))
+    target = (float(center[0]), float(center[1]), (back + front) / 2)
+    position = (target[0], target[1], front + float(distance))
     return FrameCamera(position, target, tuple(up_vector(position, target)), DEFAULT_FOV)
 
 

@@ -92,3 +92,28 @@ bubbles:
     )
     np.testing.assert_array_equal(flat.control_points, zero.control_points)
     assert not flat.depths.any()
+
+
+def test_the_default_camera_frames_a_crowd_that_fills_a_volume():
+    """A crowd 90 units deep: the default camera stands in front of its nearest bubble and sees
+    every bubble, near or far, inside the frame (the test's own pinhole projection)."""
+    from bubble_render.render.camera import default_camera
+
+    text = """\
+version: 1
+seed: 5
+frames: {count: 1}
+render: {resolution: [160, 90]}
+bubbles:
+  random: {count: 300, radius: [0.5, 1.0], region: [[-40, -20], [40, 20]], z: [-30, 60]}
+"""
+    scene = parse_scene(text)
+    bubbles = simulate.initial_bubbles(scene, np.random.default_rng(5))
+    camera = default_camera(scene, [bubbles])
+    assert camera.position[2] > bubbles.depths.max() + 1.0  # in front of the nearest
+    centres = contour.centroid(bubbles.control_points)
+    ahead = camera.position[2] - bubbles.depths
+    tangent = np.tan(np.radians(camera.fov) / 2)
+    across = (centres[:, 0] - camera.position[0]) / ahead / tangent
+    up = (centres[:, 1] - camera.position[1]) / ahead / (tangent * 90 / 160)
+    assert np.abs(across).max() < 1 and np.abs(up).max() < 1
