@@ -449,6 +449,36 @@ class Simulation(_Model):
         return self
 
 
+class Vortex(_Model):
+    center: Point2 = Field(description="where its vertical axis stands: `[x, z]`, metres")
+    angular_speed: Annotated[Real, Field(ge=-1000, le=1000)] = Field(
+        description="radians per second, counter-clockwise seen from above (+y)"
+    )
+
+
+class Flow(_Model):
+    uniform: Point3 = Field(
+        (0.0, 0.0, 0.0),
+        description="a current, `[x, y, z]` metres per second, the same everywhere",
+    )
+    vortex: Vortex | None = Field(
+        None,
+        description="water turning about a vertical axis at one angular speed, as a rigid "
+        "body does: `{center: [x, z], angular_speed}`",
+    )
+
+
+class World(_Model):
+    flow: Flow = Field(
+        Flow(),
+        description="the water's own motion (realistic mode), which carries the bubbles: they "
+        "rise and zigzag relative to the water as in still water (their drag is the water's "
+        "relative to them), and the water's motion over each step is added, exactly (a vortex "
+        "turns them about its axis by its angle a step); `{uniform, vortex}`, both at once if "
+        "given",
+    )
+
+
 class Mesh(_Model):
     profile_points: Integer = Field(
         45, ge=3, le=1000, description="rings between the two poles of a revolved bubble"
@@ -1073,6 +1103,7 @@ class Scene(_Model):
     frames: Frames = Frames()
     bubbles: Bubbles
     simulation: Simulation = Simulation()
+    world: World = World()
     mesh: Mesh = Mesh()
     render: Render = Render()
     output: Output = Output()

@@ -492,8 +492,23 @@ def _check(scene: Scene, document: Any, name: str) -> None:
     """The checks that span keys, cheapest first (those against the machine are
     `preflight.check_machine`'s)."""
     _check_in_water(scene, document, name)
+    _check_flow(scene, document, name)
     _check_rotation(scene, document, name)
     _check_output(scene, document, name)
+
+
+def _check_flow(scene: Scene, document: Any, name: str) -> None:
+    """Refuse the water's own motion in paper mode, whose units are the paper's per step."""
+    flow = scene.world.flow
+    if scene.simulation.mode == "paper" and (any(flow.uniform) or flow.vortex is not None):
+        line, col = _position(document, ("world", "flow"))
+        raise SceneError(
+            "the water's motion is in metres per second: it needs simulation.mode: realistic",
+            name,
+            line,
+            col,
+            "world.flow",
+        )
 
 
 def _check_rotation(scene: Scene, document: Any, name: str) -> None:

@@ -1,7 +1,8 @@
 <?xml version="1.0"?>
-<!DOCTYPE spec PUBLIC "SPI Cue Specification Language" "http://localhost:8080/spcue/dtd/cjsl-1.16.dtd">
+<!DOCTYPE spec PUBLIC "SPI Cue Specification Language" "http://localhost:8080/spcue/dtd/cjsl-1.15.dtd">
 <!--
-  A two-step bubble-render job for OpenCue (its job specification, cjsl 1.16): the simulate
+  A two-step bubble-render job for OpenCue (its job specification, cjsl 1.15, the DTD released
+  cuebots up to 1.19 serve and pyoutline writes): the simulate
   layer runs once (frame N needs frame N-1), then the render layer runs chunks of 8 frames from
   its files on any host that sees the output folder. Each frame prints a FRAME line, a command
   exits 0 only when each of its frames is on disk, and a retried chunk skips the frames it finds
@@ -13,7 +14,7 @@
           -e 's#@SCENE@#/show/bubbles.yaml#' -e 's#@OUTPUT@#/show/renders/bubbles#' \
           -e 's#@FRAMES@#1-48#' farm/opencue-job.xml > job.xml
       python -c "import opencue; opencue.api.launchSpec(open('job.xml').read())"
-  OpenCue replaces #FRAME_START# and #FRAME_END# with each chunk's first and last frame.
+  OpenCue replaces #FRAMESPEC# with each chunk's frames, its step kept (1-15x2 of 1-20x2).
 -->
 <spec>
   <facility>local</facility>
@@ -35,7 +36,7 @@
         </services>
       </layer>
       <layer name="render" type="Render">
-        <cmd>@BUBBLE_RENDER@ @SCENE@ --stage render --frames #FRAME_START#-#FRAME_END# --out @OUTPUT@</cmd>
+        <cmd>@BUBBLE_RENDER@ @SCENE@ --stage render --frames #FRAMESPEC# --out @OUTPUT@</cmd>
         <range>@FRAMES@</range>
         <chunk>8</chunk>
         <cores>2</cores>

@@ -57,7 +57,7 @@ steps:
           range: "{{Param.Frames}}"
           chunks:
             defaultTaskCount: "{{Param.FramesPerTask}}"
-            rangeConstraint: CONTIGUOUS
+            rangeConstraint: NONCONTIGUOUS
     script:
       actions:
         onRun:

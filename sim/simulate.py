@@ -23,8 +23,8 @@ import numpy as np
 import shapely
 
 from bubble_render.errors import SimulationError
-from bubble_render.scene import Scene, Simulation
-from bubble_render.sim import bspline, coalescence, contour, deformation, motion, physics
+from bubble_render.scene import Flow, Scene, Simulation
+from bubble_render.sim import bspline, coalescence, contour, deformation, flow, motion, physics
 from bubble_render.sim.bubbles import Bubbles
 from bubble_render.sim.revolution import revolved_volume
 from bubble_render.sim.sources import Releases
@@ -81,10 +81,19 @@ class Simulator:
     rng : numpy.random.Generator
         The one source of randomness (swing; path and shape oscillation phases of merged
         bubbles).
+    flow : Flow, optional
+        The water's own motion (`world.flow`, realistic mode), which carries the bubbles.
     """
 
-    def __init__(self, parameters: Simulation, fps: float, rng: np.random.Generator):
+    def __init__(
+        self,
+        parameters: Simulation,
+        fps: float,
+        rng: np.random.Generator,
+        flow: Flow | None = None,
+    ):
         self.parameters = parameters
+        self.flow = flow if flow is not None and (any(flow.uniform) or flow.vortex) else None
         self.rng = rng
         self.seconds = 1.0 / (fps * parameters.steps_per_frame)
         self.time = 0.0
@@ -183,6 +192,10 @@ class Simulator:
                 p.spiral_after if p.dimension == 3 else None,
             )
             translation[:, 1] += heights
+            if self.flow is not None:
+                water = flow.carried(self.flow, centers, bubbles.depths, self.seconds)
+                translation += water[:, :2]
+                depth = depth + water[:, 2]
             return translation, depth, {"speeds": speeds, "phases": phases, "turns": turns}
         if p.rise == "constant":
             translation = motion.rise(count, p.rise_speed)
@@ -387,7 +400,7 @@ def frames(scene: Scene, rng: np.random.Generator) -> Iterator[tuple[int, Bubble
     SimulationError
         When a contour stops being finite or degenerates, naming the frame and bubble.
     """
-    simulator = Simulator(scene.simulation, scene.frames.fps, rng)
+    simulator = Simulator(scene.simulation, scene.frames.fps, rng, scene.world.flow)
     bubbles = initial_bubbles(scene, rng)
     if scene.bubbles.sources:
         simulator.releases = Releases(scene)

@@ -89,14 +89,15 @@ def test_the_open_job_description_template_renders_the_frames_of_one_process(
 
 def test_a_stepped_range_of_the_template_reaches_the_command_line(write_scene, tmp_path):
     parameters = {"SceneFile": str(write_scene(SCENE)), "OutputDir": str(tmp_path / "farm")}
-    tasks = _openjd_tasks({**parameters, "Frames": "1-11:2", "FramesPerTask": "3"})
+    tasks = _openjd_tasks({**parameters, "Frames": "1-23:2", "FramesPerTask": "4"})
     chunks = [line[line.index("--frames") + 1] for step, line in tasks if step == "Render"]
-    rendered = [frame for chunk in chunks for frame in parse_frame_range(chunk, 12)]
-    assert rendered == [1, 3, 5, 7, 9, 11]
+    rendered = [frame for chunk in chunks for frame in parse_frame_range(chunk, 24)]
+    assert rendered == list(range(1, 24, 2))
+    assert len(chunks) == 3  # chunked as asked: a contiguous range constraint gives 12
 
 
-#: the job specification's content model (OpenCue's cjsl-1.16 DTD): each element's children,
-#: in the order it allows them
+#: the job specification's content model (OpenCue's cjsl-1.15 DTD, which released cuebots
+#: serve): each element's children, in the order it allows them
 CJSL_ORDER = {
     "spec": ["facility", "dept", "show", "shot", "user", "email", "uid", "job", "depends"],
     "job": ["paused", "priority", "maxretries", "maxcores", "maxgpus", "autoeat", "os", "layers"],
@@ -117,7 +118,7 @@ def test_the_opencue_job_follows_its_specification_and_renders_the_frames_of_one
     write_scene, tmp_path, reference
 ):
     text = (FARM / "opencue-job.xml").read_text()
-    assert "cjsl-1.16.dtd" in text.split("<spec>")[0]
+    assert "cjsl-1.15.dtd" in text.split("<spec>")[0]
     out = tmp_path / "farm"
     filled = {
         "@BUBBLE_RENDER@": "bubble-render",
@@ -140,10 +141,46 @@ def test_the_opencue_job_follows_its_specification_and_renders_the_frames_of_one
     for name in ("simulate", "render"):
         layer = layers[name]
         frames = parse_frame_range(layer.findtext("range"), 12)
-        size = int(layer.findtext("chunk"))
-        for chunk in (frames[start : start + size] for start in range(0, len(frames), size)):
-            line = layer.findtext("cmd").replace("#FRAME_START#", str(chunk[0]))
-            line = shlex.split(line.replace("#FRAME_END#", str(chunk[-1])))
+        for line in _opencue_commands(layer, frames):
             assert line[0] == "bubble-render"
             assert run(line[1:]) == 0
     assert checksums(out) == reference
+
+
+def _opencue_commands(layer, frames: list[int]) -> list[list[str]]:
+    """The layer's command for each chunk of `frames`, its #FRAMESPEC# replaced as Cuebot does
+    (DispatchSupportService, FrameSet.getChunk): the chunk's frames as ranges, a stepped run
+    of them written ``A-BxS``, runs joined by commas."""
+    size = int(layer.findtext("chunk"))
+    commands = []
+    for chunk in (frames[start : start + size] for start in range(0, len(frames), size)):
+        runs, start = [], 0
+        while start < len(chunk):
+            end = start + 1
+            step = chunk[end] - chunk[start] if end < len(chunk) else 1
+            while end < len(chunk) and chunk[end] - chunk[end - 1] == step:
+                end += 1
+            first, last = chunk[start], chunk[end - 1]
+            runs.append(
+                str(first)
+                if first == last
+                else f"{first}-{last}" + (f"x{step}" if step > 1 else "")
+            )
+            start = end
+        commands.append(shlex.split(layer.findtext("cmd").replace("#FRAMESPEC#", ",".join(runs))))
+    return commands
+
+
+def test_a_stepped_range_of_the_opencue_job_keeps_its_step():
+    """1-20x2 in chunks of 8: the commands name 1-15x2 and 17-19x2, the ten frames asked."""
+    text = (FARM / "opencue-job.xml").read_text().replace("@FRAMES@", "1-20x2")
+    layer = next(
+        layer
+        for layer in ElementTree.fromstring(text.encode()).iter("layer")
+        if layer.get("name") == "render"
+    )
+    frames = parse_frame_range(layer.findtext("range"), 20)
+    lines = _opencue_commands(layer, frames)
+    chunks = [line[line.index("--frames") + 1] for line in lines]
+    assert chunks == ["1-15x2", "17-19x2"]
+    assert [f for chunk in chunks for f in parse_frame_range(chunk, 20)] == list(range(1, 20, 2))

@@ -117,3 +117,44 @@ bubbles:
     across = (centres[:, 0] - camera.position[0]) / ahead / tangent
     up = (centres[:, 1] - camera.position[1]) / ahead / (tangent * 90 / 160)
     assert np.abs(across).max() < 1 and np.abs(up).max() < 1
+
+
+FLOW_SCENE = """\
+version: 1
+seed: 4
+frames: {{count: 49, fps: 24}}
+bubbles:
+  placed: [{{center: [{x}, -0.2, {z}], radius: 0.0005}}]
+simulation: {{mode: realistic, water: contaminated}}
+world: {{flow: {flow}}}
+"""
+
+
+def _path(flow: str, x: float = 0.0, z: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(frames, 3) a 1 mm bubble's x, y and z over two seconds in `flow`, and the times."""
+    scene = parse_scene(FLOW_SCENE.format(flow=flow, x=x, z=z))
+    states = [bubbles for _, bubbles in simulate.frames(scene, np.random.default_rng(4))]
+    path = np.array(
+        [[*contour.centroid(bubbles.control_points)[0], bubbles.depths[0]] for bubbles in states]
+    )
+    return path, np.arange(len(states)) / scene.frames.fps
+
+
+def test_a_bubble_in_a_uniform_current_drifts_with_it_and_rises_as_in_still_water():
+    """A current of 5 cm/s across and 2 cm/s in depth: the bubble (below the zigzag's onset:
+    it rises straight) is carried exactly that far, and rises as it does in still water."""
+    still, _ = _path("{}")
+    carried, times = _path("{uniform: [0.05, 0, 0.02]}")
+    np.testing.assert_allclose(carried[:, 0] - still[:, 0], 0.05 * times, atol=1e-12)
+    np.testing.assert_allclose(carried[:, 2] - still[:, 2], 0.02 * times, atol=1e-12)
+    np.testing.assert_allclose(carried[:, 1], still[:, 1], atol=1e-12)
+
+
+def test_a_bubble_in_a_vortex_circles_its_axis_at_its_angular_speed():
+    """1 cm from the axis of water turning at 2 rad/s: the bubble stays 1 cm from it and its
+    angle about it (counter-clockwise seen from above) advances 2 rad a second."""
+    path, times = _path("{vortex: {center: [0.01, 0.0], angular_speed: 2.0}}", x=0.02)
+    across, deep = path[:, 0] - 0.01, path[:, 2]
+    np.testing.assert_allclose(np.hypot(across, deep), 0.01, rtol=1e-9)
+    angle = np.unwrap(np.arctan2(-deep, across))  # x turning towards -z
+    np.testing.assert_allclose(angle, 2.0 * times, atol=1e-9)
