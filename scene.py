@@ -855,10 +855,10 @@ class Render(_Model):
         ge=1,
         le=1 << 20,
         description="samples per pixel of a frame, shared between its sub-frame states "
-        "(`render.motion_blur`), in the pixels a bubble can reach (all others are the plate: see "
-        "\"Where the time goes\"); the scalar variant's sampler may round a state's share up "
-        "(`multijitter` to a product of two near-equal numbers): the EXR header's `spp` is what "
-        "was rendered",
+        "(`render.motion_blur`) in equal shares, rounded up, in the pixels a bubble can reach "
+        "(all others are the plate: see \"Where the time goes\"); in every variant the "
+        "`multijitter` sampler rounds a state's share up to a product of two near-equal numbers "
+        "(32: 5 x 7 = 35): the EXR header's `spp` is what was rendered",
     )
     noise: Real | None = Field(
         None,

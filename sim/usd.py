@@ -5,11 +5,15 @@ One ``UsdGeom.Mesh`` per bubble id under ``/Bubbles`` (``/Bubbles/bubble_<id>``,
 Cryptomatte layer picks it by), time-sampled at the frame numbers (time codes per second: the
 frame rate): ``points`` and ``normals`` (vertex-interpolated, outward) as the PLY frames hold
 them, ``faceVertexCounts`` and ``faceVertexIndices`` (counter-clockwise seen from outside, USD's
-right-handed default), ``velocities`` (scene units per second, the simulation's motion to the
-next frame, every vertex of a bubble alike) and ``visibility`` (invisible outside the bubble's
-life). Each bubble also carries ``bubble:id``, ``bubble:parents`` (the ids it merged from, empty
-for a released bubble), ``bubble:birthFrame`` and ``bubble:burstFrame`` (its first and last
-frame on the stage). The stage is Y-up in scene units, ``metersPerUnit`` set.
+right-handed default), ``extent``, ``velocities`` (scene units per second, the simulation's
+motion to the next frame, every vertex of a bubble alike) and ``visibility`` (invisible outside
+the bubble's life). Outside its life a bubble's mesh is also empty (no points, no faces, from
+the frame before its birth and the frame after its burst): importers that ignore a time-sampled
+visibility (Blender's) then show nothing there rather than a frozen bubble. Each bubble carries
+its id as the constant primvar ``bubble_id`` (shaders read primvars), and ``bubble:parents``
+(the ids it merged from, empty for a released bubble), ``bubble:birthFrame`` and
+``bubble:burstFrame`` (its first and last frame on the stage). The stage is Y-up in scene
+units, ``metersPerUnit`` set, ``/Bubbles`` its default prim.
 """
 
 from __future__ import annotations
@@ -53,10 +57,12 @@ class UsdSequence:
         self.stage.SetFramesPerSecond(fps)
         UsdGeom.SetStageUpAxis(self.stage, UsdGeom.Tokens.y)
         UsdGeom.SetStageMetersPerUnit(self.stage, metres_per_unit)
-        UsdGeom.Xform.Define(self.stage, "/Bubbles")
+        self.stage.SetDefaultPrim(UsdGeom.Xform.Define(self.stage, "/Bubbles").GetPrim())
         self.fps = fps
         #: each bubble id's frames on the stage
         self._frames: dict[int, list[int]] = {}
+        #: the bubbles the last frame added showed
+        self._shown: set[int] = set()
         #: the frames added
         self.frames: list[int] = []
 
@@ -75,10 +81,8 @@ class UsdSequence:
         for mesh, ancestors, step in zip(meshes, parents, motion, strict=True):
             bubble_id = int(mesh.bubble_id)
             if bubble_id not in self._frames and self.frames:
-                # born after the stage's first frame: hidden until then
-                self._mesh(bubble_id, ancestors).GetVisibilityAttr().Set(
-                    UsdGeom.Tokens.invisible, frame - 1
-                )
+                # born after the stage's first frame: hidden, and empty, until then
+                _hide(self._mesh(bubble_id, ancestors), frame - 1)
             geometry = self._mesh(bubble_id, ancestors)
             velocity = np.tile(
                 np.asarray(step, dtype=np.float32) * self.fps, (len(mesh.vertices), 1)
@@ -95,13 +99,21 @@ class UsdSequence:
                 Vt.IntArray.FromNumpy(np.full(len(faces), 3, np.int32)), frame
             )
             geometry.GetFaceVertexIndicesAttr().Set(Vt.IntArray.FromNumpy(faces.ravel()), frame)
+            low, high = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+            geometry.GetExtentAttr().Set(
+                Vt.Vec3fArray.FromNumpy(np.array([low, high], dtype=np.float32)), frame
+            )
             geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.inherited, frame)
             self._frames.setdefault(bubble_id, []).append(frame)
             shown.add(bubble_id)
         self.frames.append(frame)
         for bubble_id in self._frames.keys() - shown:
             geometry = UsdGeom.Mesh.Get(self.stage, _prim_path(bubble_id))
-            geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.invisible, frame)
+            if bubble_id in self._shown:  # burst since the last frame: empty from now on
+                _hide(geometry, frame)
+            else:
+                geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.invisible, frame)
+        self._shown = shown
 
     def _mesh(self, bubble_id: int, parents: tuple[int, ...]):
         """The bubble's mesh prim, made with its lineage the first time it is met."""
@@ -115,7 +127,9 @@ class UsdSequence:
         geometry.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
         geometry.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
         prim = geometry.GetPrim()
-        prim.CreateAttribute("bubble:id", Sdf.ValueTypeNames.Int).Set(bubble_id)
+        UsdGeom.PrimvarsAPI(prim).CreatePrimvar(
+            "bubble_id", Sdf.ValueTypeNames.Int, UsdGeom.Tokens.constant
+        ).Set(bubble_id)
         prim.CreateAttribute("bubble:parents", Sdf.ValueTypeNames.IntArray).Set(
             Vt.IntArray([int(p) for p in parents])
         )
@@ -146,6 +160,22 @@ class UsdSequence:
                 written, reason = False, one_line(str(error)).split(": ", 1)[-1].strip("'")
             if not written:
                 raise OutputError(f"cannot write {str(path)!r}: USD says {reason}")
+
+
+def _hide(geometry, frame: int) -> None:
+    """`geometry` invisible and empty (no points, faces or extent) at `frame`."""
+    from pxr import UsdGeom, Vt
+
+    geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.invisible, frame)
+    for points in (
+        geometry.GetPointsAttr(),
+        geometry.GetNormalsAttr(),
+        geometry.GetVelocitiesAttr(),
+    ):
+        points.Set(Vt.Vec3fArray(), frame)
+    geometry.GetExtentAttr().Set(Vt.Vec3fArray(2), frame)  # an empty mesh's: a point at 0
+    geometry.GetFaceVertexCountsAttr().Set(Vt.IntArray(), frame)
+    geometry.GetFaceVertexIndicesAttr().Set(Vt.IntArray(), frame)
 
 
 def _prim_path(bubble_id: int) -> str:

@@ -131,6 +131,9 @@ def test_ply_round_trip_in_trimesh_and_meshlab(tmp_path, rng):
     np.testing.assert_allclose(loaded.vertices, np.vstack([m.vertices for m in meshes]))
     ids = loaded.metadata["_ply_raw"]["face"]["data"]["bubble_id"].ravel()
     assert ids.tolist() == [0] * 3240 + [1] * 3240
+    # per vertex too: Blender's importer keeps vertex properties and drops face ones
+    vertex_ids = loaded.metadata["_ply_raw"]["vertex"]["data"]["bubble_id"].ravel()
+    assert vertex_ids.tolist() == [0] * len(meshes[0].vertices) + [1] * len(meshes[1].vertices)
     meshlab = pymeshlab.MeshSet()
     meshlab.load_new_mesh(str(path))
     assert meshlab.current_mesh().face_number() == 6480

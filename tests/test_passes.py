@@ -365,8 +365,9 @@ def test_the_usd_stage_holds_the_ply_frames_and_the_motion_as_velocities(
     stage = Usd.Stage.Open(str(usd_path(scene)))
     assert stage.GetTimeCodesPerSecond() == 24 and stage.GetFramesPerSecond() == 24
     assert (stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (1, 12)
+    assert stage.GetDefaultPrim().GetPath() == "/Bubbles"
     meshes = {
-        int(prim.GetAttribute("bubble:id").Get()): UsdGeom.Mesh(prim)
+        int(UsdGeom.PrimvarsAPI(prim).GetPrimvar("bubble_id").Get()): UsdGeom.Mesh(prim)
         for prim in stage.Traverse()
         if prim.IsA(UsdGeom.Mesh)
     }
@@ -374,6 +375,11 @@ def test_the_usd_stage_holds_the_ply_frames_and_the_motion_as_velocities(
     assert set(meshes) == {int(i) for state in states.values() for i in state.ids}
     merged = [i for i, m in meshes.items() if len(m.GetPrim().GetAttribute("bubble:parents").Get())]
     assert merged, "the two bubbles should merge within the 12 frames"
+    from pxr import UsdValidation
+
+    validators = UsdValidation.ValidationRegistry().GetOrLoadAllValidators()
+    problems = UsdValidation.ValidationContext(validators).Validate(stage)
+    assert not [problem.GetMessage() for problem in problems]  # usdchecker's validators pass
     import trimesh
 
     for frame in (1, 6, 12):
@@ -388,6 +394,13 @@ def test_the_usd_stage_holds_the_ply_frames_and_the_motion_as_velocities(
             [np.array(meshes[i].GetPointsAttr().Get(frame)) for i in states[frame].ids]
         )
         np.testing.assert_allclose(points, ply.vertices, atol=1e-6)
+        for bubble_id, mesh in meshes.items():
+            own = np.array(mesh.GetPointsAttr().Get(frame)).reshape(-1, 3)
+            if bubble_id not in shown:  # empty outside its life, for importers that ignore
+                assert len(own) == 0 and len(mesh.GetFaceVertexIndicesAttr().Get(frame)) == 0
+                continue
+            extent = np.array(mesh.GetExtentAttr().Get(frame))
+            np.testing.assert_allclose(extent, [own.min(axis=0), own.max(axis=0)], atol=1e-6)
     # velocities: the bubble's motion to the next frame, per second
     for bubble_id, mesh in meshes.items():
         prim = mesh.GetPrim()

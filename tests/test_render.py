@@ -348,3 +348,17 @@ def test_denoiser_brings_a_one_sample_beauty_closer_to_the_converged_one(
         )
 
     assert error("denoised") < 0.8 * error("noisy")
+
+
+@pytest.mark.parametrize(
+    ("sampler", "spp", "rendered_spp"), [("multijitter", 32, 35), ("independent", 32, 32)]
+)
+def test_the_header_says_the_samples_the_sampler_took(
+    write_scene, sampler, spp, rendered_spp, variant
+):
+    """`multijitter` rounds a count up to a product of two near-equal numbers in every variant
+    (32: 5 x 7), as Mitsuba's sampler does; `independent` takes the count as it is."""
+    scene = load_scene(write_scene(changes={"render.sampler": sampler, "render.spp": spp}))
+    list(run(scene, [1], "all", variant, overwrite=True))
+    spec, _ = read_exr(frame_paths(scene, 1)["exr"])
+    assert spec.get_int_attribute("bubble_render:spp") == rendered_spp
