@@ -19,7 +19,7 @@ Its names load what they need when first used, so ``import bubble_render`` stays
 
 from importlib import import_module
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 #: the API's names, and the module each comes from
 _API = {

@@ -16,19 +16,25 @@ is reported to this process as a Dask event, so progress reads as a one-process 
 
 from __future__ import annotations
 
+import contextlib
 import json
+import logging
 import math
 import os
 import queue
+import time
 import uuid
 from collections.abc import Generator
+from concurrent.futures import CancelledError
+from dataclasses import replace
 from pathlib import Path
 
 from distributed import Client, LocalCluster, get_worker, wait
 from distributed.comm import parse_address, parse_host_port
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from bubble_render.errors import RenderError, SceneError, shortened
+from bubble_render import stopping
+from bubble_render.errors import RenderError, SceneError, one_line, shortened
 from bubble_render.files import read_bounded, remove_stale
 from bubble_render.pipeline import Prepared
 from bubble_render.stages import FrameDone
@@ -44,6 +50,8 @@ RETRIES = 2
 MAX_SCHEDULER_FILE_BYTES = 64 << 10
 #: seconds between looks at the chunks while no frame is reported
 _POLL = 0.2
+#: seconds a run waits with no worker on the scheduler before it gives up
+NO_WORKER_SECONDS = 120.0
 
 
 def cluster_frames(
@@ -93,10 +101,46 @@ def cluster_frames(
     # a scheduler that is none is refused before the run is announced; one that does not
     # answer, as the run starts, before anything is simulated or written
     address = scheduler_address(scheduler) if scheduler is not None else None
-    return _cluster_frames(prepared, variant, overwrite, workers, address)
+    return _cluster_frames(_travelling(prepared), variant, overwrite, workers, address)
+
+
+def _travelling(prepared: Prepared) -> Prepared:
+    """`prepared` with its scene's paths absolute: a worker started in another folder finds the
+    output folder and the scene's inputs (relative to the scene file's folder) as this process
+    does."""
+    scene = prepared.scene
+    output = scene.output.model_copy(update={"directory": os.path.abspath(scene.output.directory)})
+    update: dict = {"output": output}
+    if scene.source is not None:
+        update["source"] = Path(os.path.abspath(scene.source))
+    return replace(prepared, scene=scene.model_copy(update=update))
 
 
 def _cluster_frames(prepared, variant, overwrite, workers, address) -> Generator[FrameDone]:
+    with _dask_quiet():
+        yield from _cluster_run(prepared, variant, overwrite, workers, address)
+
+
+@contextlib.contextmanager
+def _dask_quiet() -> Generator[None]:
+    """Dask's own logging held back to its critical messages while a run uses it: what goes
+    wrong (a lost scheduler, no worker) is the run's one line, not Dask's tracebacks."""
+    # Dask's logging configuration gives some of its loggers levels of their own
+    names = ["distributed"] + [
+        name for name in logging.root.manager.loggerDict if name.startswith("distributed.")
+    ]
+    loggers = [logging.getLogger(name) for name in names]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
+
+
+def _cluster_run(prepared, variant, overwrite, workers, address) -> Generator[FrameDone]:
     scene = prepared.scene
     threads = cluster = None
     if address is not None:
@@ -200,34 +244,59 @@ def _frames_on(client, run: Prepared, variant, overwrite, threads) -> Generator[
     ]
     reported: set[int] = set()
     try:
-        while len(reported) < len(frames):
-            try:
-                report = reports.get(timeout=_POLL)
-            except queue.Empty:
-                failed = [future for future in futures if future.status == "error"]
-                if failed:
-                    raise RenderError(f"frames on the cluster: {failed[0].exception()}") from None
-                if all(future.done() for future in futures) and reports.empty():
-                    break
-                continue
-            if report["frame"] in reported:  # a chunk run again after its worker died
-                continue
-            reported.add(report["frame"])
-            yield FrameDone(
-                report["frame"],
-                report["seconds"],
-                report["bubbles"],
-                tuple(Path(path) for path in report["paths"]),
-                report["timings"],
-                report["skipped"],
-            )
-        wait(futures)
+        yield from _reported(client, futures, reports, reported, frames)
+    except (OSError, CancelledError) as error:  # the scheduler's connection lost
+        raise RenderError(
+            f"lost the Dask scheduler with {len(frames) - len(reported)} frames to render: "
+            f"{one_line(str(error))[:200]} (the frames done are kept: run again)"
+        ) from None
     finally:
-        client.cancel(futures)
-        client.unsubscribe_topic(topic)
+        with contextlib.suppress(OSError, CancelledError):
+            client.cancel(futures)
+            client.unsubscribe_topic(topic)
     missing = sorted(set(frames) - reported)
     if missing:
         raise RenderError(f"frames {missing[:5]} were not rendered on the cluster")
+
+
+def _reported(client, futures, reports, reported: set[int], frames) -> Generator[FrameDone]:
+    """Each frame of `frames` as its report arrives, once (`reported` holds those yielded);
+    a chunk that failed, a scheduler that lost the chunks, or no worker for
+    `NO_WORKER_SECONDS`, a `RenderError`."""
+    last_worker = time.monotonic()
+    while len(reported) < len(frames):
+        stopping.check()  # a signal the command line took: stop, the chunks cancelled
+        try:
+            report = reports.get(timeout=_POLL)
+        except queue.Empty:
+            failed = [future for future in futures if future.status == "error"]
+            if failed:
+                raise RenderError(f"frames on the cluster: {failed[0].exception()}") from None
+            if any(future.status == "cancelled" for future in futures):
+                raise CancelledError("the scheduler cancelled the chunks") from None
+            if all(future.done() for future in futures) and reports.empty():
+                break
+            if client.nthreads():
+                last_worker = time.monotonic()
+            elif time.monotonic() - last_worker > NO_WORKER_SECONDS:
+                raise RenderError(
+                    f"no Dask worker has been on the scheduler for {NO_WORKER_SECONDS:.0f} s "
+                    f"with {len(frames) - len(reported)} frames to render: start workers and "
+                    "run again (the frames done are kept)"
+                ) from None
+            continue
+        if report["frame"] in reported:  # a chunk run again after its worker died
+            continue
+        reported.add(report["frame"])
+        yield FrameDone(
+            report["frame"],
+            report["seconds"],
+            report["bubbles"],
+            tuple(Path(path) for path in report["paths"]),
+            report["timings"],
+            report["skipped"],
+        )
+    wait(futures)
 
 
 def _render_chunk(chunk: Prepared, variant, overwrite, topic, threads) -> list[int]:

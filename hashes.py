@@ -18,10 +18,12 @@ __all__ = ["render_hash", "render_seed", "scene_hash", "simulation_hash"]
 
 
 def simulation_hash(scene: Scene) -> str:
-    """SHA-256 of what decides the motion: the settings (seed, frames, bubbles, simulation) as
-    validated, overrides included, and bubble-render's version. The simulation files stay
-    good for a scene whose look changes, and not for another version's simulator."""
-    settings = scene.model_dump(mode="json", include={"seed", "frames", "bubbles", "simulation"})
+    """SHA-256 of what decides the motion: the settings (seed, frames, bubbles, simulation, and
+    the world the bubbles move in) as validated, overrides included, and bubble-render's
+    version. The simulation files stay good for a scene whose look changes, and not for another
+    version's simulator."""
+    include = {"seed", "frames", "bubbles", "simulation", "world"}
+    settings = scene.model_dump(mode="json", include=include)
     return _digest({"settings": settings, "version": __version__})
 
 

@@ -141,3 +141,139 @@ def test_a_chunk_renders_from_the_prepared_run_without_preparing_or_reading_agai
         done = list(run_once.chunk(chunk).run("llvm_ad_rgb"))
         assert [frame.frame for frame in done] == chunk
     assert checksums(tmp_path / "out") == reference
+
+
+def test_a_run_with_no_worker_on_the_scheduler_stops_with_one_line(
+    write_scene, tmp_path, monkeypatch, capsys
+):
+    """A scheduler with no worker (all gone): the run gives up after `NO_WORKER_SECONDS` with
+    one line, instead of waiting for ever."""
+    from distributed import LocalCluster
+
+    from bubble_render import cluster
+
+    monkeypatch.setattr(cluster, "NO_WORKER_SECONDS", 1.0)
+    scheduler_file = tmp_path / "scheduler.json"
+    with LocalCluster(
+        n_workers=0,
+        host="127.0.0.1",
+        dashboard_address=None,
+        scheduler_kwargs={"scheduler_file": str(scheduler_file)},
+    ):
+        assert run([str(write_scene(SCENE)), "--scheduler", str(scheduler_file)]) == 1
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1
+    assert error.startswith(
+        "error: no Dask worker has been on the scheduler for 1 s with 16 frames"
+    )
+
+
+def test_a_relative_out_reaches_workers_started_in_another_folder(
+    write_scene, tmp_path, monkeypatch
+):
+    """Workers started in one folder, the run in another with a relative ``--out``: the frames
+    land where the run meant them, made absolute before they travel."""
+    from distributed import LocalCluster
+
+    scene = write_scene(SCENE)
+    elsewhere, here = tmp_path / "elsewhere", tmp_path / "here"
+    elsewhere.mkdir()
+    here.mkdir()
+    scheduler_file = tmp_path / "scheduler.json"
+    monkeypatch.chdir(elsewhere)  # the workers' folder
+    with LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        host="127.0.0.1",
+        dashboard_address=None,
+        scheduler_kwargs={"scheduler_file": str(scheduler_file)},
+    ):
+        monkeypatch.chdir(here)
+        assert run([str(scene), "--scheduler", str(scheduler_file), "--out", "frames"]) == 0
+    assert whole(here / "frames") and len(checksums(here / "frames")) == 16
+    assert not (elsewhere / "frames").exists()
+
+
+def test_a_scheduler_killed_mid_run_is_one_line_and_the_frames_done_are_kept(
+    write_scene, tmp_path, capsys
+):
+    """A separate `dask scheduler` process killed once frames are committed: the run ends with
+    one line (not Dask's tracebacks), and a run again keeps the frames it committed."""
+    scene = write_scene(SCENE.replace("count: 16", "count: 120"))
+    out = tmp_path / "out"
+    scheduler_file = tmp_path / "scheduler.json"
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    scheduler = subprocess.Popen(
+        [*dask, "--scheduler-file", str(scheduler_file), "--no-dashboard", "--host", "127.0.0.1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    worker = None
+    try:
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        worker = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "distributed.cli.dask_worker",
+                "--scheduler-file",
+                str(scheduler_file),
+                "--nthreads",
+                "1",
+                "--no-dashboard",
+                "--no-nanny",  # one process, which the kill below stops writing
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+
+        def kill_the_scheduler_once_frames_are_done():
+            deadline = time.monotonic() + 300
+            while time.monotonic() < deadline:
+                if (out / MANIFEST).exists() and len(checksums(out)) >= 3:
+                    scheduler.kill()
+                    return
+                time.sleep(0.02)
+
+        killer = threading.Thread(target=kill_the_scheduler_once_frames_are_done, daemon=True)
+        killer.start()
+        assert run([str(scene), "--scheduler", str(scheduler_file)]) == 1
+        killer.join(timeout=10)
+    finally:
+        scheduler.kill()
+        if worker is not None:
+            worker.kill()
+            worker.wait(timeout=60)  # its writes over: a killed worker may leave a temporary
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and error.startswith("error: lost the Dask scheduler")
+    kept = checksums(out)
+    assert 3 <= len(kept) < 120
+    # run again, in one process: the frames kept are skipped, the rest rendered
+    assert run([str(scene)]) == 0
+    assert whole(out) and len(checksums(out)) == 120
+    assert all(checksums(out)[frame] == files for frame, files in kept.items())
+
+
+def test_a_stop_is_honoured_while_the_run_waits_for_a_worker(write_scene, tmp_path, capsys):
+    """SIGTERM while a run waits for workers that are not there: it stops at once (exit 143,
+    one line), as a one-process run does."""
+    from distributed import LocalCluster
+
+    scheduler_file = tmp_path / "scheduler.json"
+    with LocalCluster(
+        n_workers=0,
+        host="127.0.0.1",
+        dashboard_address=None,
+        scheduler_kwargs={"scheduler_file": str(scheduler_file)},
+    ):
+        timer = threading.Timer(3.0, os.kill, (os.getpid(), signal.SIGTERM))
+        timer.start()
+        started = time.monotonic()
+        try:
+            assert run([str(write_scene(SCENE)), "--scheduler", str(scheduler_file)]) == 143
+        finally:
+            timer.cancel()
+        assert time.monotonic() - started < 30  # the wait for a worker is 120 s
+    assert capsys.readouterr().err.strip().startswith("stopped by SIGTERM")

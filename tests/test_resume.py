@@ -181,6 +181,21 @@ def test_the_scene_hash_is_of_the_scene_as_validated(write_scene, tmp_path):
     assert digests[3] != digests[0]  # an override does
 
 
+def test_the_simulation_hash_follows_what_moves_the_bubbles_and_only_that(write_scene):
+    """The water's motion moves the bubbles, so it keys the simulation files; the look does
+    not."""
+    realistic = {
+        "simulation.mode": "realistic",
+        "bubbles.placed": [{"center": [0, 0], "radius": 0.001}],
+    }
+    base = write_scene(SCENE, changes=realistic)
+    digests = [
+        hashes.simulation_hash(_loaded(base, changes))
+        for changes in ({}, {"render.spp": 3}, {"world.flow.uniform": [0.01, 0.0, 0.0]})
+    ]
+    assert digests[0] == digests[1] and digests[2] != digests[0]
+
+
 def _loaded(path: Path, overrides: dict | None = None):
     from bubble_render.scene_file import load_scene, with_overrides
 
