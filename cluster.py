@@ -222,28 +222,29 @@ def _frames_on(client, run: Prepared, variant, overwrite, threads) -> Generator[
     event arrives, once; `threads`: each worker's render threads (None: drjit's own choice,
     every core of its machine)."""
     frames = run.frames
-    client.register_plugin(_Mesher())
     topic = f"bubble-render-{uuid.uuid4().hex[:12]}"
     reports: queue.Queue = queue.Queue()
-    client.subscribe_topic(topic, lambda event: reports.put(event[1]))
-    slots = max(1, sum(client.nthreads().values()))
-    size = max(1, math.ceil(len(frames) / (slots * CHUNKS_PER_WORKER)))
-    chunks = [frames[start : start + size] for start in range(0, len(frames), size)]
-    futures = [
-        client.submit(
-            _render_chunk,
-            run.chunk(chunk),
-            variant,
-            overwrite,
-            topic,
-            threads,
-            key=f"{topic}-frames-{chunk[0]}-{chunk[-1]}",
-            retries=RETRIES,
-        )
-        for chunk in chunks
-    ]
     reported: set[int] = set()
+    futures: list = []
     try:
+        client.register_plugin(_Mesher())
+        client.subscribe_topic(topic, lambda event: reports.put(event[1]))
+        slots = max(1, sum(client.nthreads().values()))
+        size = max(1, math.ceil(len(frames) / (slots * CHUNKS_PER_WORKER)))
+        chunks = [frames[start : start + size] for start in range(0, len(frames), size)]
+        futures = [
+            client.submit(
+                _render_chunk,
+                run.chunk(chunk),
+                variant,
+                overwrite,
+                topic,
+                threads,
+                key=f"{topic}-frames-{chunk[0]}-{chunk[-1]}",
+                retries=RETRIES,
+            )
+            for chunk in chunks
+        ]
         yield from _reported(client, futures, reports, reported, frames)
     except (OSError, CancelledError) as error:  # the scheduler's connection lost
         raise RenderError(
@@ -253,6 +254,7 @@ def _frames_on(client, run: Prepared, variant, overwrite, threads) -> Generator[
     finally:
         with contextlib.suppress(OSError, CancelledError):
             client.cancel(futures)
+        with contextlib.suppress(OSError, CancelledError):
             client.unsubscribe_topic(topic)
     missing = sorted(set(frames) - reported)
     if missing:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from pathlib import Path
 
 from bubble_render import __version__
 from bubble_render.scene import Scene
@@ -20,11 +21,22 @@ __all__ = ["render_hash", "render_seed", "scene_hash", "simulation_hash"]
 def simulation_hash(scene: Scene) -> str:
     """SHA-256 of what decides the motion: the settings (seed, frames, bubbles, simulation, and
     the world the bubbles move in) as validated, overrides included, and bubble-render's
-    version. The simulation files stay good for a scene whose look changes, and not for another
-    version's simulator."""
+    version, with the bytes of each obstacle's file. The simulation files stay good for a scene
+    whose look changes, and not for another version's simulator or a changed obstacle."""
     include = {"seed", "frames", "bubbles", "simulation", "world"}
     settings = scene.model_dump(mode="json", include=include)
-    return _digest({"settings": settings, "version": __version__})
+    obstacles = [
+        _file_digest(scene.resolve_input(obstacle.file)) for obstacle in scene.world.obstacles
+    ]
+    return _digest({"settings": settings, "version": __version__, "obstacles": obstacles})
+
+
+def _file_digest(path: Path) -> str:
+    """SHA-256 of a file's bytes; its name where it cannot be read (preflight refuses it)."""
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return str(path)
 
 
 def scene_hash(scene: Scene) -> str:

@@ -278,12 +278,13 @@ def prepare(scene: Scene, frames: list[int], stage: str, writes: bool = True) ->
 
         # every frame's (a track read once, here): a zoom's lenses are the whole shot's
         wanted = _with_neighbours(frames)
-        every = frame_cameras(scene, {*wanted, *range(1, scene.frames.count + 1)})
+        shot = range(1, scene.frames.count + 1)
+        every = frame_cameras(scene, {*wanted, *shot})
         cameras = {frame: every[frame] for frame in wanted}
-        lenses = shot_lenses(every.values())
+        lenses = shot_lenses(every[frame] for frame in shot)
     check_machine(scene)
     if writes:
-        preflight(scene, frames, named, cameras)
+        preflight(scene, frames, named, cameras, lenses)
     elif named.renders:
         check_render(scene, cameras)
     poses = {(c.position, c.target, c.up) for c in (cameras or {}).values()}

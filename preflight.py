@@ -59,12 +59,45 @@ def check_machine(scene: Scene) -> None:
     """Refuse a scene this machine cannot run, naming the key and its place in the scene file:
     more memory than it has (`budget.estimate`), a display, view or colour space its
     OpenColorIO config lacks, an image (plate, plate sequence, environment, STMap) that is
-    missing or does not decode."""
+    missing or does not decode, an obstacle that is not a closed mesh or holds a bubble."""
     _check_budget(scene)
     _check_config()
     _check_display(scene)
     _check_colorspace(scene)
     _check_images(scene)
+    _check_obstacles(scene)
+
+
+def _check_obstacles(scene: Scene) -> None:
+    """Refuse an obstacle file that is not a readable, closed mesh, and a bubble placed or a
+    source set inside an obstacle (it could never leave)."""
+    if not scene.world.obstacles:
+        return
+    import numpy as np
+
+    from bubble_render.sim.simulate import scene_obstacles
+
+    obstacles = scene_obstacles(scene)
+    assert obstacles is not None
+    spec = scene.bubbles
+    starts: list[tuple[tuple[str | int, ...], tuple[float, ...]]] = [
+        (("bubbles", "placed", index, "center"), (*bubble.center, 0.0)[:3])
+        for index, bubble in enumerate(spec.placed or [])
+    ]
+    starts += [
+        (("bubbles", "sources", index, "center"), (*source.center, 0.0))
+        for index, source in enumerate(spec.sources)
+    ]
+    if not starts:
+        return
+    inside = obstacles.inside(np.array([point for _, point in starts], dtype=np.float64))
+    if inside.any():
+        from bubble_render.scene_file import key_path
+
+        loc, point = starts[int(np.argmax(inside))]
+        source, line, col = scene.where(loc)
+        message = f"{list(point)} lies inside an obstacle (world.obstacles): it could never leave"
+        raise SceneError(message, source, line, col, key_path(loc))
 
 
 def _refusal(scene: Scene, loc: tuple[str, ...], message: str) -> SceneError:
@@ -74,10 +107,17 @@ def _refusal(scene: Scene, loc: tuple[str, ...], message: str) -> SceneError:
 
 
 def preflight(
-    scene: Scene, frames: list[int], stage: Stage, cameras: dict[int, FrameCamera] | None = None
+    scene: Scene,
+    frames: list[int],
+    stage: Stage,
+    cameras: dict[int, FrameCamera] | None = None,
+    lenses: list[FrameCamera] | None = None,
 ) -> None:
     """Refuse, before anything is written, a run whose outputs cannot be written or would
-    overwrite an input, or that needs what this machine lacks.
+    overwrite an input, or that needs what this machine lacks; `cameras` are the run's
+    frames' (and their neighbours'), `lenses` one camera for each lens of the whole shot
+    (`render.shot.shot_lenses`: what a lens model is checked against, whichever frames a run
+    renders).
 
     Raises
     ------
@@ -118,7 +158,7 @@ def preflight(
     if stage.renders:
         check_render(scene, cameras)
     if stage.renders and scene.output.distortion is not None:
-        _check_distortion(scene, cameras)
+        _check_distortion(scene, cameras, lenses)
     if stage.renders and scene.output.usd:
         from bubble_render.sim.usd import check_usd
 
@@ -144,10 +184,13 @@ def check_render(scene: Scene, cameras: dict[int, FrameCamera] | None) -> None:
         check_denoiser()
 
 
-def _check_distortion(scene: Scene, cameras: dict[int, FrameCamera] | None) -> None:
+def _check_distortion(
+    scene: Scene, cameras: dict[int, FrameCamera] | None, lenses: list[FrameCamera] | None
+) -> None:
     """Refuse a lens model that no point of the frame comes from somewhere, or that folds the
     frame over itself (`distortion.check_model`), with the camera's field of view (frame 1's
-    of `cameras`, the default framing's without)."""
+    of `cameras`, the default framing's without), or that a shot's zoom (`lenses`) would apply
+    at focal lengths it was not made for."""
     from bubble_render.render.distortion import check_model
     from bubble_render.scene import DEFAULT_FOV
 
@@ -156,7 +199,7 @@ def _check_distortion(scene: Scene, cameras: dict[int, FrameCamera] | None) -> N
     if distortion.stmap is not None:
         return
     fov = cameras[1].fov if cameras is not None else DEFAULT_FOV
-    fovs = {camera.fov for camera in (cameras or {}).values()}
+    fovs = {camera.fov for camera in (lenses or (cameras or {}).values())}
     if len(fovs) > 1:
         raise SceneError(
             f"a lens model's coefficients hold for one focal length, and the shot zooms (a field "

@@ -468,7 +468,23 @@ class Flow(_Model):
     )
 
 
+class Obstacle(_Model):
+    file: InputPath = Field(
+        description="a closed triangle mesh, PLY or OBJ, in scene units and the scene's axes "
+        "(y up)"
+    )
+
+
 class World(_Model):
+    obstacles: list[Obstacle] = Field(
+        default_factory=list,
+        max_length=16,
+        description="solids the bubbles rise against (realistic mode): a rock overhang, a hull, a "
+        "mask's edge, `[{file}]`. A bubble that would pass into one stops at its surface "
+        "and goes on along it, so it slides up a slope, leaves at the edge and gathers under an "
+        "overhang; no bubble crosses one. Not rendered: the plate shows the real one (a bubble "
+        "behind it from the camera is not yet held out)",
+    )
     flow: Flow = Field(
         Flow(),
         description="the water's own motion (realistic mode), which carries the bubbles: they "

@@ -492,23 +492,36 @@ def _check(scene: Scene, document: Any, name: str) -> None:
     """The checks that span keys, cheapest first (those against the machine are
     `preflight.check_machine`'s)."""
     _check_in_water(scene, document, name)
-    _check_flow(scene, document, name)
+    _check_world(scene, document, name)
     _check_rotation(scene, document, name)
     _check_output(scene, document, name)
 
 
-def _check_flow(scene: Scene, document: Any, name: str) -> None:
-    """Refuse the water's own motion in paper mode, whose units are the paper's per step."""
+def _check_world(scene: Scene, document: Any, name: str) -> None:
+    """Refuse the water's own motion and obstacles in paper mode: the first is in metres per
+    second, where the paper's units are its own per step, and the paper's bubbles meet
+    nothing."""
+    if scene.simulation.mode != "paper":
+        return
     flow = scene.world.flow
-    if scene.simulation.mode == "paper" and (any(flow.uniform) or flow.vortex is not None):
-        line, col = _position(document, ("world", "flow"))
-        raise SceneError(
-            "the water's motion is in metres per second: it needs simulation.mode: realistic",
-            name,
-            line,
-            col,
-            "world.flow",
-        )
+    spec = scene.bubbles
+    problems: list[tuple[tuple[str | int, ...], str]] = []
+    if any(flow.uniform) or flow.vortex is not None:
+        problems.append((("world", "flow"), "the water's motion is in metres per second"))
+    if scene.world.obstacles:
+        problems.append((("world", "obstacles"), "an obstacle is a solid in metres"))
+    problems += [
+        (("bubbles", "placed", index, "center"), "a centre in depth is the third dimension's")
+        for index, bubble in enumerate(spec.placed or [])
+        if len(bubble.center) == 3
+    ]
+    if spec.random is not None and any(spec.random.z):
+        problems.append((("bubbles", "random", "z"), "a crowd in depth is the third dimension's"))
+    if problems:
+        loc, problem = problems[0]
+        line, col = _position(document, loc)
+        message = f"{problem}: it needs simulation.mode: realistic"
+        raise SceneError(message, name, line, col, key_path(loc))
 
 
 def _check_rotation(scene: Scene, document: Any, name: str) -> None:

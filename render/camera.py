@@ -106,7 +106,8 @@ def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> FrameCamer
 
     It looks along -z at the centre of that region, from as far in front of the nearest bubble
     as the horizontal field of view needs to show the region with a tenth of its size to spare
-    on each side (a crowd that fills a volume: the farther bubbles fit too).
+    on each side (a crowd that fills a volume: the farther bubbles fit too); its target is as
+    deep as the farthest bubble, so that the plate stands behind them all.
     """
     points = [b.control_points.reshape(-1, 2) for b in bubbles_per_frame if len(b)]
     if not points:
@@ -120,7 +121,7 @@ def default_camera(scene: Scene, bubbles_per_frame: list[Bubbles]) -> FrameCamer
     width, height = scene.render.resolution
     tangent = np.tan(np.radians(DEFAULT_FOV) / 2)
     distance = max(half[0] / tangent, half[1] * width / height / tangent)
-    target = (float(center[0]), float(center[1]), (back + front) / 2)
+    target = (float(center[0]), float(center[1]), back)
     position = (target[0], target[1], front + float(distance))
     return FrameCamera(position, target, tuple(up_vector(position, target)), DEFAULT_FOV)
 

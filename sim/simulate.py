@@ -22,10 +22,11 @@ from functools import partial
 import numpy as np
 import shapely
 
-from bubble_render.errors import SimulationError
+from bubble_render.errors import SceneError, SimulationError
 from bubble_render.scene import Flow, Scene, Simulation
 from bubble_render.sim import bspline, coalescence, contour, deformation, flow, motion, physics
-from bubble_render.sim.bubbles import Bubbles
+from bubble_render.sim.bubbles import VERTICAL, Bubbles
+from bubble_render.sim.obstacles import ObstacleError, Obstacles, read_obstacle
 from bubble_render.sim.revolution import revolved_volume
 from bubble_render.sim.sources import Releases
 
@@ -55,6 +56,8 @@ def initial_bubbles(scene: Scene, rng: np.random.Generator) -> Bubbles:
         back, front = spec.random.z
         if front > back:  # a crowd in one plane draws nothing more: its stream is unchanged
             depths = rng.uniform(back, front, size=spec.random.count)
+        elif back:
+            depths = np.full(spec.random.count, float(back))
     parameters = scene.simulation
     phases = wobble_phases = None
     if parameters.mode == "realistic":
@@ -83,6 +86,8 @@ class Simulator:
         bubbles).
     flow : Flow, optional
         The water's own motion (`world.flow`, realistic mode), which carries the bubbles.
+    obstacles : Obstacles, optional
+        The solids they rise against (`world.obstacles`, realistic mode).
     """
 
     def __init__(
@@ -91,9 +96,11 @@ class Simulator:
         fps: float,
         rng: np.random.Generator,
         flow: Flow | None = None,
+        obstacles: Obstacles | None = None,
     ):
         self.parameters = parameters
         self.flow = flow if flow is not None and (any(flow.uniform) or flow.vortex) else None
+        self.obstacles = obstacles
         self.rng = rng
         self.seconds = 1.0 / (fps * parameters.steps_per_frame)
         self.time = 0.0
@@ -128,6 +135,11 @@ class Simulator:
             points = points + displacement
         with self._timed("motion"):
             translation, depth, moved = self._motion(bubbles, centers, radii)
+            if self.obstacles is not None:
+                before = np.column_stack([centers, bubbles.depths])
+                after = before + np.column_stack([translation, depth])
+                ended = self.obstacles.stopped(before, after, radii)
+                translation, depth = ended[:, :2] - centers, ended[:, 2] - bubbles.depths
             points = points + translation[:, None, :]
         with self._timed("spline fit"):
             # A settled circle only moved rigidly: its points are still even on its spline, and
@@ -286,14 +298,16 @@ class Simulator:
     def _merged_shape(
         self, bubbles: Bubbles, group: list[int], held: np.ndarray, count: int
     ) -> tuple[np.ndarray, np.ndarray, float]:
-        """A cluster's merged outline ((count, 2), `coalescence.merge_outline`), axis and depth
-        (its parents' mean, weighted by their held measure).
+        """A cluster's merged outline ((count, 2), `coalescence.merge_outline`), axis and depth.
 
-        In realistic mode a cluster whose bubbles lie at several depths merges in the vertical
-        plane through its largest bubble's centre and the others' (`coalescence.depth_shifts`),
-        and comes back to the world along the cluster's mean direction in that plane: the
-        merged bubble stands on the chord between a pair's centres, where the union's centroid
-        is, and its axis leans across the screen as much as that chord does."""
+        In one plane (paper mode; realistic bubbles at one depth): the union's outline and
+        axis, at the parents' depth. In realistic mode, a cluster at several depths merges in
+        the vertical plane through its largest bubble's centre and the others'
+        (`coalescence.depth_shifts`); the merged bubble stands at the parents' centre of mass
+        (their centres weighted by their held measure, across the screen and in depth, on the
+        chord between a pair's), and as the camera sees it the union is foreshortened across
+        the screen as much as the cluster's spread across it is less than its spread in that
+        plane, never narrower than its widest parent, its axis leaning with it."""
         points = bubbles.control_points[group]
         depths = bubbles.depths[group]
         shifts = np.zeros(len(group))
@@ -307,21 +321,21 @@ class Simulator:
             outline = coalescence.merge_outline(points, count)
             axis = coalescence.merged_axis(points, held, bubbles.axes[group])
             return outline, axis, float(np.average(depths, weights=held))
-        points = points + np.stack([shifts, 0 * shifts], axis=-1)[:, None]
-        outline = coalescence.merge_outline(points, count)
-        axis = coalescence.merged_axis(points, held, bubbles.axes[group])
-        across = centers[:, 0] - centers[largest, 0]
-        # the cluster's horizontal direction in the plane: per unit of its signed reach there,
-        # how far across the screen and in depth
-        reach = float(np.dot(held, across + shifts))
-        direction = np.array([np.dot(held, across), np.dot(held, depths - depths[largest])])
-        direction = direction / reach if reach else np.array([1.0, 0.0])
-        offset = contour.centroid(outline[None])[0, 0] - centers[largest, 0]
-        outline[:, 0] += offset * (direction[0] - 1.0)
-        axis = axis * [direction[0], 1.0]
-        if np.linalg.norm(axis) < 1e-12:
-            axis = bubbles.axes[group][largest]
-        return outline, axis / np.linalg.norm(axis), float(depths[largest] + offset * direction[1])
+        shifted = points + np.stack([shifts, 0 * shifts], axis=-1)[:, None]
+        outline = coalescence.merge_outline(shifted, count)
+        axis = coalescence.merged_axis(shifted, held, bubbles.axes[group])
+        across = np.abs(centers[:, 0] - centers[largest, 0])
+        spread = float(np.dot(held, across + np.abs(shifts)))
+        foreshortening = float(np.dot(held, across)) / spread if spread else 1.0
+        middle = contour.centroid(outline[None])[0]
+        width = np.ptp(outline[:, 0])
+        widest = np.ptp(points[..., 0], axis=1).max()
+        squeeze = max(foreshortening, min(1.0, widest / width)) if width > 0 else 1.0
+        outline[:, 0] = middle[0] + (outline[:, 0] - middle[0]) * squeeze
+        outline[:, 0] += np.average(centers[:, 0], weights=held) - middle[0]
+        axis = axis * [squeeze, 1.0]
+        axis = axis / np.linalg.norm(axis) if np.linalg.norm(axis) > 1e-12 else VERTICAL
+        return outline, axis, float(np.average(depths, weights=held))
 
     def _conserve(self, bubbles: Bubbles) -> Bubbles:
         """Scale every contour about its centroid to its held area (2D) or volume (3D)."""
@@ -392,6 +406,28 @@ def _unfolded(points: np.ndarray) -> np.ndarray:
     return points
 
 
+def scene_obstacles(scene: Scene) -> Obstacles | None:
+    """The scene's `world.obstacles` as one `Obstacles`; None without any.
+
+    Raises
+    ------
+    SceneError
+        An obstacle file that is not a readable, closed triangle mesh, naming its key.
+    """
+    meshes = []
+    for index, obstacle in enumerate(scene.world.obstacles):
+        path = scene.resolve_input(obstacle.file)
+        try:
+            meshes.append(read_obstacle(path))
+        except ObstacleError as error:
+            raise SceneError(
+                f"{str(path)!r} {error}",
+                source=scene.source_name,
+                key=f"world.obstacles[{index}].file",
+            ) from None
+    return Obstacles.of(meshes) if meshes else None
+
+
 def frames(scene: Scene, rng: np.random.Generator) -> Iterator[tuple[int, Bubbles]]:
     """Frame numbers (from 1) with their bubbles; frame 1 is the initial state.
 
@@ -400,7 +436,9 @@ def frames(scene: Scene, rng: np.random.Generator) -> Iterator[tuple[int, Bubble
     SimulationError
         When a contour stops being finite or degenerates, naming the frame and bubble.
     """
-    simulator = Simulator(scene.simulation, scene.frames.fps, rng, scene.world.flow)
+    simulator = Simulator(
+        scene.simulation, scene.frames.fps, rng, scene.world.flow, scene_obstacles(scene)
+    )
     bubbles = initial_bubbles(scene, rng)
     if scene.bubbles.sources:
         simulator.releases = Releases(scene)

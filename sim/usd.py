@@ -63,6 +63,9 @@ class UsdSequence:
         self._frames: dict[int, list[int]] = {}
         #: the bubbles the last frame added showed
         self._shown: set[int] = set()
+        #: each bubble's extent at the last frame it showed: held where it is hidden, so that
+        #: an extent interpolated up to its burst still holds its held points
+        self._extents: dict[int, np.ndarray] = {}
         #: the frames added
         self.frames: list[int] = []
 
@@ -80,9 +83,12 @@ class UsdSequence:
         shown = set()
         for mesh, ancestors, step in zip(meshes, parents, motion, strict=True):
             bubble_id = int(mesh.bubble_id)
+            extent = np.array(
+                [mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)], dtype=np.float32
+            )
             if bubble_id not in self._frames and self.frames:
                 # born after the stage's first frame: hidden, and empty, until then
-                _hide(self._mesh(bubble_id, ancestors), frame - 1)
+                _hide(self._mesh(bubble_id, ancestors), frame - 1, extent)
             geometry = self._mesh(bubble_id, ancestors)
             velocity = np.tile(
                 np.asarray(step, dtype=np.float32) * self.fps, (len(mesh.vertices), 1)
@@ -99,10 +105,8 @@ class UsdSequence:
                 Vt.IntArray.FromNumpy(np.full(len(faces), 3, np.int32)), frame
             )
             geometry.GetFaceVertexIndicesAttr().Set(Vt.IntArray.FromNumpy(faces.ravel()), frame)
-            low, high = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
-            geometry.GetExtentAttr().Set(
-                Vt.Vec3fArray.FromNumpy(np.array([low, high], dtype=np.float32)), frame
-            )
+            geometry.GetExtentAttr().Set(Vt.Vec3fArray.FromNumpy(extent), frame)
+            self._extents[bubble_id] = extent
             geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.inherited, frame)
             self._frames.setdefault(bubble_id, []).append(frame)
             shown.add(bubble_id)
@@ -110,7 +114,7 @@ class UsdSequence:
         for bubble_id in self._frames.keys() - shown:
             geometry = UsdGeom.Mesh.Get(self.stage, _prim_path(bubble_id))
             if bubble_id in self._shown:  # burst since the last frame: empty from now on
-                _hide(geometry, frame)
+                _hide(geometry, frame, self._extents[bubble_id])
             else:
                 geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.invisible, frame)
         self._shown = shown
@@ -162,8 +166,11 @@ class UsdSequence:
                 raise OutputError(f"cannot write {str(path)!r}: USD says {reason}")
 
 
-def _hide(geometry, frame: int) -> None:
-    """`geometry` invisible and empty (no points, faces or extent) at `frame`."""
+def _hide(geometry, frame: int, extent: np.ndarray) -> None:
+    """`geometry` invisible and empty (no points or faces) at `frame`, its extent the (2, 3)
+    `extent` of its nearest live frame: USD interpolates the extent, not the points of
+    another count, so between a live and a hidden sample the extent must still hold the
+    points held there."""
     from pxr import UsdGeom, Vt
 
     geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.invisible, frame)
@@ -173,7 +180,7 @@ def _hide(geometry, frame: int) -> None:
         geometry.GetVelocitiesAttr(),
     ):
         points.Set(Vt.Vec3fArray(), frame)
-    geometry.GetExtentAttr().Set(Vt.Vec3fArray(2), frame)  # an empty mesh's: a point at 0
+    geometry.GetExtentAttr().Set(Vt.Vec3fArray.FromNumpy(extent), frame)
     geometry.GetFaceVertexCountsAttr().Set(Vt.IntArray(), frame)
     geometry.GetFaceVertexIndicesAttr().Set(Vt.IntArray(), frame)
 

@@ -401,6 +401,14 @@ def test_the_usd_stage_holds_the_ply_frames_and_the_motion_as_velocities(
                 continue
             extent = np.array(mesh.GetExtentAttr().Get(frame))
             np.testing.assert_allclose(extent, [own.min(axis=0), own.max(axis=0)], atol=1e-6)
+    # between a bubble's last frame and its first hidden one, a renderer sampling the shutter
+    # finds its held points inside its interpolated extent
+    for bubble_id, mesh in meshes.items():
+        burst = mesh.GetPrim().GetAttribute("bubble:burstFrame").Get()
+        if burst < 12:
+            held = np.array(mesh.GetPointsAttr().Get(burst + 0.5))
+            low, high = np.array(mesh.GetExtentAttr().Get(burst + 0.5))
+            assert (held >= low - 1e-6).all() and (held <= high + 1e-6).all(), bubble_id
     # velocities: the bubble's motion to the next frame, per second
     for bubble_id, mesh in meshes.items():
         prim = mesh.GetPrim()

@@ -8,7 +8,7 @@ expected values from the bubbles' own placement (the test's geometry), not from 
 import numpy as np
 import pytest
 
-from bubble_render.scene_file import parse_scene
+from bubble_render.scene_file import load_scene, parse_scene
 from bubble_render.sim import contour, simulate
 
 SCENE = """\
@@ -79,13 +79,18 @@ version: 1
 seed: 5
 frames: {{count: 1}}
 bubbles:
-  random: {{count: 400, radius: [0.5, 1.0], region: [[-40, -40], [40, 40]]{z}}}
+  random: {{count: 400, radius: [0.0005, 0.001], region: [[-0.04, -0.04], [0.04, 0.04]]{z}}}
+simulation: {{mode: realistic}}
 """
     deep = simulate.initial_bubbles(
-        parse_scene(text.format(z=", z: [-30, 10]")), np.random.default_rng(5)
+        parse_scene(text.format(z=", z: [-0.03, 0.01]")), np.random.default_rng(5)
     )
-    assert deep.depths.min() >= -30 and deep.depths.max() <= 10
-    assert np.ptp(deep.depths) > 35  # uniform over 40 units: 400 draws reach near both ends
+    assert deep.depths.min() >= -0.03 and deep.depths.max() <= 0.01
+    assert np.ptp(deep.depths) > 0.035  # uniform over 4 cm: 400 draws reach near both ends
+    held = simulate.initial_bubbles(
+        parse_scene(text.format(z=", z: [0.02, 0.02]")), np.random.default_rng(5)
+    )
+    assert (held.depths == 0.02).all()  # a range of one value: all there
     flat, zero = (
         simulate.initial_bubbles(parse_scene(text.format(z=extra)), np.random.default_rng(5))
         for extra in ("", ", z: [0, 0]")
@@ -95,8 +100,9 @@ bubbles:
 
 
 def test_the_default_camera_frames_a_crowd_that_fills_a_volume():
-    """A crowd 90 units deep: the default camera stands in front of its nearest bubble and sees
-    every bubble, near or far, inside the frame (the test's own pinhole projection)."""
+    """A crowd 9 cm deep: the default camera stands in front of its nearest bubble and sees
+    every bubble, near or far, inside the frame (the test's own pinhole projection), and the
+    plate stands behind the farthest."""
     from bubble_render.render.camera import default_camera
 
     text = """\
@@ -105,12 +111,15 @@ seed: 5
 frames: {count: 1}
 render: {resolution: [160, 90]}
 bubbles:
-  random: {count: 300, radius: [0.5, 1.0], region: [[-40, -20], [40, 20]], z: [-30, 60]}
+  random:
+    {count: 300, radius: [0.0005, 0.001], region: [[-0.04, -0.02], [0.04, 0.02]], z: [-0.03, 0.06]}
+simulation: {mode: realistic, surface: 0.1, bottom: -0.1}
 """
     scene = parse_scene(text)
     bubbles = simulate.initial_bubbles(scene, np.random.default_rng(5))
     camera = default_camera(scene, [bubbles])
-    assert camera.position[2] > bubbles.depths.max() + 1.0  # in front of the nearest
+    assert camera.position[2] > bubbles.depths.max() + 0.001  # in front of the nearest
+    assert camera.target[2] - scene.background_distance < bubbles.depths.min()
     centres = contour.centroid(bubbles.control_points)
     ahead = camera.position[2] - bubbles.depths
     tangent = np.tan(np.radians(camera.fov) / 2)
@@ -158,3 +167,108 @@ def test_a_bubble_in_a_vortex_circles_its_axis_at_its_angular_speed():
     np.testing.assert_allclose(np.hypot(across, deep), 0.01, rtol=1e-9)
     angle = np.unwrap(np.arctan2(-deep, across))  # x turning towards -z
     np.testing.assert_allclose(angle, 2.0 * times, atol=1e-9)
+
+
+def _slab(path, half_width: float, thickness: float, centre_y: float, slope_degrees: float):
+    """A closed box `thickness` thick, 2 `half_width` wide in x and z, its middle at height
+    `centre_y`, tilted to rise along +x by `slope_degrees`: an OBJ file. Returns the tilt's
+    unit normal of its underside (pointing down into the water below) and the slab's middle."""
+    corners = np.array(
+        [[x, y, z] for x in (-1, 1) for y in (-0.5, 0.5) for z in (-1, 1)], dtype=np.float64
+    ) * [half_width, thickness, half_width]
+    turn = np.radians(slope_degrees)
+    rotation = np.array(
+        [[np.cos(turn), -np.sin(turn), 0], [np.sin(turn), np.cos(turn), 0], [0, 0, 1]]
+    )
+    middle = np.array([0.0, centre_y, 0.0])
+    corners = corners @ rotation.T + middle
+    # the 12 triangles of the box, counter-clockwise seen from outside
+    faces = [
+        (0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
+        (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3),
+    ]  # fmt: skip
+    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in corners]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    path.write_text("\n".join(lines) + "\n")
+    return rotation @ [0.0, -1.0, 0.0], middle
+
+
+def test_a_bubble_under_a_slope_slides_up_it_and_leaves_at_the_edge(tmp_path):
+    """A 1 mm bubble released under a slab tilted by 25 degrees: it rises to the slab, slides
+    up along its underside (+x) without ever crossing it, leaves at its upper edge and rises
+    on above it."""
+    down, middle = _slab(tmp_path / "slab.obj", 0.01, 0.004, 0.03, 25.0)
+    text = """\
+version: 1
+seed: 4
+frames: {count: 72, fps: 24}
+bubbles:
+  placed: [{center: [0.0, 0.0, 0.0], radius: 0.001}]
+simulation: {mode: realistic, water: contaminated, steps_per_frame: 4}
+world: {obstacles: [{file: slab.obj}]}
+"""
+    (tmp_path / "scene.yaml").write_text(text)
+    scene = load_scene(tmp_path / "scene.yaml")
+    states = [bubbles for _, bubbles in simulate.frames(scene, np.random.default_rng(4))]
+    path = np.array(
+        [[*contour.centroid(bubbles.control_points)[0], bubbles.depths[0]] for bubbles in states]
+    )
+    radius = 0.001
+    # the underside's plane: its points p have (p - middle) . down = thickness / 2
+    below = (path - middle) @ down  # how far below the slab's middle, along its normal
+    across = (path - middle) @ np.cross([0.0, 0.0, 1.0], down)  # along the slope, up it
+    under = np.abs(across) < 0.01  # under the slab's span
+    assert (below[under] >= 0.002 + radius - 1e-6).all()  # never into it
+    touching = under & (below < 0.002 + radius + 1e-4)
+    assert touching.sum() >= 3  # it rose to the slab and stayed against it a while
+    slid = path[touching, 0]
+    assert (np.diff(slid) > 0).all()  # sliding up the slope, to +x
+    # it left at the upper edge (the slab reaches 10 mm cos 25 = 9.1 mm up the slope in x) and
+    # rose on above the slab
+    assert path[touching, 0].max() > 0.008 and path[-1, 1] > middle[1] + 0.01
+
+
+def _merged_first_step(placed: str):
+    """The state after the first 0.05 ms step of realistic bubbles `placed` (YAML list) that
+    touch: the merged bubble, and the parents as they stood."""
+    text = f"""\
+version: 1
+seed: 4
+frames: {{count: 2, fps: 20000}}
+bubbles: {{placed: {placed}}}
+simulation: {{mode: realistic, water: contaminated, contact_time: 0}}
+"""
+    scene = parse_scene(text)
+    before, after = (b for _, b in simulate.frames(scene, np.random.default_rng(4)))
+    return before, after
+
+
+def test_a_cluster_at_several_depths_merges_at_its_centre_of_mass():
+    """A 0.9 mm bubble and two 0.5 mm ones either side of it, 0.8 mm nearer the camera: one
+    bubble, at the three's centre of mass across the screen and in depth."""
+    before, after = _merged_first_step(
+        "[{center: [0, 0, 0], radius: 0.0009}, {center: [0.0008, 0, 0.0008], radius: 0.0005},"
+        " {center: [-0.0008, 0, 0.0008], radius: 0.0005}]"
+    )
+    assert len(after) == 1 and len(after.parents[0]) == 3
+    weights = before.volumes
+    expected = np.average(before.depths, weights=weights)
+    assert after.depths[0] == pytest.approx(expected, rel=1e-9)
+    x = contour.centroid(after.control_points)[0, 0]
+    assert x == pytest.approx(
+        np.average(contour.centroid(before.control_points)[:, 0], weights=weights), abs=2e-5
+    )
+
+
+def test_a_pair_one_behind_the_other_merges_no_wider_on_screen_than_its_widest():
+    """Two 1 mm bubbles 1.5 mm apart in depth and 0.02 mm across: the merged bubble, seen from
+    the camera, is about as wide as one of them (its length lies along the view), not the
+    3.5 mm of their union laid across the screen."""
+    before, after = _merged_first_step(
+        "[{center: [0, 0, 0], radius: 0.001}, {center: [0.00002, 0, 0.0015], radius: 0.001}]"
+    )
+    assert len(after) == 1
+    widest = np.ptp(before.control_points[..., 0], axis=1).max()
+    merged = np.ptp(after.control_points[0, :, 0])
+    # its volume is twice one parent's: a sphere of it is 2^(1/3) = 1.26 times as wide
+    assert merged < 1.3 * widest
