@@ -480,7 +480,7 @@ class World(_Model):
         default_factory=list,
         max_length=16,
         description="solids the bubbles rise against (realistic mode): a rock overhang, a hull, a "
-        "mask's edge, `[{file}]`. A bubble that would pass into one stops at its surface "
+        "mask's edge, each `{file}`. A bubble that would pass into one stops at its surface "
         "and goes on along it, so it slides up a slope, leaves at the edge and gathers under an "
         "overhang; no bubble crosses one. Not rendered: the plate shows the real one (a bubble "
         "behind it from the camera is not yet held out)",

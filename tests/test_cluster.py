@@ -31,6 +31,36 @@ output: {directory: OUT}
 """
 
 
+def _cluster(workers: int, scheduler_file):
+    """A loopback `LocalCluster` of `workers` single-threaded processes whose scheduler writes
+    `scheduler_file`, for a run to reach by ``--scheduler``."""
+    from distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        host="127.0.0.1",
+        dashboard_address=None,
+        scheduler_kwargs={"scheduler_file": str(scheduler_file)},
+    )
+
+
+def _once_frames_are_done(out, act) -> threading.Thread:
+    """A thread, started, that calls `act` once three frames are committed to `out`, and again
+    until it says it acted (True), for five minutes at most."""
+
+    def watch() -> None:
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline:
+            if (out / MANIFEST).exists() and len(checksums(out)) >= 3 and act():
+                return
+            time.sleep(0.02)
+
+    thread = threading.Thread(target=watch, daemon=True)
+    thread.start()
+    return thread
+
+
 @pytest.fixture
 def reference(write_scene, tmp_path) -> dict:
     """The scene's frames rendered by one process: their checksums."""
@@ -56,43 +86,33 @@ def test_workers_render_the_bytes_of_one_process(write_scene, tmp_path, referenc
 def test_a_worker_killed_mid_run_has_its_frames_rendered_elsewhere(
     write_scene, tmp_path, reference, capsys
 ):
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     scene = write_scene(SCENE)
     out = tmp_path / "out"
     scheduler_file = tmp_path / "scheduler.json"
     with (
-        LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            host="127.0.0.1",
-            dashboard_address=None,
-            scheduler_kwargs={"scheduler_file": str(scheduler_file)},
-        ) as cluster,
+        _cluster(2, scheduler_file) as cluster,
         Client(cluster) as client,
     ):
         pids = client.run(os.getpid)  # worker address to process id
         killed = []  # (process id, frames whole at the kill)
 
-        def kill_a_busy_worker_once_frames_are_done():
-            deadline = time.monotonic() + 300
-            while time.monotonic() < deadline:
-                if (out / MANIFEST).exists() and len(checksums(out)) >= 3:
-                    busy = [address for address, keys in client.processing().items() if keys]
-                    if busy:  # a worker holding a chunk
-                        # the frames committed so far, and when their files were written
-                        committed = {
-                            out / name: (out / name).stat().st_mtime_ns
-                            for files in checksums(out).values()
-                            for name in files
-                        }
-                        os.kill(pids[busy[0]], signal.SIGKILL)
-                        killed.append((pids[busy[0]], len(checksums(out)), committed))
-                        return
-                time.sleep(0.02)
+        def kill_a_busy_worker() -> bool:
+            busy = [address for address, keys in client.processing().items() if keys]
+            if not busy:  # no worker holds a chunk now
+                return False
+            # the frames committed so far, and when their files were written
+            committed = {
+                out / name: (out / name).stat().st_mtime_ns
+                for files in checksums(out).values()
+                for name in files
+            }
+            os.kill(pids[busy[0]], signal.SIGKILL)
+            killed.append((pids[busy[0]], len(checksums(out)), committed))
+            return True
 
-        killer = threading.Thread(target=kill_a_busy_worker_once_frames_are_done, daemon=True)
-        killer.start()
+        killer = _once_frames_are_done(out, kill_a_busy_worker)
         assert run([str(scene), "--scheduler", str(scheduler_file)]) == 0
         killer.join(timeout=10)
         assert killed and killed[0][1] < 16  # killed while frames remained
@@ -148,18 +168,11 @@ def test_a_run_with_no_worker_on_the_scheduler_stops_with_one_line(
 ):
     """A scheduler with no worker (all gone): the run gives up after `NO_WORKER_SECONDS` with
     one line, instead of waiting for ever."""
-    from distributed import LocalCluster
-
     from bubble_render import cluster
 
     monkeypatch.setattr(cluster, "NO_WORKER_SECONDS", 1.0)
     scheduler_file = tmp_path / "scheduler.json"
-    with LocalCluster(
-        n_workers=0,
-        host="127.0.0.1",
-        dashboard_address=None,
-        scheduler_kwargs={"scheduler_file": str(scheduler_file)},
-    ):
+    with _cluster(0, scheduler_file):
         assert run([str(write_scene(SCENE)), "--scheduler", str(scheduler_file)]) == 1
     error = capsys.readouterr().err.strip()
     assert len(error.splitlines()) == 1
@@ -173,21 +186,13 @@ def test_a_relative_out_reaches_workers_started_in_another_folder(
 ):
     """Workers started in one folder, the run in another with a relative ``--out``: the frames
     land where the run meant them, made absolute before they travel."""
-    from distributed import LocalCluster
-
     scene = write_scene(SCENE)
     elsewhere, here = tmp_path / "elsewhere", tmp_path / "here"
     elsewhere.mkdir()
     here.mkdir()
     scheduler_file = tmp_path / "scheduler.json"
     monkeypatch.chdir(elsewhere)  # the workers' folder
-    with LocalCluster(
-        n_workers=1,
-        threads_per_worker=1,
-        host="127.0.0.1",
-        dashboard_address=None,
-        scheduler_kwargs={"scheduler_file": str(scheduler_file)},
-    ):
+    with _cluster(1, scheduler_file):
         monkeypatch.chdir(here)
         assert run([str(scene), "--scheduler", str(scheduler_file), "--out", "frames"]) == 0
     assert whole(here / "frames") and len(checksums(here / "frames")) == 16
@@ -229,16 +234,7 @@ def test_a_scheduler_killed_mid_run_is_one_line_and_the_frames_done_are_kept(
             stderr=subprocess.DEVNULL,
         )
 
-        def kill_the_scheduler_once_frames_are_done():
-            deadline = time.monotonic() + 300
-            while time.monotonic() < deadline:
-                if (out / MANIFEST).exists() and len(checksums(out)) >= 3:
-                    scheduler.kill()
-                    return
-                time.sleep(0.02)
-
-        killer = threading.Thread(target=kill_the_scheduler_once_frames_are_done, daemon=True)
-        killer.start()
+        killer = _once_frames_are_done(out, lambda: scheduler.kill() or True)
         assert run([str(scene), "--scheduler", str(scheduler_file)]) == 1
         killer.join(timeout=10)
     finally:
@@ -259,15 +255,8 @@ def test_a_scheduler_killed_mid_run_is_one_line_and_the_frames_done_are_kept(
 def test_a_stop_is_honoured_while_the_run_waits_for_a_worker(write_scene, tmp_path, capsys):
     """SIGTERM while a run waits for workers that are not there: it stops at once (exit 143,
     one line), as a one-process run does."""
-    from distributed import LocalCluster
-
     scheduler_file = tmp_path / "scheduler.json"
-    with LocalCluster(
-        n_workers=0,
-        host="127.0.0.1",
-        dashboard_address=None,
-        scheduler_kwargs={"scheduler_file": str(scheduler_file)},
-    ):
+    with _cluster(0, scheduler_file):
         timer = threading.Timer(3.0, os.kill, (os.getpid(), signal.SIGTERM))
         timer.start()
         started = time.monotonic()
