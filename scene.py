@@ -470,8 +470,7 @@ class Flow(_Model):
 
 class Obstacle(_Model):
     file: InputPath = Field(
-        description="a closed triangle mesh, PLY or OBJ, in scene units and the scene's axes "
-        "(y up)"
+        description="a closed triangle mesh, PLY or OBJ, in scene units and the scene's axes (y up)"
     )
 
 
@@ -872,7 +871,7 @@ class Render(_Model):
         le=1 << 20,
         description="samples per pixel of a frame, shared between its sub-frame states "
         "(`render.motion_blur`) in equal shares, rounded up, in the pixels a bubble can reach "
-        "(all others are the plate: see \"Where the time goes\"); in every variant the "
+        '(all others are the plate: see "Where the time goes"); in every variant the '
         "`multijitter` sampler rounds a state's share up to a product of two near-equal numbers "
         "(32: 5 x 7 = 35): the EXR header's `spp` is what was rendered",
     )
