@@ -76,9 +76,11 @@ def render_loop(
             resolutions=resolutions,
             cache=cache,
         )
-        # a plate sequence's frame, and a moving camera's light, read and made here too
+        # a plate sequence's frame, a moving camera's light and the obstacles' holdout, read
+        # and made here too
         inputs = shot.inputs(frame) if shot.changes and frame in todo else None
-        return frame, bubbles, motion, meshes, inputs, time.perf_counter() - start
+        holdout = shot.holdout(frame) if frame in todo else None
+        return frame, bubbles, motion, meshes, inputs, holdout, time.perf_counter() - start
 
     try:
         with (
@@ -105,7 +107,7 @@ def render_loop(
             distortion = shot.distortion_source() if writes else None
             start = time.perf_counter()
             while (current := upcoming.popleft().result()) is not None:
-                frame, bubbles, motion, meshes, inputs, mesh_seconds = current
+                frame, bubbles, motion, meshes, inputs, holdout, mesh_seconds = current
                 look_ahead()
                 before, previous_meshes = previous_meshes, meshes
                 if frame not in todo:  # only meshed, for the USD stage
@@ -149,6 +151,10 @@ def render_loop(
                     start = time.perf_counter()
                     pending = None
                 result, rendered_at = rendering.result()
+                if holdout is not None:
+                    from bubble_render.render.holdout import held_out
+
+                    held_out(result, holdout, plate)
                 if usd_stage is not None:
                     usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
                 timings = {

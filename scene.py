@@ -481,8 +481,9 @@ class World(_Model):
         description="solids the bubbles rise against (realistic mode): a rock overhang, a hull, a "
         "mask's edge, each `{file}`. A bubble that would pass into one stops at its surface "
         "and goes on along it, so it slides up a slope, leaves at the edge and gathers under an "
-        "overhang; no bubble crosses one. Not rendered: the plate shows the real one (a bubble "
-        "behind it from the camera is not yet held out)",
+        "overhang; no bubble crosses one. Not rendered, but held out: a bubble behind one from "
+        "the camera is not in the element there (whole pixels), and the plate, which shows the "
+        "real one, is",
     )
     flow: Flow = Field(
         Flow(),

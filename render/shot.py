@@ -108,6 +108,14 @@ class Shot:
             image == DAYLIGHT_ENVIRONMENT and background != BUILTIN_BACKGROUND
         )
         self._still_plate: np.ndarray | None = None
+        #: the obstacles' triangles (`world.obstacles`), held out of the element; None without
+        self._obstacles: np.ndarray | None = None
+        if scene.world.obstacles:
+            from bubble_render.sim.simulate import scene_obstacles
+
+            obstacles = scene_obstacles(scene)
+            self._obstacles = None if obstacles is None else obstacles.triangles
+        self._holdouts: dict[FrameCamera, np.ndarray] = {}
 
     @property
     def changes(self) -> bool:
@@ -127,6 +135,21 @@ class Shot:
         if self._light_follows and self.changes:
             sky = self._sky(plate, frame)
         return FrameInputs(self._canvas_plate(plate), sky, self.view(frame))
+
+    def holdout(self, frame: int) -> np.ndarray | None:
+        """(h, w) the camera depth of the nearest obstacle at each pixel of `frame`'s canvas
+        (`holdout.obstacle_depths`; inf where none), one map a camera; None without obstacles."""
+        if self._obstacles is None:
+            return None
+        from bubble_render.render.holdout import obstacle_depths
+
+        camera = self.cameras[frame]
+        if camera not in self._holdouts:
+            if len(self._holdouts) > 1:  # a moving camera's: the last frame's kept alone
+                self._holdouts.clear()
+            width, height = self.canvas.render.resolution
+            self._holdouts[camera] = obstacle_depths(self._obstacles, camera, width, height)
+        return self._holdouts[camera]
 
     def distortion_source(self) -> np.ndarray | None:
         """The source map of `output.distortion` (`distortion`): for each pixel of the plate's

@@ -272,3 +272,42 @@ def test_a_pair_one_behind_the_other_merges_no_wider_on_screen_than_its_widest()
     merged = np.ptp(after.control_points[0, :, 0])
     # its volume is twice one parent's: a sphere of it is 2^(1/3) = 1.26 times as wide
     assert merged < 1.3 * widest
+
+
+def test_an_obstacle_in_front_of_a_bubble_holds_it_out(tmp_path, variant):
+    """A thin slab between the camera and a bubble, covering the right half of the view from
+    the middle: the bubble's left half is in the element, its right half is not (alpha 0 and
+    the plate in the composite there)."""
+    from bubble_render.output import frame_paths
+    from bubble_render.pipeline import run
+    from bubble_render.render.images import read_exr
+
+    corners = [
+        (x, y, z) for x in (0.0, 0.01) for y in (-0.02, 0.02) for z in (0.03, 0.032)
+    ]  # x, then y, then z: the order _slab's faces take
+    faces = [
+        (0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
+        (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3),
+    ]  # fmt: skip
+    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in corners]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    (tmp_path / "slab.obj").write_text("\n".join(lines) + "\n")
+    text = f"""\
+version: 1
+frames: {{count: 1}}
+bubbles: {{placed: [{{center: [0.0, 0.0, 0.0], radius: 0.003}}]}}
+simulation: {{mode: realistic}}
+world: {{obstacles: [{{file: slab.obj}}]}}
+render:
+  resolution: [64, 36]
+  spp: 8
+  camera: {{position: [0, 0, 0.1], target: [0, 0, 0], fov: 20}}
+output: {{directory: {tmp_path / "out"}, formats: [exr, png], meshes: false}}
+"""
+    (tmp_path / "scene.yaml").write_text(text)
+    scene = load_scene(tmp_path / "scene.yaml")
+    list(run(scene, [1], "all", variant))
+    alpha = read_exr(frame_paths(scene, 1)["exr"])[1]["A"]
+    left, right = alpha[:, :31], alpha[:, 33:]
+    assert left.max() > 0.9  # the bubble's left half
+    assert right.max() == 0.0  # held out behind the slab
