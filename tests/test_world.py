@@ -181,8 +181,13 @@ def _slab(path, half_width: float, thickness: float, centre_y: float, slope_degr
         [[np.cos(turn), -np.sin(turn), 0], [np.sin(turn), np.cos(turn), 0], [0, 0, 1]]
     )
     middle = np.array([0.0, centre_y, 0.0])
-    corners = corners @ rotation.T + middle
-    # the 12 triangles of the box, counter-clockwise seen from outside
+    _write_box(path, corners @ rotation.T + middle)
+    return rotation @ [0.0, -1.0, 0.0], middle
+
+
+def _write_box(path, corners: np.ndarray) -> None:
+    """An OBJ file of the box with (8, 3) `corners`, in the order x, then y, then z varies
+    slowest to fastest: its 12 triangles, counter-clockwise seen from outside."""
     faces = [
         (0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
         (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3),
@@ -190,7 +195,6 @@ def _slab(path, half_width: float, thickness: float, centre_y: float, slope_degr
     lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in corners]
     lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
     path.write_text("\n".join(lines) + "\n")
-    return rotation @ [0.0, -1.0, 0.0], middle
 
 
 def test_a_bubble_under_a_slope_slides_up_it_and_leaves_at_the_edge(tmp_path):
@@ -282,16 +286,8 @@ def test_an_obstacle_in_front_of_a_bubble_holds_it_out(tmp_path, variant):
     from bubble_render.pipeline import run
     from bubble_render.render.images import read_exr
 
-    corners = [
-        (x, y, z) for x in (0.0, 0.01) for y in (-0.02, 0.02) for z in (0.03, 0.032)
-    ]  # x, then y, then z: the order _slab's faces take
-    faces = [
-        (0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
-        (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3),
-    ]  # fmt: skip
-    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in corners]
-    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
-    (tmp_path / "slab.obj").write_text("\n".join(lines) + "\n")
+    corners = [(x, y, z) for x in (0.0, 0.01) for y in (-0.02, 0.02) for z in (0.03, 0.032)]
+    _write_box(tmp_path / "slab.obj", np.array(corners))
     text = f"""\
 version: 1
 frames: {{count: 1}}
