@@ -32,8 +32,13 @@ def simulation_hash(scene: Scene) -> str:
 
 
 def _file_digest(path: Path) -> str:
-    """SHA-256 of a file's bytes; its name where it cannot be read (preflight refuses it)."""
+    """SHA-256 of a regular file's bytes; its name where it is none, or cannot be read
+    (preflight refuses it): a FIFO is not waited on."""
+    import stat
+
     try:
+        if not stat.S_ISREG(path.stat().st_mode):
+            return str(path)
         return hashlib.sha256(path.read_bytes()).hexdigest()
     except OSError:
         return str(path)

@@ -21,6 +21,8 @@ __all__ = ["ObstacleError", "Obstacles", "read_obstacle"]
 
 #: rounds of pushing centres out, for a bubble in a corner between faces
 ROUNDS = 3
+#: the largest obstacle file read (a mesh of some millions of triangles)
+MAX_OBSTACLE_BYTES = 256 << 20
 
 
 class ObstacleError(ValueError):
@@ -35,8 +37,19 @@ def read_obstacle(path: Path) -> tuple[np.ndarray, np.ndarray]:
     ObstacleError
         Naming what is wrong: unreadable, no faces, or open (a boundary edge).
     """
+    import os
+    import stat
+
     import pymeshlab
 
+    try:
+        status = os.stat(path)
+    except OSError as error:
+        raise ObstacleError(f"cannot be read: {error.strerror}") from None
+    if not stat.S_ISREG(status.st_mode):
+        raise ObstacleError("is not a regular file")
+    if status.st_size > MAX_OBSTACLE_BYTES:
+        raise ObstacleError(f"is over {MAX_OBSTACLE_BYTES >> 20} MB")
     meshes = pymeshlab.MeshSet()
     try:
         meshes.load_new_mesh(str(path))
