@@ -100,7 +100,7 @@ class Prepared:
     #: the scene camera at each frame rendered, its neighbours and frame 1 (`frame_cameras`);
     #: None for the default framing or a stage that does not render
     cameras: dict[int, FrameCamera] | None = None
-    #: one camera for each lens of the whole shot (`render.shot.shot_lenses`), whichever frames
+    #: one camera for each lens of the whole shot (`render.camera.shot_lenses`), whichever frames
     #: a run renders: the renderer makes room for them all; None with `cameras`
     lenses: list[FrameCamera] | None = None
 
@@ -273,8 +273,7 @@ def prepare(scene: Scene, frames: list[int], stage: str, writes: bool = True) ->
         states = recorded(scene, _states_needed(scene, frames))
     cameras = lenses = None
     if named.renders and camera is not None:
-        from bubble_render.render.camera import frame_cameras
-        from bubble_render.render.shot import shot_lenses
+        from bubble_render.render.camera import frame_cameras, shot_lenses
 
         # every frame's (a track read once, here): a zoom's lenses are the whole shot's
         wanted = _with_neighbours(frames)

@@ -116,7 +116,7 @@ def preflight(
     """Refuse, before anything is written, a run whose outputs cannot be written or would
     overwrite an input, or that needs what this machine lacks; `cameras` are the run's
     frames' (and their neighbours'), `lenses` one camera for each lens of the whole shot
-    (`render.shot.shot_lenses`: what a lens model is checked against, whichever frames a run
+    (`render.camera.shot_lenses`: what a lens model is checked against, whichever frames a run
     renders).
 
     Raises

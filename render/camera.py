@@ -5,6 +5,7 @@ into the view the renderer keeps (`view_transform`)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,7 @@ __all__ = [
     "frame_cameras",
     "pixel_cosines",
     "pixels_across",
+    "shot_lenses",
     "up_vector",
     "view_transform",
 ]
@@ -147,6 +149,15 @@ def frame_cameras(scene: Scene, frames) -> dict[int, FrameCamera]:
         still = _placed(camera, scene)
         cameras = {frame: still for frame in frames}
     return cameras
+
+
+def shot_lenses(cameras: Iterable[FrameCamera]) -> list[FrameCamera]:
+    """One of `cameras` for each lens among them (`FrameCamera.lens`): more than one for a
+    zoom or a focus pull."""
+    lenses: dict[tuple, FrameCamera] = {}
+    for camera in cameras:
+        lenses.setdefault(camera.lens(), camera)
+    return list(lenses.values())
 
 
 def camera_at(scene: Scene, frame: int = 1) -> FrameCamera:

@@ -15,13 +15,12 @@ renders.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from bubble_render.frames import has_frame_number
-from bubble_render.render.camera import FrameCamera, view_transform
+from bubble_render.render.camera import FrameCamera, shot_lenses, view_transform
 from bubble_render.render.colour import convert
 from bubble_render.render.lighting import environment_pixels
 from bubble_render.scene import (
@@ -40,7 +39,6 @@ __all__ = [
     "canvas_scene",
     "meshes_in_view",
     "motion_in_view",
-    "shot_lenses",
     "widened",
 ]
 
@@ -202,15 +200,6 @@ class Shot:
     def _sky(self, plate: np.ndarray, frame: int) -> np.ndarray:
         sky = environment_pixels(self.scene, plate, self._plate_cameras[frame])
         return convert(sky, "rec709", self.scene.output.colorspace)
-
-
-def shot_lenses(cameras: Iterable[FrameCamera]) -> list[FrameCamera]:
-    """One of `cameras` for each lens among them (`FrameCamera.lens`): more than one for a
-    zoom or a focus pull."""
-    lenses: dict[tuple, FrameCamera] = {}
-    for camera in cameras:
-        lenses.setdefault(camera.lens(), camera)
-    return list(lenses.values())
 
 
 def canvas_scene(scene: Scene) -> Scene:
