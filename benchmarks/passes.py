@@ -37,7 +37,8 @@ from scipy.ndimage import map_coordinates
 
 from bubble_render.pipeline import run
 from bubble_render.render.camera import camera_at
-from bubble_render.render.images import read_image
+from bubble_render.render.images import read_image, srgb_to_linear
+from bubble_render.render.passes import stmap_footprint
 from bubble_render.render.plate import fit_to_view, underwater_plate
 from bubble_render.render.sequence import SequenceRenderer
 from bubble_render.render.variant import choose_variant
@@ -79,12 +80,25 @@ def cost(variant: str) -> None:
     print(f"peak resident memory {peak:.0f} MB")
 
 
-def _lookup(plate, stmap):
+def _lookup(plate, stmap, blur=None):
+    """The plate where (h, w, 2) `stmap` points, bilinear as Nuke's STMap node; with `blur`
+    ((h, w), plate pixels: the ``stmapblur.size`` pass), averaged over a box that wide about it
+    (a summed-area table), as the node's blur channel filters."""
     height, width, _ = plate.shape
     x, y = stmap[..., 0] * width - 0.5, (1.0 - stmap[..., 1]) * height - 0.5
-    return np.dstack(
-        [map_coordinates(plate[..., c], [y, x], order=1, mode="nearest") for c in range(3)]
-    )
+    if blur is None:
+        return np.dstack(
+            [map_coordinates(plate[..., c], [y, x], order=1, mode="nearest") for c in range(3)]
+        )
+    table = np.zeros((height + 1, width + 1, 3))
+    table[1:, 1:] = plate.cumsum(axis=0).cumsum(axis=1)
+    half = np.maximum(blur, 1.0) / 2
+    left = np.clip(np.rint(x + 0.5 - half), 0, width - 1).astype(int)
+    right = np.clip(np.rint(x + 0.5 + half), left + 1, width).astype(int)
+    top = np.clip(np.rint(y + 0.5 - half), 0, height - 1).astype(int)
+    bottom = np.clip(np.rint(y + 0.5 + half), top + 1, height).astype(int)
+    total = table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
+    return total / ((right - left) * (bottom - top))[..., None]
 
 
 def stmap(variant: str) -> None:
@@ -101,6 +115,11 @@ def stmap(variant: str) -> None:
         "dusk-reef.exr": fit_to_view(
             read_image(ROOT / "scenes/plates/dusk-reef.exr")[0], width, height
         ),
+        "reef wall (fine detail)": fit_to_view(
+            srgb_to_linear(read_image(ROOT / "scenes/plates/tracked-reef/reef.1001.jpg")[0]),
+            width,
+            height,
+        ),
     }
     frames = {}
     for name, plate in plates.items():
@@ -109,12 +128,20 @@ def stmap(variant: str) -> None:
         frames[name] = (plate, renderer.render(meshes, seed=26))
     _, passes = frames["built-in (rendered over)"]
     covered = passes.coverage > 0
+    reached = passes.transmit.sum(axis=-1) > 0
+    blur = stmap_footprint(passes.stmap, reached, (width, height))
     for name, (plate, truth) in list(frames.items())[1:]:
         alpha = passes.coverage[..., None]
-        rebuilt = passes.reflect + passes.transmit * _lookup(plate, passes.stmap)
-        rebuilt += (1 - alpha) * plate
-        error = np.mean((rebuilt - truth.beauty)[covered] ** 2)
-        print(f"STMap rebuild over {name}: PSNR {10 * np.log10(1 / error):.1f} dB")
+        figures = []
+        for filtered in (None, blur):
+            rebuilt = passes.reflect + passes.transmit * _lookup(plate, passes.stmap, filtered)
+            rebuilt += (1 - alpha) * plate
+            error = np.mean((rebuilt - truth.beauty)[covered] ** 2)
+            figures.append(10 * np.log10(1 / error))
+        print(
+            f"STMap rebuild over {name}: PSNR {figures[0]:.1f} dB (point lookup), "
+            f"{figures[1]:.1f} dB (filtered by stmapblur.size)"
+        )
 
 
 def main() -> None:

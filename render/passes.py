@@ -15,7 +15,7 @@ from bubble_render.errors import RenderError
 from bubble_render.render.images import bubble_element, denoise, over
 from bubble_render.scene import Scene
 
-__all__ = ["COLOUR_PASSES", "FrameImages", "frame_images"]
+__all__ = ["COLOUR_PASSES", "FOOTPRINT_LAYER", "FrameImages", "frame_images", "stmap_footprint"]
 
 #: the passes that are light (kept as half floats in the EXR, as the element is)
 COLOUR_PASSES = tuple(f"{name}.{channel}" for name in ("reflect", "transmit") for channel in "RGB")
@@ -50,6 +50,46 @@ class FrameImages:
     composite: np.ndarray
     passes: dict[str, np.ndarray]
     spp: int
+
+
+#: the STMap's filter size, plate pixels a pixel's paths spread over (Nuke's STMap node reads it
+#: as its blur channel)
+FOOTPRINT_LAYER = "stmapblur.size"
+#: a step of the STMap between neighbours larger than this share of the plate is an edge (the
+#: rim, where the light turns from refraction to reflection), not a footprint
+STMAP_EDGE = 0.1
+
+
+def stmap_footprint(stmap: np.ndarray, reached: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """(h, w) how many plate pixels across the plate region a pixel's light comes from is, from
+    the STMap's step to its neighbours: the largest of its steps along and across, in plate
+    pixels, over the neighbours whose paths reached the plate too and that lie on the same
+    side of no edge (`STMAP_EDGE`); 0 where none reached it.
+
+    Parameters
+    ----------
+    stmap : (h, w, 2) float
+        u, v 0-1 across the plate's frame.
+    reached : (h, w) bool
+    size : (int, int)
+        The plate's width and height, pixels.
+    """
+    scale = np.asarray(size, dtype=np.float64)
+    footprint = np.zeros(reached.shape)
+    for axis in (0, 1):  # columns, then rows
+        for step in (-1, 1):
+            neighbour = np.roll(stmap, step, axis=1 - axis)
+            seen = np.roll(reached, step, axis=1 - axis)
+            edge_of_frame = np.zeros_like(reached)
+            if axis == 0:
+                edge_of_frame[:, 0 if step == 1 else -1] = True
+            else:
+                edge_of_frame[0 if step == 1 else -1, :] = True
+            difference = np.abs(neighbour - stmap)
+            usable = reached & seen & ~edge_of_frame & (difference.max(axis=-1) < STMAP_EDGE)
+            spread = (difference * scale).max(axis=-1)
+            footprint = np.where(usable, np.maximum(footprint, spread), footprint)
+    return footprint.astype(np.float32)
 
 
 def frame_images(scene: Scene, frame: int, result, plate: np.ndarray) -> FrameImages:
@@ -94,6 +134,9 @@ def frame_images(scene: Scene, frame: int, result, plate: np.ndarray) -> FrameIm
         if margin:
             across = np.where(reached, (across * (size + 2 * margin) - margin) / size, 0.0)
         passes[f"stmap.{axis}"] = across
+    passes[FOOTPRINT_LAYER] = stmap_footprint(
+        np.dstack([passes["stmap.u"], passes["stmap.v"]]), reached, scene.render.resolution
+    )
     for name in ("reflect", "transmit"):
         for index, channel in enumerate("RGB"):
             passes[f"{name}.{channel}"] = getattr(result, name)[..., index]

@@ -422,3 +422,21 @@ def test_the_usd_stage_holds_the_ply_frames_and_the_motion_as_velocities(
             np.testing.assert_allclose(
                 velocity[:, :2], np.tile(step * 24, (len(velocity), 1)), atol=1e-4
             )
+
+
+def test_the_stmap_footprint_is_the_plate_pixels_a_pixel_spans():
+    """A map that shrinks the plate 3 times across and 2 times up (the lens of a bubble): each
+    pixel spans 3 plate pixels, 0 where no path reached the plate, and a jump (the rim's turn
+    from refraction to reflection) is not taken for a footprint."""
+    from bubble_render.render.passes import stmap_footprint
+
+    width, height = 40, 20
+    columns, rows = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    stmap = np.dstack([0.1 + 3 * columns / width / 10, 0.9 - 2 * rows / height / 10])
+    reached = np.ones((height, width), bool)
+    reached[:, :5] = False
+    stmap[:, 30:, 0] += 0.5  # an edge between columns 29 and 30
+    footprint = stmap_footprint(stmap, reached, (width * 10, height * 10))
+    np.testing.assert_allclose(footprint[:, 6:29], 3.0, rtol=1e-5)
+    assert not footprint[:, :5].any()
+    np.testing.assert_allclose(footprint[:, 29:31], 3.0, rtol=1e-5)  # the other neighbour

@@ -61,6 +61,7 @@ def test_exr_has_premultiplied_rgba_half_and_float_data_layers(rendered):
     base = {"R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z", "particleid", "depth.Z"}
     passes = {f"{layer}.{c}" for layer in ("reflect", "transmit") for c in "RGB"}
     passes |= {f"{way}.{axis}" for way in ("forward", "backward", "stmap") for axis in "uv"}
+    passes |= {"stmapblur.size"}
     passes |= {f"CryptoObject0{k}.{c}" for k in (0, 1) for c in "RGBA"}
     assert set(spec.channelnames) == base | passes
     formats = dict(zip(spec.channelnames, spec.channelformats, strict=True))
