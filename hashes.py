@@ -32,14 +32,19 @@ def simulation_hash(scene: Scene) -> str:
 
 
 def _file_digest(path: Path) -> str:
-    """SHA-256 of a regular file's bytes; its name where it is none, or cannot be read
-    (preflight refuses it): a FIFO is not waited on."""
+    """SHA-256 of a regular obstacle file's bytes, read in blocks; its name where it is no
+    regular file, is larger than an obstacle may be, or cannot be read (preflight refuses each):
+    a FIFO is not waited on, a huge file not read."""
     import stat
 
+    from bubble_render.sim.obstacles import MAX_OBSTACLE_BYTES
+
     try:
-        if not stat.S_ISREG(path.stat().st_mode):
+        status = path.stat()
+        if not stat.S_ISREG(status.st_mode) or status.st_size > MAX_OBSTACLE_BYTES:
             return str(path)
-        return hashlib.sha256(path.read_bytes()).hexdigest()
+        with path.open("rb") as handle:
+            return hashlib.file_digest(handle, "sha256").hexdigest()
     except OSError:
         return str(path)
 

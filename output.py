@@ -71,7 +71,7 @@ def frame_files(scene: Scene, frame: int) -> dict[str, Path]:
 #: the layers a distorted EXR takes from the nearest pixel: identifiers, depths (a blend of a
 #: bubble's and the plate's would be a depth where nothing is) and the STMap pass (0 where no
 #: path reached the plate, which a blend would take for a place on it)
-NEAREST_LAYERS = ("Z", "depth.Z", "particleid", "stmap.u", "stmap.v")
+NEAREST_LAYERS = ("Z", "depth.Z", "particleid", "stmap.u", "stmap.v", "stmapblur.size")
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,8 @@ from bubble_render.render.tracing import FRAME_CHANNELS
 
 __all__ = ["held_out", "obstacle_depths"]
 
-#: the nearest camera depth a triangle is drawn from (scene units); nearer ones are left out
+#: the nearest camera depth a triangle is drawn from (scene units): one that reaches nearer, or
+#: behind the camera, is cut there
 NEAR = 1e-6
 
 
@@ -38,16 +39,34 @@ def obstacle_depths(
     """
     axes = camera.axes()  # columns: right, up, back
     seen = (triangles - np.asarray(camera.position)) @ axes
-    depth = -seen[..., 2]
+    seen[..., 2] *= -1.0  # x right, y up, depth ahead
+    ahead = seen[..., 2] > NEAR
+    pieces = [seen[ahead.all(axis=1)]]
+    for crossing in seen[ahead.any(axis=1) & ~ahead.all(axis=1)]:
+        pieces.append(_cut(crossing))
+    seen = np.concatenate(pieces)
     focal = width / (2.0 * math.tan(math.radians(camera.fov) / 2.0))
-    ahead = (depth > NEAR).all(axis=1)
-    seen, depth = seen[ahead], depth[ahead]
+    depth = seen[..., 2]
     columns = width / 2 + focal * seen[..., 0] / depth
     rows = height / 2 - focal * seen[..., 1] / depth
     buffer = np.full((height, width), np.inf)
     for corner_columns, corner_rows, corner_depths in zip(columns, rows, depth, strict=True):
         _draw(buffer, corner_columns, corner_rows, corner_depths)
     return buffer
+
+
+def _cut(triangle: np.ndarray) -> np.ndarray:
+    """(k, 3, 3) the part of a (3, 3) camera-space triangle (x, y, depth) at a depth of `NEAR`
+    or more, as one or two triangles (Sutherland and Hodgman's clipping against that plane)."""
+    kept = []
+    for corner, following in zip(triangle, np.roll(triangle, -1, axis=0), strict=True):
+        if corner[2] >= NEAR:
+            kept.append(corner)
+        if (corner[2] >= NEAR) != (following[2] >= NEAR):
+            share = (NEAR - corner[2]) / (following[2] - corner[2])
+            kept.append(corner + share * (following - corner))
+    polygon = np.array(kept)
+    return np.array([[polygon[0], polygon[k], polygon[k + 1]] for k in range(1, len(polygon) - 1)])
 
 
 def _draw(buffer: np.ndarray, columns: np.ndarray, rows: np.ndarray, depths: np.ndarray) -> None:

@@ -143,7 +143,7 @@ class Shot:
 
         camera = self.cameras[frame]
         if camera not in self._holdouts:
-            if len(self._holdouts) > 1:  # a moving camera's: the last frame's kept alone
+            if self._holdouts:  # a moving camera's: the last frame's map alone is kept
                 self._holdouts.clear()
             width, height = self.canvas.render.resolution
             self._holdouts[camera] = obstacle_depths(self._obstacles, camera, width, height)

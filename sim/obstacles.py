@@ -89,6 +89,12 @@ class Obstacles:
     def of(cls, meshes: list[tuple[np.ndarray, np.ndarray]]) -> Obstacles:
         """From (vertices, faces) meshes (`read_obstacle`)."""
         triangles = np.concatenate([vertices[faces] for vertices, faces in meshes])
+        # a triangle with no area (two corners in one place) bounds nothing and has no nearest
+        # point of its own: its neighbours hold the surface
+        areas = np.linalg.norm(
+            np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]), axis=1
+        )
+        triangles = triangles[areas > 1e-12 * max(float(areas.max()), 1e-300)]
         centroids = triangles.mean(axis=1)
         reach = float(np.linalg.norm(triangles - centroids[:, None], axis=-1).max())
         return cls(triangles, reach, cKDTree(centroids))

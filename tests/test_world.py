@@ -185,15 +185,18 @@ def _slab(path, half_width: float, thickness: float, centre_y: float, slope_degr
     return rotation @ [0.0, -1.0, 0.0], middle
 
 
+#: the 12 triangles of a box whose 8 corners run x, then y, then z slowest to fastest,
+#: counter-clockwise seen from outside
+BOX_FACES = np.array([
+    (0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
+    (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3),
+])  # fmt: skip
+
+
 def _write_box(path, corners: np.ndarray) -> None:
-    """An OBJ file of the box with (8, 3) `corners`, in the order x, then y, then z varies
-    slowest to fastest: its 12 triangles, counter-clockwise seen from outside."""
-    faces = [
-        (0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
-        (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3),
-    ]  # fmt: skip
+    """An OBJ file of the box with (8, 3) `corners` (`BOX_FACES`' order)."""
     lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in corners]
-    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in BOX_FACES]
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -307,3 +310,39 @@ output: {{directory: {tmp_path / "out"}, formats: [exr, png], meshes: false}}
     left, right = alpha[:, :31], alpha[:, 33:]
     assert left.max() > 0.9  # the bubble's left half
     assert right.max() == 0.0  # held out behind the slab
+
+
+def test_a_floor_reaching_behind_the_camera_is_held_out_where_it_is_seen():
+    """A floor 1 unit below a camera, running from far ahead to behind it: it covers the lower
+    part of the view, each pixel at the depth where its ray meets the floor (the test's own
+    pinhole), though its triangles cross the camera's plane."""
+    from bubble_render.render.camera import FrameCamera
+    from bubble_render.render.holdout import obstacle_depths
+
+    camera = FrameCamera((0.0, 0.0, 5.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0), 60.0)
+    corners = np.array([[-20, -1, -20], [20, -1, -20], [20, -1, 20], [-20, -1, 20]], float)
+    floor = corners[[[0, 1, 2], [0, 2, 3]]]
+    depths = obstacle_depths(floor, camera, 64, 36)
+    focal = 64 / (2 * np.tan(np.radians(30)))
+    rows = np.arange(36) + 0.5
+    below = (rows - 18) / focal  # how far below the view's axis each row's ray runs, per unit
+    for row in range(36):
+        if below[row] > 1.0 / 20:  # its ray meets the floor within its far edge, 25 ahead
+            np.testing.assert_allclose(depths[row], 1.0 / below[row], rtol=1e-6)
+        elif below[row] < 0:
+            assert np.isinf(depths[row]).all()  # above the horizon
+
+
+def test_a_triangle_with_no_area_pushes_no_bubble_to_nan():
+    """A mesh with a collapsed triangle (two corners in one place): a bubble pushed out by it
+    stays finite."""
+    from bubble_render.sim.obstacles import Obstacles
+
+    box = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    collapsed = np.vstack([box, box[:1]])
+    faces = np.vstack([BOX_FACES, [[0, 8, 1]]])  # corners 0 and 8 are one point
+    obstacles = Obstacles.of([(collapsed, faces)])
+    ended = obstacles.stopped(
+        np.array([[0.0, -3.0, 0.0]]), np.array([[0.0, -1.2, 0.0]]), np.array([0.5])
+    )
+    assert np.isfinite(ended).all() and ended[0, 1] <= -1.5 + 1e-9
