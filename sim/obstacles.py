@@ -11,6 +11,7 @@ bubble ever crosses: the segment test holds however far a step moves it.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,7 +31,9 @@ class ObstacleError(ValueError):
 
 
 def read_obstacle(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(V, 3) vertices and (F, 3) faces of the closed triangle mesh in `path` (PLY, OBJ).
+    """(V, 3) vertices and (F, 3) faces of the closed triangle mesh in `path` (PLY, OBJ), read
+    once while the file stays as it is (preflight, the simulation and the holdout all ask for
+    it).
 
     Raises
     ------
@@ -40,8 +43,6 @@ def read_obstacle(path: Path) -> tuple[np.ndarray, np.ndarray]:
     import os
     import stat
 
-    import pymeshlab
-
     try:
         status = os.stat(path)
     except OSError as error:
@@ -50,6 +51,14 @@ def read_obstacle(path: Path) -> tuple[np.ndarray, np.ndarray]:
         raise ObstacleError("is not a regular file")
     if status.st_size > MAX_OBSTACLE_BYTES:
         raise ObstacleError(f"is over {MAX_OBSTACLE_BYTES >> 20} MB")
+    return _read_mesh(os.path.realpath(path), status.st_size, status.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=16)
+def _read_mesh(path: str, size: int, mtime_ns: int) -> tuple[np.ndarray, np.ndarray]:
+    """`read_obstacle`'s mesh of the file at `path` with this size and modification time."""
+    import pymeshlab
+
     meshes = pymeshlab.MeshSet()
     try:
         meshes.load_new_mesh(str(path))
@@ -67,6 +76,8 @@ def read_obstacle(path: Path) -> tuple[np.ndarray, np.ndarray]:
             f"is not closed: {int((counts == 1).sum())} edges border one face "
             "(a solid's surface has each edge between two)"
         )
+    vertices.setflags(write=False)
+    faces.setflags(write=False)
     return vertices, faces
 
 
