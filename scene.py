@@ -839,8 +839,10 @@ class MotionBlur(_Model):
         "renders an equal share of the samples. In the JIT variants "
         "each sample also takes its own time within its state's share of the shutter (its ray "
         "follows the bubble it sees), so a highlight draws a continuous streak even with one step; "
-        "more steps follow a curving path more closely. Each step adds a geometry update and a "
-        "kernel launch, about 5 % of a default frame. The scalar variant renders each state at its "
+        "more steps follow a curving path more closely. The JIT variants lay every state's "
+        "bubbles apart in one mesh and trace them all in one kernel launch over one build of its "
+        "ray-tracing structure, which takes every state's triangles: a step costs its share of "
+        "that build (see `mesh.level_of_detail`). The scalar variant renders each state at its "
         "own time only: give it about one step per two pixels of travel",
     )
 
@@ -872,9 +874,10 @@ class Render(_Model):
         le=1 << 20,
         description="samples per pixel of a frame, shared between its sub-frame states "
         "(`render.motion_blur`) in equal shares, rounded up, in the pixels a bubble can reach "
-        '(all others are the plate: see "Where the time goes"); in every variant the '
-        "`multijitter` sampler rounds a state's share up to a product of two near-equal numbers "
-        "(32: 5 x 7 = 35): the EXR header's `spp` is what was rendered",
+        '(all others are the plate: see "Where the time goes"; a pixel that a state\'s bubbles '
+        "cannot reach takes no samples of that state: it sees the plate then); in every "
+        "variant the `multijitter` sampler rounds a state's share up to a product of two "
+        "near-equal numbers (32: 5 x 7 = 35): the EXR header's `spp` is what was rendered",
     )
     noise: Real | None = Field(
         None,

@@ -48,6 +48,14 @@ REFERENCE_FACTOR = 8
 
 def _command_line(package_root: Path, scene: Path, frames: str, folder: Path, sets) -> float:
     """Render `frames` of `scene` with the package at `package_root` into `folder`: seconds."""
+    return command_line(package_root, scene, frames, folder, sets)[0]
+
+
+def command_line(
+    package_root: Path, scene: Path, frames: str, folder: Path, sets
+) -> tuple[float, float]:
+    """Render `frames` of `scene` with the package at `package_root` into `folder`: seconds,
+    and the process's peak resident memory in MB."""
     with tempfile.TemporaryDirectory() as parent:
         (Path(parent) / "bubble_render").symlink_to(package_root)
         arguments = [sys.executable, "-m", "bubble_render.cli", str(scene), "--frames", frames]
@@ -58,17 +66,23 @@ def _command_line(package_root: Path, scene: Path, frames: str, folder: Path, se
         start = time.perf_counter()
         # run from `parent`: the repository root on the path would put its modules beside the
         # package's
-        done = subprocess.run(
-            arguments,
-            env={**os.environ, "PYTHONPATH": parent},
-            cwd=parent,
-            capture_output=True,
-            text=True,
-        )
-        seconds = time.perf_counter() - start
-    if done.returncode:
-        raise SystemExit(f"rendering {scene} with {package_root} failed:\n{done.stderr}")
-    return seconds
+        with tempfile.TemporaryFile("w+") as errors:
+            process = subprocess.Popen(
+                arguments,
+                env={**os.environ, "PYTHONPATH": parent},
+                cwd=parent,
+                stdout=subprocess.DEVNULL,
+                stderr=errors,
+            )
+            # the child's own resource use, not every child's so far
+            _, status, usage = os.wait4(process.pid, 0)
+            seconds = time.perf_counter() - start
+            process.returncode = os.waitstatus_to_exitcode(status)
+            errors.seek(0)
+            if process.returncode:
+                message = errors.read()
+                raise SystemExit(f"rendering {scene} with {package_root} failed:\n{message}")
+    return seconds, usage.ru_maxrss / 1024
 
 
 def _frame_files(folder: Path, frame: int) -> tuple[Path, Path]:

@@ -56,6 +56,7 @@ from typing import Any
 import numpy as np
 
 from bubble_render.render.samples import PixelSamples
+from bubble_render.render.shutter import Copies
 
 __all__ = [
     "CHANNELS",
@@ -124,7 +125,9 @@ class PixelTracer:
     Parameters
     ----------
     scene : mitsuba.Scene
-        The scene: its sensor, its shapes, its emitters.
+        The backdrop: the sensor, the plate, the lights and the environment.
+    bubbles : mitsuba.Scene
+        The bubbles' mesh alone (a frame's sub-frame states laid apart in it: `Copies`).
     view : TracerView
     shape_kinds : (K,) float
         What each shape is, indexed by its registry id: 1 the bubbles' mesh, -1 the plate (the
@@ -144,13 +147,23 @@ class PixelTracer:
     """
 
     def __init__(
-        self, scene, view, shape_kinds, max_depth, spp, sampler, plate_luminance, sample_emitters
+        self,
+        scene,
+        bubbles,
+        view,
+        shape_kinds,
+        max_depth,
+        spp,
+        sampler,
+        plate_luminance,
+        sample_emitters,
     ):
         import drjit as dr
         import mitsuba as mi
 
         self._dr, self._mi = dr, mi
         self.scene = scene
+        self.bubbles = bubbles
         self.sensor = scene.sensors()[0]
         self.width, self.height = (int(v) for v in self.sensor.film().size())
         self.view = view
@@ -190,6 +203,8 @@ class PixelTracer:
         noise: float = 0.0,
         velocities: np.ndarray | None = None,
         spread: float = 0.0,
+        copies: Copies | None = None,
+        reached: np.ndarray | None = None,
     ) -> np.ndarray:
         """The `CHANNELS` of each pixel, averaged over its samples.
 
@@ -204,14 +219,22 @@ class PixelTracer:
             takes rounds of `ROUND` stratified samples, at least `FEWEST_ROUNDS`, until the
             standard error of its mean luminance (from the spread of its rounds' means) falls
             to `noise` times the luminance (or `NOISE_FLOOR` under it), or it has `spp`.
-        velocities : (n, 3) float, optional
-            With `spread`: the velocity of the bubble each pixel sees, Mitsuba units per frame
-            interval. Each sample then takes its own time, stratified over `spread` frame
-            intervals about the state's, and its camera ray is moved against that bubble's
-            motion over the time between them: it meets the geometry where that bubble would be
-            at the sample's time (bubbles moving alike, as a state's neighbours do, all).
+        velocities : (k, n, 3) float, optional
+            With `spread`: in each of the mesh's k sub-frame states (1 without `copies`), the
+            velocity of the bubble each pixel sees, Mitsuba units per frame interval. Each
+            sample then takes its own time, stratified over the shares of `spread` frame
+            intervals of the states that reach its pixel, and its camera ray is moved against
+            that bubble's motion over the time from its state's: it meets the geometry where
+            that bubble would be at the sample's time (bubbles moving alike, as a state's
+            neighbours do, all).
         spread : float
-            Frame intervals the samples' times spread over (0: all at the state's time).
+            Frame intervals each state's samples spread over (0: all at the state's time).
+        copies : Copies, optional
+            The k states' copies in the mesh (k > 1); none: the mesh holds one state.
+        reached : (n, k) bool, optional
+            With `copies`: the states whose bubbles each pixel can see (at least one). A pixel
+            takes `spp` samples (or adaptive rounds up to them) for each, all spread over
+            their times: its channels are the mean over those states alone.
 
         Returns
         -------
@@ -227,35 +250,61 @@ class PixelTracer:
         sampler = PixelSamples.seeded(
             self.sampler, indices, dr.opaque(mi.UInt32, seed % (1 << 32)), round_size
         )
-        rounds = self.spp // round_size
+        if reached is None:
+            reached = np.ones((len(pixels), 1), dtype=bool)
+        counts = reached.sum(axis=1)
+        # each pixel's rounds: `spp` samples' worth for each state it sees
+        most = counts * (self.spp // round_size)
         motion = None
         if velocities is not None and spread > 0:
+            # state by state, then pixel by pixel: a sample's row is state * n + its lane
             columns = np.asarray(velocities, dtype=np.float32).reshape(-1, 3).T
+            # pixel by pixel, the states it sees first: a sample's state is at lane * k + i
+            seen = np.argsort(~reached, axis=1, kind="stable").astype(np.uint32).ravel()
             motion = (
                 mi.Vector3f(*(mi.Float(_aligned(column)) for column in columns)),
                 dr.opaque(mi.Float, spread),
+                dr.opaque(mi.UInt32, len(pixels)),
+                mi.UInt32(_aligned(seen)),
+                mi.Float(_aligned(counts.astype(np.float32))),
             )
+        most_rounds = mi.UInt32(_aligned(most.astype(np.uint32)))
         outputs = self._pixels(
             sampler,
             indices,
-            dr.opaque(mi.UInt32, FEWEST_ROUNDS if adaptive else rounds),
-            dr.opaque(mi.UInt32, rounds),
+            dr.opaque(mi.UInt32, FEWEST_ROUNDS) if adaptive else most_rounds,
+            most_rounds,
             dr.opaque(mi.Float, noise if adaptive else 0.0),
+            adaptive,
             motion,
+            copies,
         )
         dr.eval(*outputs.values())
         return np.stack([np.asarray(outputs[name], dtype=np.float32) for name in CHANNELS], axis=1)
 
-    def _pixels(self, sampler, indices, fewest, most, noise, motion=None):
+    def _pixels(self, sampler, indices, fewest, most, noise, adaptive, motion=None, copies=None):
         """Each lane: one pixel's loop over its samples, in rounds of stratified sets (the
-        sampler's count); its `CHANNELS` by name. `motion`, (velocity, spread), gives each
-        sample its own time (`trace`)."""
+        sampler's count), at least `fewest` and at most `most` (its own; `adaptive`: stopping
+        between them at the `noise` target); its `CHANNELS` by name. `motion`, (velocities,
+        spread, pixels, the states each pixel sees and their count), gives each sample its own
+        time, and with `copies` its state's copy (`trace`)."""
         dr, mi = self._dr, self._mi
         film_size = mi.ScalarVector2f(self.width, self.height)
         corner = mi.Point2f(mi.Float(indices % self.width), mi.Float(indices // self.width))
         plate_luminance = dr.gather(mi.Float, self.plate_luminance, indices)
         lens = self.sensor.needs_aperture_sample()
         round_size = sampler.count
+        lane = dr.arange(mi.UInt32, dr.width(indices))
+        states, laid_apart = 1, None
+        if copies is not None:
+            states = len(copies.offsets)
+            columns = np.asarray(copies.offsets, dtype=np.float32).T
+            # opaque: each frame's box is data, so a new one compiles nothing
+            low, high = (
+                mi.Point3f(*(dr.opaque(mi.Float, float(value)) for value in corner))
+                for corner in (copies.low, copies.high)
+            )
+            laid_apart = (mi.Vector3f(*(mi.Float(column) for column in columns)), low, high)
 
         def body(sampler, sums, slots, luminance, rounds, active):
             this_round, means, squares = luminance
@@ -263,12 +312,29 @@ class PixelTracer:
             aperture = sampler.next_2d() if lens else mi.Point2f(0.5)
             ray, _ = self.sensor.sample_ray_differential(0.0, 0.0, position, aperture)
             ray = mi.Ray3f(ray)
+            copy = None
             if motion is not None:
-                velocity, time_spread = motion
+                velocities, time_spread, pixels, seen, counts = motion
+                # the sample's state among those its pixel sees, and where in the state's share
+                # of the shutter: a fixed count's rounds take one state each (as many samples
+                # for each), an adaptive round spreads over them all (its mean is the pixel's)
+                moment = sampler.next_1d()
+                if adaptive:
+                    count = dr.gather(mi.Float, counts, lane)
+                    moment *= count
+                    which = dr.minimum(mi.UInt32(moment), mi.UInt32(count) - 1)
+                else:
+                    which = rounds
+                    moment += mi.Float(which)
+                state = dr.gather(mi.UInt32, seen, lane * states + which)
+                velocity = dr.gather(mi.Vector3f, velocities, state * pixels + lane)
                 # the geometry at the sample's time is the state's moved by velocity * time:
                 # the ray moved back by as much meets it there
-                ray.o -= velocity * ((sampler.next_1d() - 0.5) * time_spread)
-            values, slot = self._sample(sampler, ray)
+                ray.o -= velocity * ((moment - mi.Float(which) - 0.5) * time_spread)
+                if laid_apart is not None:
+                    offsets, low, high = laid_apart
+                    copy = (dr.gather(mi.Vector3f, offsets, state), low, high)
+            values, slot = self._sample(sampler, ray, copy)
             sums = {name: sums[name] + values[name] for name in sums}
             slots = _counted(slots, slot)
             seen = mi.luminance(
@@ -313,6 +379,45 @@ class PixelTracer:
         identity = dr.reinterpret_array(mi.UInt32, hit.shape)
         return dr.gather(mi.Float, self.shape_kinds, identity, hit.is_valid() & active)
 
+    def _intersect(self, ray, copy, active, backdrop=True, coherent=False):
+        """The preliminary hit of `ray`: the nearer of the bubbles' and (with `backdrop`) the
+        backdrop's. `copy`, (offset, low, high), is the sample's state's copy of the bubbles
+        (`Copies`): the ray, clipped to the bubbles' box, is moved by the offset to meet that
+        copy alone; None: the mesh holds one state, where the bubbles are."""
+        dr, mi = self._dr, self._mi
+        active = mi.Bool(active)
+        bubble_ray, start, inside = mi.Ray3f(ray), mi.Float(0.0), active
+        if copy is not None:
+            offset, low, high = copy
+            inverse = dr.rcp(ray.d)
+            near, far = (low - ray.o) * inverse, (high - ray.o) * inverse
+            start = dr.maximum(dr.max(dr.minimum(near, far)), 0.0)
+            end = dr.minimum(dr.min(dr.maximum(near, far)), ray.maxt)
+            inside = active & (end > start)
+            bubble_ray.o = ray(start) + offset
+            bubble_ray.maxt = end - start
+        hit = self.bubbles.ray_intersect_preliminary(bubble_ray, coherent, inside)
+        hit.t += start
+        if not backdrop:
+            return hit
+        behind = mi.Ray3f(ray)
+        behind.maxt = dr.select(hit.is_valid(), hit.t, ray.maxt)
+        nearer = self.scene.ray_intersect_preliminary(behind, coherent, active)
+        return dr.select(nearer.is_valid(), nearer, hit)
+
+    def _surface(self, hit, ray, copy, active):
+        """The surface interaction of `ray` at its preliminary `hit` (`_intersect`), where
+        the bubbles are (not their `copy`)."""
+        dr, mi = self._dr, self._mi
+        if copy is None:
+            return hit.compute_surface_interaction(ray, mi.RayFlags.All, active)
+        offset = dr.select(self._kind(hit, active) > 0, copy[0], 0.0)
+        moved = mi.Ray3f(ray)
+        moved.o = ray.o + offset
+        si = hit.compute_surface_interaction(moved, mi.RayFlags.All, active)
+        si.p -= offset
+        return si
+
     def _water_distance(self, origin, direction):
         """Distance from `origin` (inside the water) along `direction` to the cube's side."""
         dr = self._dr
@@ -327,17 +432,18 @@ class PixelTracer:
             return weight
         return dr.select(in_water, weight * mi.Spectrum(dr.exp(-self._sigma * distance)), weight)
 
-    def _sample(self, sampler, ray):
-        """One camera sample: its values by `CHANNELS` name (the averaged ones), and the slot + 1
-        of the bubble its camera ray first meets (0: none)."""
+    def _sample(self, sampler, ray, copy):
+        """One camera sample, its rays meeting the bubbles of its state's `copy` (`_intersect`):
+        its values by `CHANNELS` name (the averaged ones), and the slot + 1 of the bubble its
+        camera ray first meets (0: none)."""
         dr, mi = self._dr, self._mi
-        first = self.scene.ray_intersect_preliminary(ray, coherent=True)
+        first = self._intersect(ray, copy, True, coherent=True)
         kind = self._kind(first)
         slot = dr.gather(mi.Float, self.face_slots, first.prim_index, kind > 0)
         bubble = first.is_valid() & (slot > 0)
         backdrop = ~first.is_valid() | (kind < 0)
         # the first hit's shading normal comes from the path's own first vertex
-        light, normal = self._path(sampler, ray, first, ~backdrop)
+        light, normal = self._path(sampler, ray, first, ~backdrop, copy)
         coverage = dr.select(bubble, 1.0, 0.0)
         depth = dr.select(bubble, first.t * dr.dot(ray.d, self._forward), 0.0)
         values = {
@@ -367,15 +473,16 @@ class PixelTracer:
         lights["stmap"] += mi.luminance(weight) * coordinate
         return lights
 
-    def _arrive(self, lights, ray, hit, throughput, in_water, active, previous=None):
-        """A path's arrival along `ray` at its preliminary `hit`: the surface interaction there
-        and its kind, the `throughput` the water leaves over the segment, and `lights` with the
+    def _arrive(self, lights, ray, hit, throughput, in_water, active, copy, previous=None):
+        """A path's arrival along `ray` at its preliminary `hit` (`_intersect` with `copy`):
+        the surface interaction there and its kind, the `throughput` the water leaves over the
+        segment, and `lights` with the
         light of an emitter there (the environment where it hit nothing) and, on the plate, its
         weight and coordinate. `previous` (the last vertex, the pdf of the direction it took and
         whether that was ideal) weighs the light against emitter sampling's chance of it."""
         dr, mi = self._dr, self._mi
         scene = self.scene
-        si = hit.compute_surface_interaction(ray, mi.RayFlags.All, active)
+        si = self._surface(hit, ray, copy, active)
         if self._water:
             segment = dr.select(si.is_valid(), si.t, self._water_distance(ray.o, ray.d))
             throughput = self._absorbed(throughput, segment, in_water)
@@ -396,7 +503,7 @@ class PixelTracer:
         )
         return si, kind, throughput, lights
 
-    def _scatter(self, sampler, si, bsdf, crossing, active):
+    def _scatter(self, sampler, si, bsdf, crossing, active, copy):
         """The path's next step from `si`, and the branch that ends there.
 
         Returns
@@ -423,7 +530,7 @@ class PixelTracer:
             # rough bubbles: no surface of the scene is an ideal dielectric
             sample, weight = bsdf.sample(context, si, choice, direction, active)
             ray = si.spawn_ray(si.to_world(sample.wo))
-            hit = self.scene.ray_intersect_preliminary(ray, coherent=False, active=active)
+            hit = self._intersect(ray, copy, active)
             crosses = crossing & mi.has_flag(sample.sampled_type, mi.BSDFFlags.Transmission)
             return (ray, hit, sample, weight, crosses), None
         flags = bsdf.flags()
@@ -438,8 +545,8 @@ class PixelTracer:
         other_weight = dr.select(split, other_weight * other.pdf, 0.0)
         one_ray = si.spawn_ray(si.to_world(one.wo))
         other_ray = si.spawn_ray(si.to_world(other.wo))
-        one_hit = self.scene.ray_intersect_preliminary(one_ray, coherent=False, active=active)
-        other_hit = self.scene.ray_intersect_preliminary(other_ray, coherent=False, active=split)
+        one_hit = self._intersect(one_ray, copy, active)
+        other_hit = self._intersect(other_ray, copy, split)
         # every surface but a bubble's only emits (the plate, the lights' black mirrors)
         one_ends = ~one_hit.is_valid() | (self._kind(one_hit, active) <= 0)
         other_ends = ~other_hit.is_valid() | (self._kind(other_hit, split) <= 0)
@@ -466,8 +573,9 @@ class PixelTracer:
         )
         return followed, ended
 
-    def _path(self, sampler, ray, first, active):
-        """The light along the path of camera `ray`, whose preliminary first hit is `first`:
+    def _path(self, sampler, ray, first, active, copy):
+        """The light along the path of camera `ray`, whose preliminary first hit is `first`
+        (the bubbles of `copy`, `_intersect`):
         ``plate`` (its emission reached), ``reflect`` (every other emitter's), ``transmit``
         (the plate's weight) and ``stmap`` (the plate coordinate times that weight's
         luminance); and the shading normal at the first hit (0 where the path is not
@@ -478,20 +586,28 @@ class PixelTracer:
             previous_pdf, previous_delta, in_water, first_normal, active = state
             last = (previous, previous_pdf, previous_delta) if self.sample_emitters else None
             si, kind, throughput, lights = self._arrive(
-                lights, ray, hit, throughput, in_water, active, last
+                lights, ray, hit, throughput, in_water, active, copy, last
             )
             first_normal[active & (depth == 0)] = si.sh_frame.n
             # only a bubble scatters: the plate and the lights only emit, so a path ends on them
             active_next = active & si.is_valid() & (kind > 0) & (depth + 1 < self.max_depth)
             bsdf = si.bsdf(ray)
             if self.sample_emitters:
-                lights = self._emitter_sample(sampler, si, bsdf, throughput, lights, active_next)
+                lights = self._emitter_sample(
+                    sampler, si, bsdf, throughput, lights, active_next, copy
+                )
             crossing = active_next  # at a bubble's surface, whose transmission crosses the water
-            followed, ended = self._scatter(sampler, si, bsdf, crossing, active_next)
+            followed, ended = self._scatter(sampler, si, bsdf, crossing, active_next, copy)
             if ended is not None:
                 end_ray, end_hit, end_weight, end_crosses, ends = ended
                 lights = self._arrive(
-                    lights, end_ray, end_hit, throughput * end_weight, in_water ^ end_crosses, ends
+                    lights,
+                    end_ray,
+                    end_hit,
+                    throughput * end_weight,
+                    in_water ^ end_crosses,
+                    ends,
+                    copy,
                 )[3]
             # the next vertex
             ray, hit, scattered, scattered_weight, crosses = followed
@@ -550,14 +666,18 @@ class PixelTracer:
         _, _, _, lights, *_, (_, _, _, first_normal, _) = result
         return lights, first_normal
 
-    def _emitter_sample(self, sampler, si, bsdf, throughput, lights, active):
-        """`lights` with the light reached by sampling an emitter from `si`, with its multiple
-        importance weight against the BSDF's sampling of it."""
+    def _emitter_sample(self, sampler, si, bsdf, throughput, lights, active, copy):
+        """`lights` with the light reached by sampling an emitter from `si` (a vertex among
+        the bubbles of `copy`), with its multiple importance weight against the BSDF's
+        sampling of it."""
         dr, mi = self._dr, self._mi
         scene = self.scene
         sample = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
         direction, light = scene.sample_emitter_direction(si, sampler.next_2d(), False, sample)
-        sample &= (direction.pdf != 0) & ~scene.ray_test(si.spawn_ray_to(direction.p), sample)
+        shadow = si.spawn_ray_to(direction.p)
+        blocked = scene.ray_test(shadow, sample)
+        blocked |= self._intersect(shadow, copy, sample & ~blocked, backdrop=False).is_valid()
+        sample &= (direction.pdf != 0) & ~blocked
         reach = direction.dist
         if self._water:
             reach = dr.minimum(reach, self._water_distance(si.p, direction.d))

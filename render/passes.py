@@ -74,7 +74,21 @@ def stmap_footprint(stmap: np.ndarray, reached: np.ndarray, size: tuple[int, int
     size : (int, int)
         The plate's width and height, pixels.
     """
-    scale = np.asarray(size, dtype=np.float64)
+    footprint = np.zeros(reached.shape, dtype=np.float32)
+    rows, columns = np.nonzero(reached)
+    if len(rows) == 0:
+        return footprint
+    # the pixels that reached it and one more on each side: those further have no neighbour
+    # that reached it, and the work follows the bubbles, not the frame
+    box = np.s_[
+        max(rows.min() - 1, 0) : rows.max() + 2, max(columns.min() - 1, 0) : columns.max() + 2
+    ]
+    footprint[box] = _footprint_in(stmap[box], reached[box], np.asarray(size, dtype=np.float64))
+    return footprint
+
+
+def _footprint_in(stmap: np.ndarray, reached: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """`stmap_footprint` of a window whose edges either are the frame's or reached nothing."""
     footprint = np.zeros(reached.shape)
     for axis in (0, 1):  # columns, then rows
         for step in (-1, 1):

@@ -10,9 +10,12 @@ camera, where no camera ray meets them, and spare faces have no area.
 
 A frame is rendered as one or more sub-frame states (`shutter`): each moves the bubbles to its
 time and renders its share of the samples, always the same count, into the frame's average, so
-motion blur adds no kernel. Mitsuba sees the scene scaled to bubbles of radius about 1
-(`shutter.mitsuba_scale`): its fixed ray offset would bend the rays of millimetre bubbles in a
-scene in metres too little. Depths come back in scene units.
+motion blur adds no kernel. In the JIT variants the states' bubbles lie apart in the one mesh
+(`shutter.Copies`, a scene of their own beside the backdrop's), so a frame builds its
+ray-tracing structure once and traces every state in one kernel launch. Mitsuba sees the
+scene scaled to bubbles of radius about 1 (`shutter.mitsuba_scale`): its fixed ray offset would
+bend the rays of millimetre bubbles in a scene in metres too little. Depths come back in scene
+units.
 
 The plate is a black, emitting rectangle that exactly fills the view behind the bubbles (nearest
 texel lookup and a box pixel filter), so directly seen pixels are the plate itself and refraction
@@ -40,6 +43,7 @@ from bubble_render.render.integrator import PixelTracer, TracerView, registry_id
 from bubble_render.render.lighting import environment_transform, light_transform, mitsuba_lights
 from bubble_render.render.memory import keep_freed_memory
 from bubble_render.render.shutter import (
+    apart,
     mitsuba_scale,
     shutter_times,
     state_offsets,
@@ -56,7 +60,7 @@ from bubble_render.render.tracing import (
     JitTracing,
     ScalarTracing,
     StateMotion,
-    Tracing,
+    TracedState,
 )
 from bubble_render.render.vectors import motion_vectors
 from bubble_render.render.view import (
@@ -245,9 +249,16 @@ class SequenceRenderer:
         description = {"type": "scene", "sensor": self._sensor(), "plate": self._plate_shape()}
         water = self._water(description, sigma) if sigma is not None and not self.jit else None
         description.update(mitsuba_lights(scene, sky, self.origin, self.scale))
-        description["bubbles"] = self._bubble_mesh(water)
+        if self.jit:
+            # a scene of their own, rebuilt each frame, which the backdrop's never is
+            self.bubbles = mi.load_dict({"type": "scene", "bubbles": self._bubble_mesh(None)})
+        else:  # Mitsuba's integrators see one scene
+            description["bubbles"] = self._bubble_mesh(water)
         self.scene = mi.load_dict(description)
         self.params = mi.traverse(self.scene)
+        if not self.jit:
+            self.bubbles = self.scene
+        self._bubble_params = mi.traverse(self.bubbles) if self.jit else self.params
         if len(self._lens_views) > 1:
             self._set_lens_parameters()
             self.params.update()
@@ -262,7 +273,7 @@ class SequenceRenderer:
         """The plate's texels that show the (h, w, 3) image `seen` (`view.plate_texels`)."""
         return plate_texels(seen, self._emission, self._margin)
 
-    def _tracing_strategy(self, sigma: np.ndarray | None, water) -> Tracing:
+    def _tracing_strategy(self, sigma: np.ndarray | None, water) -> JitTracing | ScalarTracing:
         """How the states' pixels are traced: the pixel tracer (JIT variants, water and all),
         else film crops of Mitsuba's integrators."""
         view, settings = self._view, self.settings
@@ -290,6 +301,7 @@ class SequenceRenderer:
             }
         tracer = PixelTracer(
             self.scene,
+            self.bubbles,
             TracerView(
                 position=view.position,
                 forward=view.forward,
@@ -449,8 +461,9 @@ class SequenceRenderer:
         variant's shape_index AOV numbers shapes (registry ids in the JIT variants, 1 + position
         in the scene's shape list in scalar)."""
         mi = self._mi
-        shapes = self.scene.shapes()
+        shapes = list(self.scene.shapes())
         if self.jit:
+            shapes += list(self.bubbles.shapes())
             keys = [registry_id(mi.ShapePtr(shape)) for shape in shapes]
         else:
             keys = list(range(1, len(shapes) + 1))
@@ -462,16 +475,18 @@ class SequenceRenderer:
         return table
 
     def _assign(self, key: str, values: np.ndarray) -> None:
-        current = self.params[key]
+        """The bubbles' mesh's parameter `key` (``bubbles.faces``, ...) made `values`."""
+        params = self._bubble_params
+        current = params[key]
         value = type(current)(np.ascontiguousarray(values).ravel())
         if len(value) == len(current):
-            self.params[key] = value
+            params[key] = value
             return
         # a buffer that changes size: SceneParameters would compare it with the old one element
         # by element in the scalar variants, and fail
-        node, value_type, _, _ = self.params.properties[key]
-        self.params.set_dirty(key)
-        self.params.set_property(node, value_type, value)
+        node, value_type, _, _ = params.properties[key]
+        params.set_dirty(key)
+        params.set_property(node, value_type, value)
 
     def set_bubbles(self, meshes: list[BubbleMesh], offsets: np.ndarray | None = None) -> None:
         """Make this frame's bubbles the scene's, each moved by its row of the (N, 3) `offsets`
@@ -480,18 +495,22 @@ class SequenceRenderer:
         self._move_bubbles(offsets)
 
     def _lay_out(self, meshes: list[BubbleMesh]) -> None:
-        """This frame's bubbles as the mesh's faces (`bubble_layout.lay_out`), and their
-        vertices to be placed (`_move_bubbles`)."""
+        """This frame's bubbles as the mesh's faces (`bubble_layout.lay_out`), once per
+        sub-frame state the mesh holds (`_copies`), and their vertices to be placed
+        (`_move_bubbles`, `_place_copies`)."""
         layout = lay_out(meshes, self._layout.capacity, self._park_point, -self._view.forward)
         self._layout = layout
-        self._assign("bubbles.faces", layout.faces)
-        self._tracing.set_face_slots(layout.face_slots)
+        copies = self._copies
+        vertex_room = layout.capacity[0]
+        faces = np.vstack([layout.faces + copy * vertex_room for copy in range(copies)])
+        self._assign("bubbles.faces", faces.astype(np.uint32))
+        self._tracing.set_face_slots(np.tile(layout.face_slots, copies))
         self._bounds, self._radii = layout.bounds, layout.radii
 
-    def _move_bubbles(self, offsets: np.ndarray | None, shape: np.ndarray | None = None) -> None:
-        """Put each bubble at its frame position moved by its row of `offsets`, its vertices
-        moved by `shape` ((V, 3) scene units: its change of shape) if given; the bounds follow
-        the shape."""
+    def _state_vertices(self, offsets: np.ndarray | None, shape: np.ndarray | None) -> np.ndarray:
+        """(V, 3) the mesh's vertices, scene units: each bubble at its frame position moved by
+        its row of `offsets`, its vertices moved by `shape` ((V, 3): its change of shape) if
+        given; the bounds follow the shape."""
         layout = self._layout
         vertices = layout.vertices
         self._bounds, self._radii = layout.bounds, layout.radii
@@ -500,10 +519,24 @@ class SequenceRenderer:
             self._bounds, self._radii = bounding(vertices[: layout.used_vertices], layout.starts)
         if offsets is not None:
             vertices = vertices + np.vstack([offsets, np.zeros(3)])[layout.vertex_owner]
-        self._assign("bubbles.vertex_positions", self._to_mitsuba(vertices))
+        return vertices
+
+    def _move_bubbles(self, offsets: np.ndarray | None, shape: np.ndarray | None = None) -> None:
+        """Put the mesh's one state's bubbles where `_state_vertices` says."""
+        self._place(self._to_mitsuba(self._state_vertices(offsets, shape)))
+
+    def _place(self, vertices: np.ndarray) -> None:
+        """The mesh's (V, 3) `vertices`, Mitsuba units, with the mesher's normals."""
+        self._assign("bubbles.vertex_positions", vertices)
         # new positions make Mitsuba recompute the normals: keep the mesher's (and the PLY's)
-        self._assign("bubbles.vertex_normals", layout.normals)
-        self.params.update()
+        self._assign("bubbles.vertex_normals", np.tile(self._layout.normals, (self._copies, 1)))
+        self._bubble_params.update()
+
+    @property
+    def _copies(self) -> int:
+        """Sub-frame states the bubbles' mesh holds at once: every one of a frame's in the JIT
+        variants (one kernel launch traces them all: `integrator.Copies`), one in scalar."""
+        return len(self.times) if self.jit else 1
 
     def render(
         self,
@@ -516,10 +549,12 @@ class SequenceRenderer:
 
         `motion` (needed when the shutter is open) moves each bubble across the shutter;
         `neighbours`, the previous and the next frame's meshes, change each bubble's shape on
-        the way, from its own towards theirs (`shape_changes`). Each state traces only the
-        pixels its bubbles can reach (`footprint`); every other pixel is the plate, exactly.
-        What follows the states (their average, the slots' ranking) runs on the pixels some
-        state traced only, so its cost follows the bubbles too.
+        the way, from its own towards theirs (`shape_changes`). The JIT variants trace every
+        state in one launch over one acceleration structure (`_trace_together`), scalar one
+        state after another. Only the pixels some state's bubbles can reach are traced
+        (`footprint`); every other pixel is the plate, exactly. What follows the states (their
+        average, the slots' ranking) runs on the traced pixels only, so its cost follows the
+        bubbles too.
         """
         if motion is None and len(self.times) > 1 and meshes:
             raise ValueError("an open shutter needs the bubbles' motion")
@@ -532,8 +567,8 @@ class SequenceRenderer:
                 None if other is None else np.vstack([shape_changes(meshes, other), spare])
                 for other in neighbours
             ]
-        states = []
-        for index, moment in enumerate(self.times):
+        moments = []
+        for moment in self.times:
             offsets = state_motion = shape = None
             if moment != 0 and meshes and motion is not None:
                 offsets = state_offsets(moment, motion.backward, motion.forward)
@@ -543,9 +578,16 @@ class SequenceRenderer:
             towards = changes[0] if moment < 0 else changes[1]
             if towards is not None and moment != 0:
                 shape = abs(moment) * towards
-            self._move_bubbles(offsets, shape)
-            footprint = self.footprint(offsets, state_motion)
-            states.append(self._tracing.trace(footprint, state_seed(seed, index), state_motion))
+            moments.append((offsets, state_motion, shape))
+        tracing = self._tracing
+        if isinstance(tracing, JitTracing):
+            states = [self._trace_together(tracing, moments, seed)]
+        else:
+            states = []
+            for index, (offsets, state_motion, shape) in enumerate(moments):
+                self._move_bubbles(offsets, shape)
+                footprint = self.footprint(offsets, state_motion)
+                states.append(tracing.trace(footprint, state_seed(seed, index)))
         image, slots, slot_coverage, samples = averaged(states, self.seen_plate)
         vectors = self._vectors(image, slots[..., 0], motion)
         image[..., FRAME_CHANNELS.index("Z")] /= self.scale  # depth back in scene units
@@ -554,12 +596,30 @@ class SequenceRenderer:
             self._view.plate_distance / self.scale,
             self._layout.bubble_ids,
             time.perf_counter() - start,
-            self.state_spp * len(states),
+            self.state_spp * len(self.times),
             samples,
             slots,
             slot_coverage,
             vectors,
         )
+
+    def _trace_together(self, tracing: JitTracing, moments: list, seed: int) -> TracedState:
+        """Every sub-frame state of `moments` ((offsets, motion, shape) each, as `render` makes
+        them) traced by `tracing` in one launch: the states' bubbles laid apart in the one mesh
+        (`shutter.Copies`), each sample taking its state by its time."""
+        vertices, footprints, motions = [], [], []
+        for offsets, state_motion, shape in moments:
+            vertices.append(self._to_mitsuba(self._state_vertices(offsets, shape)))
+            footprints.append(self.footprint(offsets, state_motion))
+            motions.append(state_motion)
+        copies = None
+        if len(moments) > 1 and len(self._layout.starts):
+            copies = apart([fp.spheres for fp in footprints if fp.spheres is not None])
+            vertices = [
+                moved + shift for moved, shift in zip(vertices, copies.offsets, strict=True)
+            ]
+        self._place(np.vstack(vertices))
+        return tracing.trace(footprints, seed, motions, copies)
 
     def _vectors(self, image: np.ndarray, slots: np.ndarray, motion: FrameMotion | None):
         """(h, w, 4) forward and backward motion vectors of the frame's bubble surface (depths

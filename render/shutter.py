@@ -14,11 +14,16 @@ row of dots, whatever the number of states.
 
 from __future__ import annotations
 
+import math
+from typing import NamedTuple
+
 import numpy as np
 
 from bubble_render.scene import Scene
 
 __all__ = [
+    "Copies",
+    "apart",
     "mitsuba_scale",
     "shutter_times",
     "state_offsets",
@@ -124,3 +129,51 @@ def to_mitsuba(points, origin, scale: float) -> np.ndarray:
     """(..., 3) scene points in Mitsuba's frame: about `origin` (a point near the bubbles, where
     Mitsuba's ray offset is smallest), times `scale` (`mitsuba_scale`)."""
     return (np.asarray(points, dtype=np.float64) - origin) * scale
+
+
+class Copies(NamedTuple):
+    """A frame's sub-frame states laid apart in the one bubbles' mesh, so that one acceleration
+    structure and one kernel launch hold them all: each state's bubbles are a copy of the
+    frame's, moved to that state's time and then by its row of `offsets`, far enough that the
+    copies' boxes do not meet. A sample takes its state from its time, and its rays, clipped to
+    the box every state's bubbles lie in (`low`, `high`) and moved by its state's offset, meet
+    that state's copy alone.
+
+    offsets : (k, 3) float
+        Where each state's copy lies from where its bubbles are, Mitsuba units.
+    low, high : (3,) float
+        The corners of a box holding every state's bubbles, and what they sweep through in
+        their share of the shutter, where they are.
+    """
+
+    offsets: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+
+
+def apart(spheres: list[tuple[np.ndarray, np.ndarray]]) -> Copies:
+    """Copies of k sub-frame states whose bubbles lie in the (N, 3) centres and (N,) radii of
+    `spheres` (one pair per state): laid on a grid as near a cube as k allows, about where they
+    are (Mitsuba's ray offset grows with the distance from its origin), each step of the grid
+    a little longer than the box that holds them all along its axis.
+
+    Examples
+    --------
+    >>> one = (np.zeros((1, 3)), np.ones(1))
+    >>> copies = apart([one, one])
+    >>> copies.low.tolist(), copies.high.tolist()
+    ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])
+    >>> np.round(copies.offsets, 3).tolist()
+    [[-1.011, 0.0, 0.0], [1.011, 0.0, 0.0]]
+    """
+    centres = np.vstack([centre for centre, _ in spheres])
+    radii = np.concatenate([radius for _, radius in spheres])[:, None]
+    low, high = (centres - radii).min(axis=0), (centres + radii).max(axis=0)
+    extent = high - low
+    step = 1.01 * extent + 1e-3 * max(float(extent.max()), 1.0)
+    count = len(spheres)
+    side = math.ceil(round(count ** (1 / 3), 9))
+    index = np.arange(count)
+    grid = np.stack([index % side, index // side % side, index // side**2], axis=1)
+    grid = grid - grid.max(axis=0) / 2
+    return Copies(grid * step, low, high)

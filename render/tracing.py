@@ -1,24 +1,23 @@
-"""How a sub-frame state's pixels are traced: one strategy per kind of Mitsuba variant.
+"""How a frame's pixels are traced: one strategy per kind of Mitsuba variant.
 
-Both take what the state's bubbles can reach on screen (a `footprint.Footprint`) and give the
-same thing, a `TracedState`: those pixels' frame channels, the bubbles their camera rays first
-met and the samples each took. `SequenceRenderer` averages the states and never asks which
-strategy ran.
+Both take what the bubbles can reach on screen (a `footprint.Footprint`) and give the same
+thing, a `TracedState`: those pixels' frame channels, the bubbles their camera rays first met
+and the samples each took, which `SequenceRenderer` averages over the frame's sub-frame states.
 
 - `JitTracing` (llvm, cuda): the pixel tracer (`integrator.PixelTracer`) over the flat indices
-  of the footprint's pixels whose rays can meet a bubble's bounding sphere, one kernel for any
-  footprint.
-- `ScalarTracing` (scalar_rgb), where a Python integrator would run once per sample: each merged
-  rectangle of the footprint is a film crop (a new crop compiles nothing in scalar), rendered
-  by Mitsuba's own integrators in passes: the beauty; the same samples over a black, a white
-  and a (u, v, 1) plate, which the light is linear in; the coverage; the layers from one-sample
-  AOV renders.
+  of the pixels whose rays can meet a bubble's bounding sphere, one kernel for any footprint,
+  every sub-frame state in one launch (the states laid apart in the mesh: `shutter.Copies`).
+- `ScalarTracing` (scalar_rgb), one state at a time, where a Python integrator would run once
+  per sample: each merged rectangle of the footprint is a film crop (a new crop compiles
+  nothing in scalar), rendered by Mitsuba's own integrators in passes: the beauty; the same
+  samples over a black, a white and a (u, v, 1) plate, which the light is linear in; the
+  coverage; the layers from one-sample AOV renders.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import NamedTuple, Protocol
+from typing import NamedTuple
 
 import numpy as np
 
@@ -32,6 +31,7 @@ from bubble_render.render.footprint import (
     pixel_owners,
 )
 from bubble_render.render.integrator import CHANNELS, SLOTS, PixelTracer
+from bubble_render.render.shutter import Copies
 
 __all__ = [
     "AOV_SAMPLES",
@@ -42,7 +42,6 @@ __all__ = [
     "ScalarTracing",
     "StateMotion",
     "TracedState",
-    "Tracing",
 ]
 
 #: a frame's channels: radiance; coverage; premultiplied by it, depth and normal; the light
@@ -102,32 +101,6 @@ class StateMotion(NamedTuple):
 PLATE_TEXELS = "plate.emitter.radiance.data"
 
 
-class Tracing(Protocol):
-    """What `SequenceRenderer` asks of a strategy."""
-
-    def set_face_slots(self, face_slots: np.ndarray) -> None:
-        """(faces,) float32 each face's slot (0: spare room) for the frame's mesh."""
-        ...
-
-    def set_plate(self, seen_plate: np.ndarray, plate_texels: np.ndarray) -> None:
-        """A new plate (a plate sequence's frame), already the scene's: (h, w, 3) as the view
-        sees it, and its texels as the plate emits them."""
-        ...
-
-    def set_lens(self, camera: Pinhole) -> None:
-        """A new lens (a zoom's field of view, a focus pull), already the scene's sensor's:
-        the camera as the footprint projects with it; `set_plate` follows."""
-        ...
-
-    def trace(
-        self, footprint: Footprint, seed: int, motion: StateMotion | None = None
-    ) -> TracedState:
-        """The pixels of `footprint`, traced with `seed`; with `motion`, each sample at its own
-        time within the state's spread (the JIT tracer: `integrator.PixelTracer.trace`; the
-        scalar variant renders each state at its own time)."""
-        ...
-
-
 class JitTracing:
     """The JIT variants' strategy: the pixel tracer over the footprint's pixels.
 
@@ -149,29 +122,70 @@ class JitTracing:
         self._camera = camera
 
     def set_face_slots(self, face_slots: np.ndarray) -> None:
+        """(faces,) float32 each face's slot (0: spare room) for the frame's mesh."""
         import mitsuba as mi
 
         self._tracer.face_slots = mi.Float(face_slots)
 
     def set_plate(self, seen_plate: np.ndarray, plate_texels: np.ndarray) -> None:
+        """A new plate (a plate sequence's frame), already the scene's: (h, w, 3) as the view
+        sees it, and its texels as the plate emits them."""
         self._seen_plate = seen_plate.reshape(-1, 3)
         self._tracer.set_plate_luminance(seen_plate @ LUMINANCE)
 
     def set_lens(self, camera: Pinhole) -> None:
+        """A new lens (a zoom's field of view, a focus pull), already the scene's sensor's:
+        the camera as the footprint projects with it; `set_plate` follows."""
         self._camera = camera
 
     def trace(
-        self, footprint: Footprint, seed: int, motion: StateMotion | None = None
+        self,
+        footprints: list[Footprint],
+        seed: int,
+        motions: list[StateMotion | None],
+        copies: Copies | None = None,
     ) -> TracedState:
+        """The pixels some sub-frame state's `footprints` hold, traced with `seed` in one
+        launch: each pixel for each state that can reach it, with `motions` (one per state)
+        each sample at its own time within its state's spread; with `copies`, the states laid
+        apart in the mesh (a sample meets its own). A state that cannot reach a pixel sees the
+        plate there, exactly: its share of the pixel is the plate's, not traced."""
         # the pixels whose rays can meet a bubble's sphere: a rectangle's corners cannot
-        pixels = footprint_pixels(footprint, self._camera)
+        seen_by = [footprint_pixels(footprint, self._camera) for footprint in footprints]
+        pixels = np.unique(np.concatenate(seen_by))
+        reached = np.stack([np.isin(pixels, seen, assume_unique=True) for seen in seen_by], 1)
         velocities, spread = None, 0.0
-        if motion is not None and motion.spread > 0 and len(pixels):
-            # every footprint pixel lies in some bubble's rectangle: each has an owner
-            owners = pixel_owners(footprint, self._camera, pixels)
-            velocities = np.asarray(motion.velocities, dtype=np.float64)[owners]
-            spread = motion.spread
-        traced = self._tracer.trace(pixels, seed, self._noise, velocities, spread)
+        moving = [motion for motion in motions if motion is not None and motion.spread > 0]
+        if len(moving) == len(motions) and len(pixels):
+            # a pixel in no bubble's rectangle of a state meets none of its bubbles there
+            velocities = np.stack(
+                [
+                    np.vstack([motion.velocities, np.zeros(3)])[
+                        pixel_owners(footprint, self._camera, pixels)
+                    ]
+                    for footprint, motion in zip(footprints, moving, strict=True)
+                ]
+            )
+            spread = moving[0].spread
+        # lanes of a vector run as long as the longest: pixels that see as many states together
+        order = np.argsort(reached.sum(axis=1), kind="stable")
+        if velocities is not None:
+            velocities = velocities[:, order]
+        traced = np.empty((len(pixels), len(CHANNELS)), dtype=np.float32)
+        traced[order] = self._tracer.trace(
+            pixels[order],
+            seed,
+            self._noise,
+            velocities,
+            spread,
+            copies,
+            reached[order] if copies else None,
+        )
+        # the traced states' share of each pixel; the others saw the plate
+        share = reached.mean(axis=1, keepdims=True, dtype=np.float32)
+        for first, stop in (("plate.R", "slot0"), ("coverage0", "samples")):
+            traced[:, CHANNELS.index(first) : CHANNELS.index(stop)] *= share
+        traced[:, CHANNELS.index("backdrop")] += 1.0 - share[:, 0]
 
         def channels(*names):
             return traced[:, [CHANNELS.index(name) for name in names]]
@@ -286,9 +300,9 @@ class ScalarTracing:
     def set_lens(self, camera: Pinhole) -> None:
         self._take_lens(camera.tangent)
 
-    def trace(
-        self, footprint: Footprint, seed: int, motion: StateMotion | None = None
-    ) -> TracedState:
+    def trace(self, footprint: Footprint, seed: int) -> TracedState:
+        """The pixels of the one sub-frame state's `footprint` (the scene's geometry now),
+        traced with `seed` at the state's time."""
         # film crops: whole rectangles (a crop of Mitsuba's film cannot skip its corners)
         pieces = [
             (_rectangle_pixels(rectangle, self._width), *self._crop(seed, tuple(rectangle)))

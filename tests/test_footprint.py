@@ -173,13 +173,26 @@ def test_a_footprint_frame_equals_the_full_frame_and_is_the_plate_outside(varian
         assert difference.mean() < 0.03
 
 
+def _whole(renderer):
+    """One Mitsuba scene of the JIT renderer's two (the backdrop's and the bubbles'), as
+    Mitsuba's own integrators need it."""
+    import mitsuba as mi
+
+    shapes = [*renderer.scene.shapes(), *renderer.bubbles.shapes()]
+    description = {"type": "scene", "sensor": renderer.scene.sensors()[0]}
+    description.update({f"shape_{index}": shape for index, shape in enumerate(shapes)})
+    if renderer.scene.environment() is not None:
+        description["environment"] = renderer.scene.environment()
+    return mi.load_dict(description)
+
+
 def test_the_tracer_agrees_with_mitsubas_path_tracer(jit_variant):
     import mitsuba as mi
 
     renderer, meshes, _ = _default_frame(jit_variant, **{"render.spp": 256})
     ours = renderer.render(meshes, seed=3)
     path = mi.load_dict({"type": "path", "max_depth": renderer.settings.max_depth})
-    theirs = np.array(mi.render(renderer.scene, integrator=path, spp=256, seed=99))[..., :3]
+    theirs = np.array(mi.render(_whole(renderer), integrator=path, spp=256, seed=99))[..., :3]
     bubbles = ours.coverage > 0.99
     difference = (ours.beauty - theirs)[bubbles]
     # unbiased: the mean over ~900 bubble pixels within a few standard errors of 0; each

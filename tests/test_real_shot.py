@@ -341,6 +341,51 @@ def test_a_bubble_changes_its_shape_across_the_shutter_towards_its_neighbouring_
     assert trailing == pytest.approx(leading, rel=0.1)
 
 
+@pytest.mark.parametrize("steps", [1, 8, 32])
+def test_every_sub_frame_state_is_traced_in_one_launch(tmp_path, steps):
+    """However many sub-frame states a blurred frame has, its pixels are traced by one launch
+    of the tracer's kernel (the states laid apart in one mesh), and the streak still covers
+    each pixel for the share of the shutter the bubble spends there."""
+    import drjit as dr
+
+    from bubble_render.render.lighting import environment_pixels
+    from bubble_render.render.sequence import SequenceRenderer
+    from bubble_render.sim.mesh import build_meshes
+    from bubble_render.sim.simulate import initial_bubbles
+    from bubble_render.sim.trajectory import FrameMotion
+
+    blur = {"shutter": 1.0, "steps": steps}
+    data = _scene(tmp_path, render={"motion_blur": blur, "spp": 32})
+    data["render"]["camera"] = {"fov": 40, "position": [0, 0, 9], "target": [0, 0, 0]}
+    scene = Scene.model_validate(data)
+    plate = np.full((HEIGHT, WIDTH, 3), 0.3, dtype=np.float32)
+    camera = camera_at(scene)
+    renderer = SequenceRenderer(
+        scene, camera, plate, environment_pixels(scene, plate, camera), "llvm_ad_rgb"
+    )
+    [mesh] = build_meshes(initial_bubbles(scene, np.random.default_rng(0)), 45, 36)
+    # 2 units a frame across a bubble of radius 0.5: its streak is 3 diameters long
+    rising = FrameMotion(np.array([[0.0, 2.0, 0.0]]), np.array([[0.0, 2.0, 0.0]]))
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()  # clear
+        frame = renderer.render([mesh], seed=3, motion=rising)
+        launches = [
+            kernel
+            for kernel in dr.kernel_history()
+            if kernel["type"] == dr.KernelType.JIT and kernel["operation_count"] > 500
+        ]
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    assert len(launches) == 1
+    # the streak's middle: the bubble's 1-unit width crosses a pixel column for 1/2 of the
+    # shutter's 2 units of travel
+    column = frame.coverage[:, WIDTH // 2]
+    rows = np.flatnonzero(column > 1e-3)
+    middle = column[rows[0] + len(rows) // 3 : rows[-1] - len(rows) // 3]
+    assert middle.mean() == pytest.approx(0.5, abs=0.06)
+
+
 @pytest.mark.parametrize("water", [False, True])
 def test_thin_lens_softens_the_bubble_edge_and_keeps_the_plate_sharp(tmp_path, variant, water):
     plate = np.random.default_rng(1).uniform(0.1, 0.9, (HEIGHT, WIDTH, 3)).astype(np.float32)
