@@ -1,10 +1,11 @@
 """What a scene will cost: memory and work, estimated from the scene alone, before anything runs.
 
 The constants are peak resident memory measured with ``/usr/bin/time -v bubble-render ...
---frames 1 --variant llvm_ad_rgb`` (Mitsuba 3.9, 2 cores, 24 GB), so that a scene that cannot
-fit the machine is refused at once rather than after its simulation. They are rounded down:
-the estimate is meant to refuse only the impossible. The warnings (`slow_geometry_warning`,
-`adaptive_sampling_warning`) say where a scene will cost more than its settings suggest.
+--frames 24-27 --variant llvm_ad_rgb`` (Mitsuba 3.9, 2 cores, 24 GB), so that a scene that
+cannot fit the machine is refused at once rather than after its simulation, and so that a
+farm slot can be sized from it: within 20 % of what the shipped scenes use. The warnings
+(`slow_geometry_warning`, `adaptive_sampling_warning`) say where a scene will cost more than
+its settings suggest.
 """
 
 from __future__ import annotations
@@ -26,14 +27,19 @@ __all__ = [
     "slow_geometry_warning",
 ]
 
-#: Python, numpy, Mitsuba and LLVM loaded: the default scene at 320x180 peaks at 318 MB
-RUNTIME_BYTES = 300_000_000
-#: per pixel of a frame (film, layers, plate, written images): the default scene grows by 344
-#: bytes a pixel from 640x360 to 1280x720, scenes/realistic-lake.yaml (motion blur, absorption,
-#: light from the plate) by 532. The samples cost nothing of their own: the JIT variants trace
-#: all of a call's width x height x samples lanes in one kernel, their state in registers, and
-#: add them into the film; 640x360 peaks at 380 MB at 16 spp and at 1024 spp alike
-PIXEL_BYTES = 340
+#: Python, numpy, Mitsuba and LLVM loaded, and a scene set up: fitted with the pixels' bytes to
+#: the default scene's peaks (538 MB at 640x360, 1436 MB at 1920x1080, frames 24-27)
+RUNTIME_BYTES = 420_000_000
+#: per pixel of the frame a run renders (film, layers, plate, the written images), and of a
+#: second frame, which renders while the first is written: the default scene grows by 488 bytes
+#: a pixel from 640x360 to 1920x1080 with both; one frame of scenes/realistic-lake.yaml at
+#: 3840x2160 peaks at 4030 MB. The samples cost nothing of their own: each lane of the tracer
+#: loops over its pixel's samples, its sums in registers
+FRAME_PIXEL_BYTES, SECOND_FRAME_PIXEL_BYTES = 290, 200
+#: per pixel more where the shutter is open, in the first frame and in the second: the longer
+#: footprints' pixels and their states. scenes/realistic-lake.yaml (8 states) grows by 733
+#: bytes a pixel from 640x360 to 1920x1080 (682 MB to 2030 MB, frames 20-23)
+OPEN_SHUTTER_PIXEL_BYTES = 145, 100
 #: per contour point of the simulation (states, B-spline fits, k-d tree, shapely, the record):
 #: 10 000 bubbles peak at 401 MB at 90 points and at 1166 MB at 360 points (--stage sim)
 POINT_BYTES = 290
@@ -90,8 +96,9 @@ class Estimate:
         )
 
 
-def estimate(scene: Scene) -> Estimate:
-    """The peak memory and the work of rendering `scene`, from its settings alone.
+def estimate(scene: Scene, frames: int | None = None) -> Estimate:
+    """The peak memory and the work of rendering `frames` of `scene` (all of them if not
+    given: a run of more than one holds two at once), from its settings alone.
 
     Bubbles only ever merge or burst once released, so the bubbles the scene starts with and
     those its sources release are the most there will be (`sources.most_bubbles`).
@@ -107,7 +114,7 @@ def estimate(scene: Scene) -> Estimate:
     parts = (
         Part(
             f"frames of {width}x{height} pixels",
-            width * height * PIXEL_BYTES,
+            width * height * _pixel_bytes(calls > 1, frames or scene.frames.count),
             ("render", "resolution"),
             "lower render.resolution",
         ),
@@ -119,7 +126,8 @@ def estimate(scene: Scene) -> Estimate:
         ),
         Part(
             f"{bubbles} meshes of {triangles} triangles",
-            bubbles * triangles * TRIANGLE_BYTES,
+            # the JIT variants hold every sub-frame state's copy of them at once
+            bubbles * triangles * calls * TRIANGLE_BYTES,
             ("mesh",),
             "lower mesh.profile_points and mesh.segments, or turn on mesh.level_of_detail",
         ),
@@ -149,6 +157,15 @@ def slow_geometry_warning(scene: Scene) -> str | None:
     )
 
 
+def _pixel_bytes(open_shutter: bool, frames: int) -> int:
+    """Bytes a pixel takes of the frames in memory at once: one, or two where the run renders
+    more than one."""
+    per_frame = [FRAME_PIXEL_BYTES, SECOND_FRAME_PIXEL_BYTES]
+    if open_shutter:
+        per_frame = [a + b for a, b in zip(per_frame, OPEN_SHUTTER_PIXEL_BYTES, strict=True)]
+    return sum(per_frame[: 2 if frames > 1 else 1])
+
+
 def _fewest_triangles(scene: Scene) -> int:
     """The fewest triangles a bubble's mesh can have: `mesh.level_of_detail` may give one as
     few as `FEWEST_RINGS` by `FEWEST_SEGMENTS`; without it, every mesh has them all."""
@@ -159,7 +176,8 @@ def _fewest_triangles(scene: Scene) -> int:
 
 
 def _states(scene: Scene) -> int:
-    """The sub-frame states a frame renders (each a call, and a rebuild of the geometry)."""
+    """The sub-frame states a frame renders: each a call in scalar_rgb (the JIT variants trace
+    them all in one), and each its bubbles' triangles in the frame's rebuild of the geometry."""
     return scene.render.motion_blur.steps if scene.shutter > 0 else 1
 
 

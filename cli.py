@@ -446,7 +446,10 @@ def _run(args: argparse.Namespace, came: list[int]) -> int:
             prepared, variant, args.overwrite, workers=args.workers, scheduler=args.scheduler
         )
     width, height = scene.render.resolution
-    what = f"{width}x{height} at {scene.render.spp} spp, {variant}" if variant else args.stage
+    what = args.stage
+    if variant:
+        memory = budget.size_text(budget.estimate(scene, len(frames)).bytes)
+        what = f"{width}x{height} at {scene.render.spp} spp, {variant}, about {memory} of memory"
     console.say(
         f"bubble-render {__version__}: {args.scene}, {len(frames)} frame(s), {what}"
         f" -> {scene.output.directory}"

@@ -153,6 +153,8 @@ def averaged(
     took. The work runs on the pixels some state traced only, so its cost follows the bubbles."""
     height, width = seen_plate.shape[:2]
     plate = seen_plate.reshape(-1, 3)
+    if len(states) == 1:
+        return _laid_out(states[0], plate, (height, width))
     # each pixel's row among those some state traced (-1: none did)
     row_of = np.full(height * width, -1, dtype=np.int64)
     for state in states:
@@ -180,15 +182,31 @@ def averaged(
     image[reached] = total / count
     slots = np.zeros((height * width, SLOTS), dtype=np.int64)
     slot_coverage = np.zeros(slots.shape, dtype=np.float32)
-    if count == 1:
-        # a state's slots are ranked already
-        slots[reached], slot_coverage[reached] = state_slots, state_coverage
-    else:
-        # a pixel whose samples met no bubble keeps no slot: ranking it would give zeros
-        met = np.count_nonzero(state_slots, axis=1) > 0
-        slots[reached[met]], slot_coverage[reached[met]] = ranked(
-            state_slots[met], state_coverage[met], SLOTS
-        )
+    # a pixel whose samples met no bubble keeps no slot: ranking it would give zeros
+    met = np.count_nonzero(state_slots, axis=1) > 0
+    slots[reached[met]], slot_coverage[reached[met]] = ranked(
+        state_slots[met], state_coverage[met], SLOTS
+    )
+    return (
+        image.reshape(height, width, -1),
+        slots.reshape(height, width, SLOTS),
+        slot_coverage.reshape(height, width, SLOTS),
+        samples.reshape(height, width),
+    )
+
+
+def _laid_out(state: TracedState, plate: np.ndarray, size: tuple[int, int]):
+    """`averaged` of the one `state` (its slots ranked already): its pixels laid out in the
+    frame over the (h * w, 3) `plate`, with no copy of them on the way."""
+    height, width = size
+    image = np.zeros((height * width, len(FRAME_CHANNELS)), dtype=np.float32)
+    image[:, :3] = plate
+    image[state.pixels] = state.frame
+    slots = np.zeros((height * width, SLOTS), dtype=np.int64)
+    slot_coverage = np.zeros(slots.shape, dtype=np.float32)
+    slots[state.pixels], slot_coverage[state.pixels] = state.slots, state.coverage
+    samples = np.zeros(height * width, dtype=np.float32)
+    samples[state.pixels] = state.samples
     return (
         image.reshape(height, width, -1),
         slots.reshape(height, width, SLOTS),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
@@ -113,13 +114,20 @@ def read_exr(path: str | Path) -> tuple[oiio.ImageSpec, dict[str, np.ndarray]]:
     return spec, {name: pixels[..., index] for index, name in enumerate(spec.channelnames)}
 
 
-def _write(path: Path, spec: oiio.ImageSpec, pixels: np.ndarray) -> None:
-    """Write atomically (`files.atomic_path`), so no reader sees half a file."""
+def _write(path: Path, spec: oiio.ImageSpec, pixels: np.ndarray | Iterable[np.ndarray]) -> None:
+    """Write atomically (`files.atomic_path`), so no reader sees half a file: the (h, w, c)
+    `pixels`, or the strips of rows, from the top, that make them."""
     with atomic_path(path) as temporary:
         output = oiio.ImageOutput.create(str(temporary))
         if output is None or not output.open(str(temporary), spec):
             raise OutputError(f"cannot write {str(path)!r}: {oiio.geterror()}")
-        ok = output.write_image(pixels)
+        if isinstance(pixels, np.ndarray):
+            ok = output.write_image(pixels)
+        else:
+            row, ok = spec.y, True
+            for strip in pixels:
+                ok = ok and output.write_scanlines(row, row + len(strip), 0, strip)
+                row += len(strip)
         output.close()
         if not ok:
             raise OutputError(f"cannot write {str(path)!r}: {output.geterror()}")
@@ -127,6 +135,8 @@ def _write(path: Path, spec: oiio.ImageSpec, pixels: np.ndarray) -> None:
 
 #: the largest finite half float: EXR colour channels are halves
 HALF_MAX = 65504.0
+#: rows of an EXR written at a time: a multiple of the 16 its zip compression packs together
+STRIP_ROWS = 64
 
 
 def data_window(coverage: np.ndarray) -> tuple[int, int, int, int]:
@@ -201,14 +211,23 @@ def write_exr(
             spec.attribute(name, oiio.TypeDesc(f"float[{len(value)}]"), value)
         else:
             spec.attribute(name, value)
-    window_rows, window_columns = slice(y, y + height), slice(x, x + width)
-    pixels = np.empty((height, width, len(names)), dtype=np.float32)
-    np.clip(element[window_rows, window_columns], -HALF_MAX, HALF_MAX, out=pixels[..., :4])
-    for index, (name, layer) in enumerate(layers.items(), start=4):
-        pixels[..., index] = layer[window_rows, window_columns]
-        if name in half_layers:
-            np.clip(pixels[..., index], -HALF_MAX, HALF_MAX, out=pixels[..., index])
-    _write(Path(path), spec, pixels)
+    columns = slice(x, x + width)
+
+    def strips():
+        # a strip of rows at a time: a frame's channels interleaved whole would be as large
+        # again as its layers (a 4K frame's 31 channels: 1 GB)
+        pixels = np.empty((STRIP_ROWS, width, len(names)), dtype=np.float32)
+        for top in range(y, y + height, STRIP_ROWS):
+            rows = slice(top, min(top + STRIP_ROWS, y + height))
+            strip = pixels[: rows.stop - rows.start]
+            np.clip(element[rows, columns], -HALF_MAX, HALF_MAX, out=strip[..., :4])
+            for index, (name, layer) in enumerate(layers.items(), start=4):
+                strip[..., index] = layer[rows, columns]
+                if name in half_layers:
+                    np.clip(strip[..., index], -HALF_MAX, HALF_MAX, out=strip[..., index])
+            yield strip
+
+    _write(Path(path), spec, strips())
 
 
 def write_png(

@@ -252,6 +252,10 @@ class PixelTracer:
         )
         if reached is None:
             reached = np.ones((len(pixels), 1), dtype=bool)
+        if copies is not None and (velocities is None or not reached.any(axis=1).all()):
+            raise ValueError(
+                "copies of the states need the bubbles' motion, and each pixel a state"
+            )
         counts = reached.sum(axis=1)
         # each pixel's rounds: `spp` samples' worth for each state it sees
         most = counts * (self.spp // round_size)
@@ -260,12 +264,12 @@ class PixelTracer:
             # state by state, then pixel by pixel: a sample's row is state * n + its lane
             columns = np.asarray(velocities, dtype=np.float32).reshape(-1, 3).T
             # pixel by pixel, the states it sees first: a sample's state is at lane * k + i
-            seen = np.argsort(~reached, axis=1, kind="stable").astype(np.uint32).ravel()
+            states_seen = np.argsort(~reached, axis=1, kind="stable").astype(np.uint32).ravel()
             motion = (
                 mi.Vector3f(*(mi.Float(_aligned(column)) for column in columns)),
                 dr.opaque(mi.Float, spread),
                 dr.opaque(mi.UInt32, len(pixels)),
-                mi.UInt32(_aligned(seen)),
+                mi.UInt32(_aligned(states_seen)),
                 mi.Float(_aligned(counts.astype(np.float32))),
             )
         most_rounds = mi.UInt32(_aligned(most.astype(np.uint32)))
@@ -397,7 +401,7 @@ class PixelTracer:
             bubble_ray.o = ray(start) + offset
             bubble_ray.maxt = end - start
         hit = self.bubbles.ray_intersect_preliminary(bubble_ray, coherent, inside)
-        hit.t += start
+        hit.t = dr.select(inside & hit.is_valid(), hit.t + start, dr.inf)
         if not backdrop:
             return hit
         behind = mi.Ray3f(ray)

@@ -1,4 +1,5 @@
-"""One Mitsuba scene per sequence: built once, its bubble geometry rewritten every frame.
+"""One Mitsuba scene per sequence (two in the JIT variants: the backdrop's and the bubbles'):
+built once, its bubble geometry rewritten every frame.
 
 The kernel Mitsuba generates depends on the number of shapes, and its tracing cost on their
 count, so all the bubbles of a frame are one mesh shape: each frame rewrites its vertices,
@@ -497,7 +498,7 @@ class SequenceRenderer:
     def _lay_out(self, meshes: list[BubbleMesh]) -> None:
         """This frame's bubbles as the mesh's faces (`bubble_layout.lay_out`), once per
         sub-frame state the mesh holds (`_copies`), and their vertices to be placed
-        (`_move_bubbles`, `_place_copies`)."""
+        (`_move_bubbles`, `_trace_together`)."""
         layout = lay_out(meshes, self._layout.capacity, self._park_point, -self._view.forward)
         self._layout = layout
         copies = self._copies
@@ -522,8 +523,9 @@ class SequenceRenderer:
         return vertices
 
     def _move_bubbles(self, offsets: np.ndarray | None, shape: np.ndarray | None = None) -> None:
-        """Put the mesh's one state's bubbles where `_state_vertices` says."""
-        self._place(self._to_mitsuba(self._state_vertices(offsets, shape)))
+        """Put the bubbles where `_state_vertices` says, in every copy the mesh holds."""
+        vertices = self._to_mitsuba(self._state_vertices(offsets, shape))
+        self._place(np.tile(vertices, (self._copies, 1)))
 
     def _place(self, vertices: np.ndarray) -> None:
         """The mesh's (V, 3) `vertices`, Mitsuba units, with the mesher's normals."""
@@ -535,7 +537,7 @@ class SequenceRenderer:
     @property
     def _copies(self) -> int:
         """Sub-frame states the bubbles' mesh holds at once: every one of a frame's in the JIT
-        variants (one kernel launch traces them all: `integrator.Copies`), one in scalar."""
+        variants (one kernel launch traces them all: `shutter.Copies`), one in scalar."""
         return len(self.times) if self.jit else 1
 
     def render(

@@ -161,8 +161,8 @@ def apart(spheres: list[tuple[np.ndarray, np.ndarray]]) -> Copies:
     --------
     >>> one = (np.zeros((1, 3)), np.ones(1))
     >>> copies = apart([one, one])
-    >>> copies.low.tolist(), copies.high.tolist()
-    ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])
+    >>> np.round(copies.low, 4).tolist(), np.round(copies.high, 4).tolist()
+    ([-1.0002, -1.0002, -1.0002], [1.0002, 1.0002, 1.0002])
     >>> np.round(copies.offsets, 3).tolist()
     [[-1.011, 0.0, 0.0], [1.011, 0.0, 0.0]]
     """
@@ -170,7 +170,10 @@ def apart(spheres: list[tuple[np.ndarray, np.ndarray]]) -> Copies:
     radii = np.concatenate([radius for _, radius in spheres])[:, None]
     low, high = (centres - radii).min(axis=0), (centres + radii).max(axis=0)
     extent = high - low
-    step = 1.01 * extent + 1e-3 * max(float(extent.max()), 1.0)
+    size = max(float(extent.max()), 1.0)
+    step = 1.01 * extent + 1e-3 * size
+    # a little room: a ray clipped to the box starts on its side, rounded, not inside a bubble
+    low, high = low - 1e-4 * size, high + 1e-4 * size
     count = len(spheres)
     side = math.ceil(round(count ** (1 / 3), 9))
     index = np.arange(count)

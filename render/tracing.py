@@ -154,23 +154,21 @@ class JitTracing:
         seen_by = [footprint_pixels(footprint, self._camera) for footprint in footprints]
         pixels = np.unique(np.concatenate(seen_by))
         reached = np.stack([np.isin(pixels, seen, assume_unique=True) for seen in seen_by], 1)
+        # lanes of a vector run as long as the longest: pixels that see as many states together
+        order = np.argsort(reached.sum(axis=1), kind="stable")
         velocities, spread = None, 0.0
         moving = [motion for motion in motions if motion is not None and motion.spread > 0]
         if len(moving) == len(motions) and len(pixels):
             # a pixel in no bubble's rectangle of a state meets none of its bubbles there
             velocities = np.stack(
                 [
-                    np.vstack([motion.velocities, np.zeros(3)])[
-                        pixel_owners(footprint, self._camera, pixels)
+                    np.vstack([motion.velocities, np.zeros(3)]).astype(np.float32)[
+                        pixel_owners(footprint, self._camera, pixels[order])
                     ]
                     for footprint, motion in zip(footprints, moving, strict=True)
                 ]
             )
             spread = moving[0].spread
-        # lanes of a vector run as long as the longest: pixels that see as many states together
-        order = np.argsort(reached.sum(axis=1), kind="stable")
-        if velocities is not None:
-            velocities = velocities[:, order]
         traced = np.empty((len(pixels), len(CHANNELS)), dtype=np.float32)
         traced[order] = self._tracer.trace(
             pixels[order],
@@ -179,7 +177,7 @@ class JitTracing:
             velocities,
             spread,
             copies,
-            reached[order] if copies else None,
+            reached[order] if copies is not None else None,
         )
         # the traced states' share of each pixel; the others saw the plate
         share = reached.mean(axis=1, keepdims=True, dtype=np.float32)

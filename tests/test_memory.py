@@ -65,3 +65,31 @@ def test_a_sequence_reuses_the_memory_its_last_frame_freed(jit_variant):
         pytest.skip(f"{handed_back:.0f} faults a frame even so (huge pages?): nothing to measure")
     # handed back, each frame's arrays come as fresh pages, faulted in (and zeroed) anew
     assert kept < 0.1 * handed_back, (kept, handed_back)
+
+
+#: runs the command line it is given; prints the peak resident memory of it, in KiB
+PEAK = """
+import resource, subprocess, sys
+subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL)
+print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+"""
+
+
+@pytest.mark.parametrize(("name", "frames"), [("default", "24-27"), ("realistic-lake", "20-23")])
+def test_a_run_peaks_within_a_fifth_of_its_budget(tmp_path, jit_variant, name, frames):
+    """The memory `budget.estimate` gives a scene (what `bubble-render` prints, what a farm
+    slot is sized by) is within 20 % of the peak resident memory a run of it takes."""
+    from bubble_render import budget
+    from bubble_render.scene_file import load_scene
+
+    scene_path = f"scenes/{name}.yaml"
+    command = [sys.executable, "-m", "bubble_render.cli", scene_path, "--frames", frames]
+    command += ["--out", str(tmp_path), "--variant", jit_variant]
+    # started from a small process of its own: a child's peak counts the pages it shared with
+    # its parent before it ran the program, and this process is large
+    done = subprocess.run(
+        [sys.executable, "-c", PEAK, *command], capture_output=True, text=True, check=True
+    )
+    peak = int(done.stdout.split()[-1]) * 1024
+    estimated = budget.estimate(load_scene(scene_path), frames=4).bytes
+    assert 0.8 * peak <= estimated <= 1.2 * peak, (estimated, peak)

@@ -500,8 +500,8 @@ def small_machine(monkeypatch):
 def test_a_scene_too_large_for_the_machine_is_refused_with_the_estimate(small_machine):
     error = _refused_here(ONE + "render:\n  resolution: [16384, 16384]\n")
     assert (error.line, error.col, error.key) == (4, 15, "render.resolution")
-    assert error.message.startswith("needs about 92 GB of memory, this machine has 8.0 GB: ")
-    assert "lower render.resolution (frames of 16384x16384 pixels: 91 GB)" in error.message
+    assert error.message.startswith("needs about 132 GB of memory, this machine has 8.0 GB: ")
+    assert "lower render.resolution (frames of 16384x16384 pixels: 132 GB)" in error.message
 
 
 @pytest.mark.parametrize(
