@@ -139,7 +139,7 @@ def estimate(scene: Scene, frames: int | None = None) -> Estimate:
 def slow_geometry_warning(scene: Scene) -> str | None:
     """Why `scene`'s frames will take long to rebuild Mitsuba's ray-tracing structure: with
     `mesh.level_of_detail` off, the bubbles it starts with hold more triangles than Mitsuba
-    rebuilds in `SLOW_REBUILD_SECONDS` (each sub-frame state rebuilds it). None otherwise.
+    rebuilds in `SLOW_REBUILD_SECONDS` (a frame rebuilds every sub-frame state's). None otherwise.
     A source's bubbles are left out: how many are alive at once depends on how soon they
     burst, which only the simulation tells."""
     from bubble_render.sim.sources import starting_bubbles  # it imports the scene

@@ -191,23 +191,35 @@ def _every_state(source: Iterable[FrameState]) -> list[FrameState]:
     return states
 
 
+#: frames, from the first, that the default camera frames (100 s at 24 fps): the same framing
+#: for every chunk of a sequence, and a long one's first frames render without all of it
+#: simulated first
+FRAMED_FRAMES = 2400
+
+
 def _states_needed(scene: Scene, frames: list[int]) -> list[int]:
     """The frames whose states a run of `frames` needs: its own, or with the default camera
-    every frame of the sequence, which it frames whichever frames a run renders."""
-    return frames if scene.render.camera is not None else list(range(1, scene.frames.count + 1))
+    every frame it frames too (`FRAMED_FRAMES`), whichever frames a run renders."""
+    if scene.render.camera is not None:
+        return frames
+    framed = min(scene.frames.count, FRAMED_FRAMES)
+    return sorted(set(range(1, framed + 1)) | set(frames))
 
 
 def _default_cameras(
     scene: Scene, states: list[FrameState], frames: list[int]
 ) -> dict[int, FrameCamera]:
-    """The default camera (`camera.default_camera`, framing every state's bubbles) at each of
+    """The default camera (`camera.default_camera`, framing the bubbles of the first
+    `FRAMED_FRAMES` frames' states) at each of
     `frames`, their neighbours and frame 1, its water checked as `preflight` checks a placed
     camera's: before anything is written, over the canvas."""
     from bubble_render.render.camera import default_camera
     from bubble_render.render.shot import canvas_scene, widened
     from bubble_render.render.water import check_water
 
-    framing = default_camera(scene, [bubbles for _, bubbles, _ in states])
+    framing = default_camera(
+        scene, [bubbles for frame, bubbles, _ in states if frame <= FRAMED_FRAMES]
+    )
     check_water(canvas_scene(scene), widened(framing, scene))
     return dict.fromkeys(_with_neighbours(frames), framing)
 

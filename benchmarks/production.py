@@ -167,7 +167,6 @@ RAYS = 1 << 20
 
 def rays() -> None:
     """Section 4: rays per second on one core, Mitsuba's intersection against embreex's."""
-    import drjit as dr
     import embreex.mesh_construction as construction
     import embreex.rtcore_scene as rtcore
     import numpy as np
@@ -181,8 +180,10 @@ def rays() -> None:
     # the run's renderer, kept, holds frame 20's states laid apart in its mesh
     list(render_images(scene, [20], "llvm_ad_rgb"))
     [renderer] = KEPT.values()
-    dr.set_thread_count(1)
+    import drjit as dr  # after the run, which finds the libLLVM drjit loads
     import mitsuba as mi
+
+    dr.set_thread_count(1)
 
     params = mi.traverse(renderer.bubbles)
     vertices = np.asarray(params["bubbles.vertex_positions"], dtype=np.float32).reshape(-1, 3)

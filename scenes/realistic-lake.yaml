@@ -25,8 +25,8 @@ simulation:
   surface: 0.05
   bottom: -0.5
 mesh:
-  # bubbles 10 to 50 px across need a tenth of the default mesh: each sub-frame state rebuilds
-  # the BVH of every triangle, which is most of a frame's time here (9 s a frame without)
+  # bubbles 10 to 50 px across need a tenth of the default mesh: a frame rebuilds the BVH of
+  # every triangle of its sub-frame states, which is most of a frame's time here without it
   level_of_detail: true
 render:
   resolution: [640, 360]

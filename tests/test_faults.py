@@ -160,11 +160,11 @@ def test_a_signal_stops_the_run_with_whole_frames_and_no_temporaries(
         assert read_exr(frame)[1]["A"].shape == (16, 24)
 
 
-def test_a_signal_stops_the_default_cameras_framing_of_a_long_sequence(write_scene, tmp_path):
-    """The default camera frames every frame, so `--frames 1` of a long sequence simulates all
-    of it before its one frame renders: a SIGTERM then stops it there, nothing written."""
+def test_a_signal_stops_the_simulation_on_the_way_to_a_late_frame(write_scene, tmp_path):
+    """Frame 90 000 needs the 89 999 before it simulated first: a SIGTERM then stops the run
+    there, nothing written."""
     scene = write_scene(LONG_SCENE, changes={"frames.count": 100_000})
-    process = _cli(scene, "--frames", "1")
+    process = _cli(scene, "--frames", "90000")
     assert process.stdout.readline().startswith("bubble-render ")  # the framing has begun
     time.sleep(1.0)
     process.send_signal(signal.SIGTERM)
@@ -172,6 +172,20 @@ def test_a_signal_stops_the_default_cameras_framing_of_a_long_sequence(write_sce
     assert process.returncode == 143, errors
     assert "stopped by SIGTERM" in errors
     assert not list((tmp_path / "out").glob("bubbles.*"))
+
+
+def test_the_first_frame_of_a_long_sequence_does_not_wait_for_all_of_it(write_scene, tmp_path):
+    """The default camera frames the first `FRAMED_FRAMES` frames, not all 100 000, so
+    `--frames 1` renders its frame and stops (the unfixed run frames all of the sequence
+    first, for minutes)."""
+    from bubble_render.pipeline import FRAMED_FRAMES
+
+    assert FRAMED_FRAMES < 100_000
+    scene = write_scene(LONG_SCENE, changes={"frames.count": 100_000})
+    process = _cli(scene, "--frames", "1")
+    _, errors = process.communicate(timeout=60)  # a watchdog
+    assert process.returncode == 0, errors
+    assert [path.name for path in (tmp_path / "out").glob("bubbles.*.exr")] == ["bubbles.0001.exr"]
 
 
 def test_a_reader_that_goes_away_does_not_stop_the_render(write_scene, tmp_path):
