@@ -297,18 +297,17 @@ def _frame_render(data: dict, plate: np.ndarray, variant: str):
     return renderer.render(meshes, seed=1)
 
 
-def test_a_bubble_changes_its_shape_across_the_shutter_towards_its_neighbouring_frames(tmp_path):
-    """A round bubble that was 1.6 times as wide a frame before, and is round again a frame after,
-    shows the width it passes through: the streak's trailing end (the earlier times, below, as
-    it rises) is wider than its leading end; given no neighbours, both ends are alike."""
+def _rising_bubble(tmp_path, steps: int):
+    """A llvm renderer of one bubble of radius 0.5 at the origin, a shutter open the whole frame
+    in `steps` states; the bubble's mesh, and its motion: rising 2 units a frame."""
     from bubble_render.render.lighting import environment_pixels
     from bubble_render.render.sequence import SequenceRenderer
-    from bubble_render.sim.bubble_mesh import BubbleMesh
     from bubble_render.sim.mesh import build_meshes
     from bubble_render.sim.simulate import initial_bubbles
     from bubble_render.sim.trajectory import FrameMotion
 
-    data = _scene(tmp_path, render={"motion_blur": {"shutter": 1.0, "steps": 8}, "spp": 32})
+    blur = {"shutter": 1.0, "steps": steps}
+    data = _scene(tmp_path, render={"motion_blur": blur, "spp": 32})
     data["render"]["camera"] = {"fov": 40, "position": [0, 0, 9], "target": [0, 0, 0]}
     scene = Scene.model_validate(data)
     plate = np.full((HEIGHT, WIDTH, 3), 0.3, dtype=np.float32)
@@ -317,6 +316,17 @@ def test_a_bubble_changes_its_shape_across_the_shutter_towards_its_neighbouring_
         scene, camera, plate, environment_pixels(scene, plate, camera), "llvm_ad_rgb"
     )
     [mesh] = build_meshes(initial_bubbles(scene, np.random.default_rng(0)), 45, 36)
+    rising = FrameMotion(np.array([[0.0, 2.0, 0.0]]), np.array([[0.0, 2.0, 0.0]]))
+    return renderer, mesh, rising
+
+
+def test_a_bubble_changes_its_shape_across_the_shutter_towards_its_neighbouring_frames(tmp_path):
+    """A round bubble that was 1.6 times as wide a frame before, and is round again a frame after,
+    shows the width it passes through: the streak's trailing end (the earlier times, below, as
+    it rises) is wider than its leading end; given no neighbours, both ends are alike."""
+    from bubble_render.sim.bubble_mesh import BubbleMesh
+
+    renderer, mesh, rising = _rising_bubble(tmp_path, 8)
     centre = mesh.vertices.mean(axis=0)
     wide = BubbleMesh(
         mesh.bubble_id,
@@ -324,7 +334,6 @@ def test_a_bubble_changes_its_shape_across_the_shutter_towards_its_neighbouring_
         mesh.faces,
         mesh.normals,
     )
-    rising = FrameMotion(np.array([[0.0, 2.0, 0.0]]), np.array([[0.0, 2.0, 0.0]]))
 
     def widths(neighbours):
         alpha = renderer.render([mesh], seed=3, motion=rising, neighbours=neighbours).coverage
@@ -348,24 +357,8 @@ def test_every_sub_frame_state_is_traced_in_one_launch(tmp_path, steps):
     each pixel for the share of the shutter the bubble spends there."""
     import drjit as dr
 
-    from bubble_render.render.lighting import environment_pixels
-    from bubble_render.render.sequence import SequenceRenderer
-    from bubble_render.sim.mesh import build_meshes
-    from bubble_render.sim.simulate import initial_bubbles
-    from bubble_render.sim.trajectory import FrameMotion
-
-    blur = {"shutter": 1.0, "steps": steps}
-    data = _scene(tmp_path, render={"motion_blur": blur, "spp": 32})
-    data["render"]["camera"] = {"fov": 40, "position": [0, 0, 9], "target": [0, 0, 0]}
-    scene = Scene.model_validate(data)
-    plate = np.full((HEIGHT, WIDTH, 3), 0.3, dtype=np.float32)
-    camera = camera_at(scene)
-    renderer = SequenceRenderer(
-        scene, camera, plate, environment_pixels(scene, plate, camera), "llvm_ad_rgb"
-    )
-    [mesh] = build_meshes(initial_bubbles(scene, np.random.default_rng(0)), 45, 36)
     # 2 units a frame across a bubble of radius 0.5: its streak is 3 diameters long
-    rising = FrameMotion(np.array([[0.0, 2.0, 0.0]]), np.array([[0.0, 2.0, 0.0]]))
+    renderer, mesh, rising = _rising_bubble(tmp_path, steps)
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     try:
         dr.kernel_history()  # clear
