@@ -413,7 +413,19 @@ class Simulation(_Model):
     surface: Coordinate = Field(
         100.0,
         description="height of the water surface: bubbles must start below it and burst when their "
-        "centre reaches it; `H_o` of (14) is measured to it",
+        "centre reaches it (or rest there first: `simulation.surface_lifetime`); `H_o` of (14) is "
+        "measured to it",
+    )
+    surface_lifetime: Real = Field(
+        0.0,
+        ge=0,
+        le=3600,
+        description="realistic mode: seconds a bubble rests at the surface before it bursts. `0` "
+        "bursts it once its centre reaches the surface; above 0 it rises until its top touches "
+        "the surface and stays there, its top held at it, drifting with `world.flow` alone (no "
+        "rise, no zigzag), rounding as a bubble at rest does, merging with those that arrive "
+        "under it, and bursts that long after it arrived (a merged bubble: after its first "
+        "parent arrived)",
     )
     bottom: Coordinate = Field(
         -100.0,

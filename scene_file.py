@@ -498,9 +498,9 @@ def _check(scene: Scene, document: Any, name: str) -> None:
 
 
 def _check_world(scene: Scene, document: Any, name: str) -> None:
-    """Refuse the water's own motion and obstacles in paper mode: the first is in metres per
-    second, where the paper's units are its own per step, and the paper's bubbles meet
-    nothing."""
+    """Refuse the water's own motion, obstacles and a rest at the surface in paper mode: the
+    first and the last are in metres and seconds, where the paper's units are its own per step,
+    and the paper's bubbles meet nothing."""
     if scene.simulation.mode != "paper":
         return
     flow = scene.world.flow
@@ -517,6 +517,9 @@ def _check_world(scene: Scene, document: Any, name: str) -> None:
     ]
     if spec.random is not None and any(spec.random.z):
         problems.append((("bubbles", "random", "z"), "a crowd in depth is the third dimension's"))
+    if scene.simulation.surface_lifetime > 0:
+        loc = ("simulation", "surface_lifetime")
+        problems.append((loc, "a rest at the surface is in seconds"))
     if problems:
         loc, problem = problems[0]
         line, col = _position(document, loc)

@@ -50,6 +50,10 @@ class Bubbles:
     born : (N,) int64
         The step each bubble appeared at: 0 for the first state, its release for a source's
         bubble, its merge for a merged one.
+    surfaced : (N,) float64
+        Realistic mode with `simulation.surface_lifetime`: the simulation time, seconds, at
+        which each bubble came to rest at the surface (a merged bubble: its first parent's);
+        inf while it has not.
     """
 
     ids: np.ndarray
@@ -64,6 +68,7 @@ class Bubbles:
     speeds: np.ndarray
     wobble_phases: np.ndarray
     born: np.ndarray
+    surfaced: np.ndarray
 
     def __len__(self) -> int:
         return self.ids.size
@@ -141,6 +146,7 @@ class Bubbles:
             speeds=np.zeros(count),
             wobble_phases=_or_zeros(wobble_phases, count),
             born=np.full(count, born, dtype=np.int64),
+            surfaced=np.full(count, np.inf),
         )
 
     def joined(self, other: Bubbles) -> Bubbles:

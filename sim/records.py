@@ -369,12 +369,13 @@ def _frame_record(frame: _Frame) -> FrameRecord:
         areas=stacked("area"),
         volumes=stacked("volume"),
         depths=stacked("depth"),
-        # the oscillation and rise state drives only the simulation, not the render stage
+        # the oscillation, rise and rest state drives only the simulation, not the render stage
         phases=np.zeros(count),
         turns=np.zeros(count),
         speeds=np.zeros(count),
         wobble_phases=np.zeros(count),
         born=np.array([entry.born for entry in entries], dtype=np.int64),
+        surfaced=np.full(count, np.inf),
     )
     motion = FrameMotion(stacked("backward", 3), stacked("forward", 3))
     return FrameRecord(frame.model_dump(exclude={"bubbles"}), bubbles, motion)

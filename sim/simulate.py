@@ -4,7 +4,8 @@ Each step follows the paper's (12), ``P' = P - tau n + v + eps``: the deformatio
 and the swing move the contour points; each contour is refitted and resampled evenly in arc
 length (step 4); touching contours merge (steps 5-10); then each contour is scaled about its
 centroid to its held measure, so that area (2D mode) or volume (3D mode) is kept exactly rather
-than approximately. Bubbles whose centroid passes the water surface burst and leave the state.
+than approximately. Bubbles whose centroid passes the water surface burst and leave the state,
+or in realistic mode rest there first for `simulation.surface_lifetime` seconds.
 
 In realistic mode the deformation relaxes each contour towards its bubble's oblate, wobbling
 ellipse instead of the circle, and the motion is the bubble's rise, accelerating from rest, and
@@ -135,6 +136,10 @@ class Simulator:
             points = points + displacement
         with self._timed("motion"):
             translation, depth, moved = self._motion(bubbles, centers, radii)
+            if p.surface_lifetime > 0:
+                translation, depth, moved = self._resting(
+                    bubbles, points, centers, translation, depth, moved
+                )
             if self.obstacles is not None:
                 before = np.column_stack([centers, bubbles.depths])
                 after = before + np.column_stack([translation, depth])
@@ -150,7 +155,10 @@ class Simulator:
         bubbles = self._coalesce(bubbles, centers + translation, radii)
         with self._timed("conservation"):
             bubbles = self._conserve(bubbles)
-            bubbles = bubbles.select(contour.centroid(bubbles.control_points)[:, 1] < p.surface)
+            kept = contour.centroid(bubbles.control_points)[:, 1] < p.surface
+            if p.surface_lifetime > 0:
+                kept &= self.time + self.seconds - bubbles.surfaced < p.surface_lifetime
+            bubbles = bubbles.select(kept)
         self.time += self.seconds
         self.steps += 1
         return self.released(bubbles)
@@ -185,6 +193,9 @@ class Simulator:
         diameters = 2.0 * radii
         aspect = physics.aspect_ratio(diameters, p.water)
         aspect = aspect + physics.wobble_amplitude(diameters, aspect) * np.sin(wobble_phases)
+        # at rest under the surface, nothing flattens it: a millimetre bubble's Bond number
+        # (rho g R^2 / sigma, 0.14 at 1 mm) is small, and surface tension keeps it round
+        aspect = np.where(np.isfinite(bubbles.surfaced), 1.0, aspect)
         semi_axes = deformation.ellipse_axes(radii, aspect, p.dimension)
         return eta, (semi_axes,), {"wobble_phases": wobble_phases}
 
@@ -220,6 +231,27 @@ class Simulator:
         else:
             translation += motion.normal_swing(self.rng, count, p.swing_sigma)
         return translation, np.zeros(count), {}
+
+    def _resting(self, bubbles, points, centers, translation, depth, moved):
+        """`_motion`'s translation (N, 2), depth change (N,) and changed state with the bubbles
+        at the surface at rest (`simulation.surface_lifetime`): those resting already, and
+        those whose top the step would carry to it. Each keeps its top at the surface and moves
+        with the water alone; the step it arrives is its `surfaced` time."""
+        room = self.parameters.surface - points[:, :, 1].max(axis=1)
+        resting = np.isfinite(bubbles.surfaced) | (translation[:, 1] >= room)
+        if not resting.any():
+            return translation, depth, moved
+        water = np.zeros((len(bubbles), 3))
+        if self.flow is not None:
+            water = flow.carried(self.flow, centers, bubbles.depths, self.seconds)
+        translation = np.where(resting[:, None], np.column_stack([water[:, 0], room]), translation)
+        depth = np.where(resting, water[:, 2], depth)
+        arrived = self.time + self.seconds
+        changes = {
+            "speeds": np.where(resting, 0.0, moved["speeds"]),
+            "surfaced": np.where(resting, np.minimum(bubbles.surfaced, arrived), bubbles.surfaced),
+        }
+        return translation, depth, {**moved, **changes}
 
     def _coalesce(self, bubbles: Bubbles, centers: np.ndarray, radii: np.ndarray) -> Bubbles:
         with self._timed("broad phase"):
@@ -293,6 +325,7 @@ class Simulator:
             speeds=np.concatenate([kept.speeds, speeds]),
             wobble_phases=np.concatenate([kept.wobble_phases, wobble_phases]),
             born=np.concatenate([kept.born, np.full(new_count, self.steps + 1)]),
+            surfaced=np.concatenate([kept.surfaced, [bubbles.surfaced[g].min() for g in groups]]),
         )
 
     def _merged_shape(

@@ -346,3 +346,54 @@ def test_a_triangle_with_no_area_pushes_no_bubble_to_nan():
         np.array([[0.0, -3.0, 0.0]]), np.array([[0.0, -1.2, 0.0]]), np.array([0.5])
     )
     assert np.isfinite(ended).all() and ended[0, 1] <= -1.5 + 1e-9
+
+
+REST = """\
+version: 1
+seed: 2
+frames: {{count: {count}, fps: 100}}
+bubbles:
+  placed: [{{center: [0.0, -0.01], radius: 0.001}}]
+simulation:
+  mode: realistic
+  surface: 0.0
+  bottom: -0.1
+  surface_lifetime: {lifetime}
+world:
+  flow: {{uniform: [0.02, 0.0, 0.0]}}
+"""
+
+
+def _rest_states(lifetime: float, count: int = 100):
+    scene = parse_scene(REST.format(count=count, lifetime=lifetime))
+    return [bubbles for _, bubbles in simulate.frames(scene, np.random.default_rng(scene.seed))]
+
+
+def test_a_bubble_rests_at_the_surface_for_its_lifetime_then_bursts():
+    """A 1 mm bubble released 1 cm under the surface reaches it in about 0.1 s (it rises at
+    most 0.35 m/s); resting 0.3 s, its top stays at the surface, it drifts with the 2 cm/s
+    current alone and rounds, and it is gone 0.3 s after it arrived (frames are 10 ms apart)."""
+    states = _rest_states(0.3)
+    tops = [b.control_points[0, :, 1].max() if len(b) else None for b in states]
+    arrived = next(frame for frame, top in enumerate(tops) if top is not None and top > -1e-6)
+    gone = next(frame for frame, top in enumerate(tops) if top is None)
+    assert 5 <= arrived <= 20
+    assert gone - arrived == pytest.approx(30, abs=1)
+    resting = [states[frame] for frame in range(arrived + 1, gone)]
+    for bubbles in resting:
+        # within a thousandth of its radius (the frames it rounds, its contour is refitted)
+        assert bubbles.control_points[0, :, 1].max() == pytest.approx(0.0, abs=1e-6)
+    # across, only the current: 2 cm/s for 10 ms a frame
+    drift = np.diff([contour.centroid(b.control_points)[0, 0] for b in resting])
+    np.testing.assert_allclose(drift, 0.02 * 0.01, rtol=1e-6)
+    width = np.ptp(resting[-1].control_points[0], axis=0)
+    assert width[0] / width[1] == pytest.approx(1.0, abs=0.02)  # round again
+
+
+def test_without_a_lifetime_a_bubble_bursts_when_its_centre_reaches_the_surface():
+    states = _rest_states(0.0)
+    gone = next(frame for frame, bubbles in enumerate(states) if not len(bubbles))
+    last = states[gone - 1]
+    centre = contour.centroid(last.control_points)[0, 1]
+    # its last frame's centre is below the surface, within one frame's rise of it
+    assert -0.35 * 0.01 < centre < 0.0
