@@ -468,6 +468,18 @@ class Vortex(_Model):
     )
 
 
+class Turbulence(_Model):
+    speed: Annotated[Real, Field(gt=0, le=10)] = Field(
+        description="the water's root-mean-square speed, metres per second"
+    )
+    scale: Annotated[Real, Field(gt=0, le=1000)] = Field(
+        description="the size of its eddies, metres: the wavelength of its modes"
+    )
+    seed: Annotated[Integer, Field(ge=0, lt=2**32)] = Field(
+        0, description="which eddies: another seed, other directions and phases"
+    )
+
+
 class Flow(_Model):
     uniform: Point3 = Field(
         (0.0, 0.0, 0.0),
@@ -478,6 +490,18 @@ class Flow(_Model):
         description="water turning about a vertical axis at one angular speed, as a rigid "
         "body does: `{center: [x, z], angular_speed}`",
     )
+    turbulence: Turbulence | None = Field(
+        None,
+        description="curl-noise turbulence, `{speed, scale, seed}`: the curl of a sum of "
+        "sinusoidal modes of one wavelength in random directions (`sim/flow.py`), so the water "
+        "neither gathers nor thins anywhere (divergence-free), each mode turning over once in "
+        "the time the water crosses an eddy at `speed`",
+    )
+
+    @property
+    def moves(self) -> bool:
+        """Whether the water moves at all."""
+        return any(self.uniform) or self.vortex is not None or self.turbulence is not None
 
 
 class Obstacle(_Model):

@@ -506,7 +506,7 @@ def _check_world(scene: Scene, document: Any, name: str) -> None:
     flow = scene.world.flow
     spec = scene.bubbles
     problems: list[tuple[tuple[str | int, ...], str]] = []
-    if any(flow.uniform) or flow.vortex is not None:
+    if flow.moves:
         problems.append((("world", "flow"), "the water's motion is in metres per second"))
     if scene.world.obstacles:
         problems.append((("world", "obstacles"), "an obstacle is a solid in metres"))
@@ -518,8 +518,8 @@ def _check_world(scene: Scene, document: Any, name: str) -> None:
     if spec.random is not None and any(spec.random.z):
         problems.append((("bubbles", "random", "z"), "a crowd in depth is the third dimension's"))
     if scene.simulation.surface_lifetime > 0:
-        loc = ("simulation", "surface_lifetime")
-        problems.append((loc, "a rest at the surface is in seconds"))
+        rest = "a rest at the surface is in seconds"
+        problems.append((("simulation", "surface_lifetime"), rest))
     if problems:
         loc, problem = problems[0]
         line, col = _position(document, loc)

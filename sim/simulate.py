@@ -100,7 +100,7 @@ class Simulator:
         obstacles: Obstacles | None = None,
     ):
         self.parameters = parameters
-        self.flow = flow if flow is not None and (any(flow.uniform) or flow.vortex) else None
+        self.flow = flow if flow is not None and flow.moves else None
         self.obstacles = obstacles
         self.rng = rng
         self.seconds = 1.0 / (fps * parameters.steps_per_frame)
@@ -216,7 +216,7 @@ class Simulator:
             )
             translation[:, 1] += heights
             if self.flow is not None:
-                water = flow.carried(self.flow, centers, bubbles.depths, self.seconds)
+                water = flow.carried(self.flow, centers, bubbles.depths, self.seconds, self.time)
                 translation += water[:, :2]
                 depth = depth + water[:, 2]
             return translation, depth, {"speeds": speeds, "phases": phases, "turns": turns}
@@ -243,7 +243,7 @@ class Simulator:
             return translation, depth, moved
         water = np.zeros((len(bubbles), 3))
         if self.flow is not None:
-            water = flow.carried(self.flow, centers, bubbles.depths, self.seconds)
+            water = flow.carried(self.flow, centers, bubbles.depths, self.seconds, self.time)
         translation = np.where(resting[:, None], np.column_stack([water[:, 0], room]), translation)
         depth = np.where(resting, water[:, 2], depth)
         arrived = self.time + self.seconds

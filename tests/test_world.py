@@ -397,3 +397,57 @@ def test_without_a_lifetime_a_bubble_bursts_when_its_centre_reaches_the_surface(
     centre = contour.centroid(last.control_points)[0, 1]
     # its last frame's centre is below the surface, within one frame's rise of it
     assert -0.35 * 0.01 < centre < 0.0
+
+
+def test_turbulence_is_divergence_free_at_its_speed():
+    """Curl noise: the water's velocity has no divergence (central differences, to their own
+    error), and its root-mean-square speed over many eddies is the one asked for."""
+    from bubble_render.scene import Turbulence
+    from bubble_render.sim.flow import turbulent_velocity
+
+    field = Turbulence(speed=0.03, scale=0.01, seed=7)
+    points = np.random.default_rng(1).uniform(-0.05, 0.05, (2000, 3))
+    step = 1e-6
+    divergence = sum(
+        (
+            turbulent_velocity(field, points + step * np.eye(3)[axis], 0.4)[:, axis]
+            - turbulent_velocity(field, points - step * np.eye(3)[axis], 0.4)[:, axis]
+        )
+        / (2 * step)
+        for axis in range(3)
+    )
+    # against the size of any one derivative: speed times the wave number
+    assert np.abs(divergence).max() < 1e-6 * 0.03 * 2 * np.pi / 0.01
+    speeds = np.linalg.norm(turbulent_velocity(field, points * 10, 0.4), axis=1)
+    assert np.sqrt((speeds**2).mean()) == pytest.approx(0.03, rel=0.1)
+    # it changes in time, and another seed is another field
+    later = turbulent_velocity(field, points, 0.5)
+    other = turbulent_velocity(Turbulence(speed=0.03, scale=0.01, seed=8), points, 0.4)
+    now = turbulent_velocity(field, points, 0.4)
+    assert not np.allclose(later, now) and not np.allclose(other, now)
+
+
+def test_a_bubble_in_turbulence_is_carried_by_the_water_where_it_is():
+    """One step of a 0.5 mm bubble (no zigzag) with and without turbulence: the difference is
+    the water's velocity at the bubble's centre times the step, across, up and in depth."""
+    from bubble_render.scene import Turbulence
+    from bubble_render.sim.flow import turbulent_velocity
+
+    text = REST.format(count=2, lifetime=0).replace(
+        "flow: {uniform: [0.02, 0.0, 0.0]}", "flow: {FLOW}"
+    )
+    text = text.replace("radius: 0.001", "radius: 0.0005")
+    flows = ("{uniform: [0, 0, 0]}", "{turbulence: {speed: 0.05, scale: 0.004, seed: 3}}")
+    still, stirred = (_first_step(text.replace("{FLOW}", flow)) for flow in flows)
+    start = np.array([[0.0, -0.01, 0.0]])
+    expected = turbulent_velocity(Turbulence(speed=0.05, scale=0.004, seed=3), start, 0.0) * 0.01
+    moved = np.r_[contour.centroid(stirred.control_points)[0], stirred.depths[0]]
+    alone = np.r_[contour.centroid(still.control_points)[0], still.depths[0]]
+    np.testing.assert_allclose(moved - alone, expected[0], atol=1e-9)
+
+
+def _first_step(text: str):
+    """The bubbles of frame 2 of the scene `text` (one step after the first frame's)."""
+    scene = parse_scene(text)
+    frames = simulate.frames(scene, np.random.default_rng(scene.seed))
+    return next(bubbles for number, bubbles in frames if number == 2)
