@@ -21,27 +21,34 @@ __all__ = ["render_hash", "render_seed", "scene_hash", "simulation_hash"]
 def simulation_hash(scene: Scene) -> str:
     """SHA-256 of what decides the motion: the settings (seed, frames, bubbles, simulation, and
     the world the bubbles move in) as validated, overrides included, and bubble-render's
-    version, with the bytes of each obstacle's file. The simulation files stay good for a scene
-    whose look changes, and not for another version's simulator or a changed obstacle."""
+    version, with the bytes of each obstacle's file and of a velocity grid's. The simulation
+    files stay good for a scene whose look changes, and not for another version's simulator or
+    a changed obstacle or grid."""
     include = {"seed", "frames", "bubbles", "simulation", "world"}
     settings = scene.model_dump(mode="json", include=include)
-    obstacles = [
-        _file_digest(scene.resolve_input(obstacle.file)) for obstacle in scene.world.obstacles
-    ]
-    return _digest({"settings": settings, "version": __version__, "obstacles": obstacles})
-
-
-def _file_digest(path: Path) -> str:
-    """SHA-256 of a regular obstacle file's bytes, read in blocks; its name where it is no
-    regular file, is larger than an obstacle may be, or cannot be read (preflight refuses each):
-    a FIFO is not waited on, a huge file not read."""
-    import stat
-
+    from bubble_render.sim.flow import MAX_GRID_BYTES
     from bubble_render.sim.obstacles import MAX_OBSTACLE_BYTES
+
+    obstacles = [
+        _file_digest(scene.resolve_input(obstacle.file), MAX_OBSTACLE_BYTES)
+        for obstacle in scene.world.obstacles
+    ]
+    files = {"settings": settings, "version": __version__, "obstacles": obstacles}
+    grid = scene.world.flow.grid
+    if grid is not None:  # (without one, the key of every earlier scene stays as it was)
+        files["flow grid"] = _file_digest(scene.resolve_input(grid.file), MAX_GRID_BYTES)
+    return _digest(files)
+
+
+def _file_digest(path: Path, limit: int) -> str:
+    """SHA-256 of a regular input file's bytes (an obstacle, a velocity grid), read in blocks;
+    its name where it is no regular file, is larger than `limit` bytes, or cannot be read
+    (preflight refuses each): a FIFO is not waited on, a huge file not read."""
+    import stat
 
     try:
         status = path.stat()
-        if not stat.S_ISREG(status.st_mode) or status.st_size > MAX_OBSTACLE_BYTES:
+        if not stat.S_ISREG(status.st_mode) or status.st_size > limit:
             return str(path)
         with path.open("rb") as handle:
             return hashlib.file_digest(handle, "sha256").hexdigest()

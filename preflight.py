@@ -59,13 +59,23 @@ def check_machine(scene: Scene) -> None:
     """Refuse a scene this machine cannot run, naming the key and its place in the scene file:
     more memory than it has (`budget.estimate`), a display, view or colour space its
     OpenColorIO config lacks, an image (plate, plate sequence, environment, STMap) that is
-    missing or does not decode, an obstacle that is not a closed mesh or holds a bubble."""
+    missing or does not decode, an obstacle that is not a closed mesh or holds a bubble, a
+    velocity grid that is not one."""
     _check_budget(scene)
     _check_config()
     _check_display(scene)
     _check_colorspace(scene)
     _check_images(scene)
     _check_obstacles(scene)
+    _check_flow_grid(scene)
+
+
+def _check_flow_grid(scene: Scene) -> None:
+    """Refuse a velocity grid file (`world.flow.grid`) that is not a readable `.npy` grid."""
+    if scene.world.flow.grid is not None:
+        from bubble_render.sim.simulate import scene_flow_grid
+
+        scene_flow_grid(scene)
 
 
 def _check_obstacles(scene: Scene) -> None:

@@ -480,6 +480,22 @@ class Turbulence(_Model):
     )
 
 
+class FlowGrid(_Model):
+    file: InputPath = Field(
+        description="a NumPy `.npy` array of shape `(nx, ny, nz, 3)`: the water's velocity, "
+        "metres per second, at the nodes of a regular grid over the box: `grid[i, j, k]` at "
+        "`low + [i, j, k] / ([nx, ny, nz] - 1) * (high - low)`"
+    )
+    low: Point3 = Field(description="the box's corner the grid's first node stands at, metres")
+    high: Point3 = Field(description="the box's opposite corner, its last node's, metres")
+
+    @model_validator(mode="after")
+    def _box(self) -> FlowGrid:
+        if not all(a < b for a, b in zip(self.low, self.high, strict=True)):
+            raise ValueError("high must lie above low on every axis")
+        return self
+
+
 class Flow(_Model):
     uniform: Point3 = Field(
         (0.0, 0.0, 0.0),
@@ -498,10 +514,18 @@ class Flow(_Model):
         "the time the water crosses an eddy at `speed`",
     )
 
+    grid: FlowGrid | None = Field(
+        None,
+        description="a velocity field from a file, `{file, low, high}` (a simulation's or a "
+        "measurement's, resampled to a regular grid), interpolated trilinearly between its "
+        "nodes; beyond the box the velocity at its nearest side carries on",
+    )
+
     @property
     def moves(self) -> bool:
         """Whether the water moves at all."""
-        return any(self.uniform) or self.vortex is not None or self.turbulence is not None
+        fields = (self.vortex, self.turbulence, self.grid)
+        return any(self.uniform) or any(field is not None for field in fields)
 
 
 class Obstacle(_Model):

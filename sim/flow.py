@@ -4,7 +4,8 @@ The bubbles rise and zigzag relative to the water as they would in still water (
 taken relative to it), so the water's displacement over the step is added to theirs: a uniform
 current's velocity times the step, a vortex's exact turn about its vertical axis by its
 angle a step, so that a bubble on a circle about the axis stays on it, and turbulence's
-velocity where the bubble is, at the step's start, times the step.
+velocity where the bubble is, at the step's start, times the step, and a grid's likewise
+(`read_flow_grid`: trilinear between its nodes, its nearest side's beyond its box).
 
 Turbulence is curl noise (Bridson, Hourihan and Nordenstam, "Curl-noise for procedural fluid
 flow", SIGGRAPH 2007): the velocity is the curl of a vector potential, so it is divergence-free
@@ -18,18 +19,39 @@ time the water crosses it.
 
 from __future__ import annotations
 
+import functools
+import os
+import stat
+from pathlib import Path
+
 import numpy as np
 
 from bubble_render.scene import Flow, Turbulence
 
-__all__ = ["MODES", "carried", "turbulent_velocity"]
+__all__ = [
+    "MAX_GRID_BYTES",
+    "MODES",
+    "FlowGridError",
+    "carried",
+    "grid_velocity",
+    "read_flow_grid",
+    "turbulent_velocity",
+]
+
+#: the largest velocity grid file read (a 256^3 grid of float32 velocities is 200 MB)
+MAX_GRID_BYTES = 256 << 20
 
 #: sinusoidal modes of the turbulence's potential
 MODES = 16
 
 
 def carried(
-    flow: Flow, centers: np.ndarray, depths: np.ndarray, seconds: float, time: float = 0.0
+    flow: Flow,
+    centers: np.ndarray,
+    depths: np.ndarray,
+    seconds: float,
+    time: float = 0.0,
+    grid: np.ndarray | None = None,
 ) -> np.ndarray:
     """(N, 3) how far the water moves each bubble over the `seconds` from `time`: x, y and z.
 
@@ -44,6 +66,8 @@ def carried(
         The step.
     time : float
         The simulation's time at the step's start, seconds (turbulence changes with it).
+    grid : (nx, ny, nz, 3) float, optional
+        ``flow.grid``'s velocities (`read_flow_grid`), where it has one.
 
     Examples
     --------
@@ -62,10 +86,85 @@ def carried(
         deep = depths - axis[1]
         moved[:, 0] += cosine * across + sine * deep - across
         moved[:, 2] += -sine * across + cosine * deep - deep
+    points = np.column_stack([centers, depths])
     if flow.turbulence is not None:
-        points = np.column_stack([centers, depths])
         moved += turbulent_velocity(flow.turbulence, points, time) * seconds
+    if flow.grid is not None and grid is not None:
+        moved += grid_velocity(grid, flow.grid.low, flow.grid.high, points) * seconds
     return moved
+
+
+class FlowGridError(ValueError):
+    """A velocity grid file that cannot be read as one."""
+
+
+def read_flow_grid(path: Path) -> np.ndarray:
+    """The (nx, ny, nz, 3) float64 velocities of the `.npy` grid file at `path`, read once
+    while the file stays as it is (preflight and the simulation both ask for it).
+
+    Raises
+    ------
+    FlowGridError
+        Naming what is wrong: unreadable, no regular file, too large, not a NumPy array of
+        numbers of that shape with at least 2 nodes along each axis, or not finite.
+    """
+    try:
+        status = os.stat(path)
+    except OSError as error:
+        raise FlowGridError(f"cannot be read: {error.strerror}") from None
+    if not stat.S_ISREG(status.st_mode):
+        raise FlowGridError("is not a regular file")
+    if status.st_size > MAX_GRID_BYTES:
+        raise FlowGridError(f"is over {MAX_GRID_BYTES >> 20} MB")
+    return _read_grid(os.path.realpath(path), status.st_size, status.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=4)
+def _read_grid(path: str, size: int, mtime_ns: int) -> np.ndarray:
+    """`read_flow_grid`'s velocities of the file at `path` with this size and modification
+    time."""
+    try:
+        # no pickles: a .npy of objects could run code
+        values = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as error:
+        raise FlowGridError(f"cannot be read as a NumPy array: {str(error)[:120]}") from None
+    if not isinstance(values, np.ndarray) or values.dtype.kind not in "fiu":
+        raise FlowGridError("does not hold an array of numbers")
+    if values.ndim != 4 or values.shape[3] != 3 or min(values.shape[:3]) < 2:
+        raise FlowGridError(
+            f"holds an array of shape {values.shape}, not (nx, ny, nz, 3) with nx, ny, nz >= 2"
+        )
+    values = values.astype(np.float64)
+    if not np.isfinite(values).all():
+        raise FlowGridError("holds a velocity that is not finite")
+    values.flags.writeable = False  # shared by every caller of the cache
+    return values
+
+
+def grid_velocity(grid: np.ndarray, low, high, points: np.ndarray) -> np.ndarray:
+    """(N, 3) the velocity of the (nx, ny, nz, 3) `grid` over the box from `low` to `high` at
+    (N, 3) `points`: trilinear between its nodes, its nearest side's beyond the box.
+
+    Examples
+    --------
+    >>> shear = np.zeros((2, 2, 2, 3))
+    >>> shear[:, 1, :, 0] = 1.0  # 1 m/s across at the top, still at the bottom
+    >>> grid_velocity(shear, (0, 0, 0), (1, 1, 1), np.array([[0.5, 0.25, 0.5], [0, 3, 0]]))
+    array([[0.25, 0.  , 0.  ],
+           [1.  , 0.  , 0.  ]])
+    """
+    nodes = np.asarray(grid.shape[:3]) - 1
+    low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
+    place = np.clip((np.asarray(points, dtype=np.float64) - low) / (high - low), 0.0, 1.0) * nodes
+    below = np.minimum(np.floor(place).astype(np.int64), nodes - 1)
+    weight = place - below
+    velocity = np.zeros((len(place), 3))
+    for corner in np.ndindex(2, 2, 2):
+        offset = np.asarray(corner)
+        share = np.prod(np.where(offset, weight, 1.0 - weight), axis=1)
+        index = below + offset
+        velocity += share[:, None] * grid[index[:, 0], index[:, 1], index[:, 2]]
+    return velocity
 
 
 def turbulent_velocity(turbulence: Turbulence, points: np.ndarray, time: float) -> np.ndarray:

@@ -89,6 +89,8 @@ class Simulator:
         The water's own motion (`world.flow`, realistic mode), which carries the bubbles.
     obstacles : Obstacles, optional
         The solids they rise against (`world.obstacles`, realistic mode).
+    flow_grid : (nx, ny, nz, 3) float, optional
+        ``world.flow.grid``'s velocities (`flow.read_flow_grid`), where it has one.
     """
 
     def __init__(
@@ -98,8 +100,10 @@ class Simulator:
         rng: np.random.Generator,
         flow: Flow | None = None,
         obstacles: Obstacles | None = None,
+        flow_grid: np.ndarray | None = None,
     ):
         self.parameters = parameters
+        self.flow_grid = flow_grid
         self.flow = flow if flow is not None and flow.moves else None
         self.obstacles = obstacles
         self.rng = rng
@@ -216,7 +220,9 @@ class Simulator:
             )
             translation[:, 1] += heights
             if self.flow is not None:
-                water = flow.carried(self.flow, centers, bubbles.depths, self.seconds, self.time)
+                water = flow.carried(
+                    self.flow, centers, bubbles.depths, self.seconds, self.time, self.flow_grid
+                )
                 translation += water[:, :2]
                 depth = depth + water[:, 2]
             return translation, depth, {"speeds": speeds, "phases": phases, "turns": turns}
@@ -243,7 +249,9 @@ class Simulator:
             return translation, depth, moved
         water = np.zeros((len(bubbles), 3))
         if self.flow is not None:
-            water = flow.carried(self.flow, centers, bubbles.depths, self.seconds, self.time)
+            water = flow.carried(
+                self.flow, centers, bubbles.depths, self.seconds, self.time, self.flow_grid
+            )
         translation = np.where(resting[:, None], np.column_stack([water[:, 0], room]), translation)
         depth = np.where(resting, water[:, 2], depth)
         arrived = self.time + self.seconds
@@ -461,6 +469,27 @@ def scene_obstacles(scene: Scene) -> Obstacles | None:
     return Obstacles.of(meshes) if meshes else None
 
 
+def scene_flow_grid(scene: Scene) -> np.ndarray | None:
+    """The velocities of the scene's `world.flow.grid` (`flow.read_flow_grid`); None without
+    one.
+
+    Raises
+    ------
+    SceneError
+        A grid file that is not a readable `.npy` velocity grid, naming its key.
+    """
+    grid = scene.world.flow.grid
+    if grid is None:
+        return None
+    path = scene.resolve_input(grid.file)
+    try:
+        return flow.read_flow_grid(path)
+    except flow.FlowGridError as error:
+        raise SceneError(
+            f"{str(path)!r} {error}", source=scene.source_name, key="world.flow.grid.file"
+        ) from None
+
+
 def frames(scene: Scene, rng: np.random.Generator) -> Iterator[tuple[int, Bubbles]]:
     """Frame numbers (from 1) with their bubbles; frame 1 is the initial state.
 
@@ -470,7 +499,12 @@ def frames(scene: Scene, rng: np.random.Generator) -> Iterator[tuple[int, Bubble
         When a contour stops being finite or degenerates, naming the frame and bubble.
     """
     simulator = Simulator(
-        scene.simulation, scene.frames.fps, rng, scene.world.flow, scene_obstacles(scene)
+        scene.simulation,
+        scene.frames.fps,
+        rng,
+        scene.world.flow,
+        scene_obstacles(scene),
+        scene_flow_grid(scene),
     )
     bubbles = initial_bubbles(scene, rng)
     if scene.bubbles.sources:

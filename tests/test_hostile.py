@@ -51,7 +51,9 @@ def _make(path: Path, spec) -> None:
 
     ``{image: [w, h], value: v}`` an image of that size filled with v (format by extension),
     ``truncate: n`` cut to its first n bytes; ``{png_header: [w, h]}`` see `_png_header`;
-    ``{repeat: text, times: n}`` text n times over; ``{symlink: target}`` a symbolic link.
+    ``{repeat: text, times: n}`` text n times over; ``{symlink: target}`` a symbolic link;
+    ``{array: shape, value: v}`` a NumPy ``.npy`` array of that shape filled with v, and
+    ``{objects: n}`` one of n Python objects (pickled).
     """
     path.parent.mkdir(parents=True, exist_ok=True)
     if isinstance(spec, str):
@@ -68,6 +70,10 @@ def _make(path: Path, spec) -> None:
         path.write_text(spec["repeat"] * spec["times"], encoding="utf-8")
     elif "symlink" in spec:
         path.symlink_to(spec["symlink"])
+    elif "array" in spec:
+        np.save(path, np.full(spec["array"], float(spec.get("value", 0.0))))
+    elif "objects" in spec:
+        np.save(path, np.array([{}] * spec["objects"], dtype=object), allow_pickle=True)
     else:
         raise ValueError(f"unknown input kind {spec!r}")
 

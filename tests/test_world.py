@@ -451,3 +451,39 @@ def _first_step(text: str):
     scene = parse_scene(text)
     frames = simulate.frames(scene, np.random.default_rng(scene.seed))
     return next(bubbles for number, bubbles in frames if number == 2)
+
+
+def test_a_velocity_grid_from_a_file_carries_the_bubbles(tmp_path):
+    """A grid holding one velocity everywhere moves a bubble as that uniform current does;
+    the bubble starts outside the grid's box, where the nearest side's velocity carries on."""
+    grid = np.zeros((3, 4, 2, 3))
+    grid[...] = (0.05, 0.0, 0.02)
+    np.save(tmp_path / "currents.npy", grid)
+    current = "flow: {uniform: [0.02, 0.0, 0.0]}"
+    base = REST.format(count=30, lifetime=0).replace(current, "flow: {FLOW}")
+    box = "{grid: {file: currents.npy, low: [-0.01, 0.0, -0.01], high: [0.01, 0.05, 0.01]}}"
+    paths = []
+    for name, text in (("grid", box), ("uniform", "{uniform: [0.05, 0.0, 0.02]}")):
+        paths.append(tmp_path / f"{name}.yaml")
+        paths[-1].write_text(base.replace("{FLOW}", text).replace("surface: 0.0", "surface: 0.1"))
+    carried, uniform = (
+        [b for _, b in simulate.frames(scene, np.random.default_rng(scene.seed))]
+        for scene in map(load_scene, paths)
+    )
+    for by_grid, by_current in zip(carried, uniform, strict=True):
+        np.testing.assert_allclose(by_grid.control_points, by_current.control_points, atol=1e-12)
+        np.testing.assert_allclose(by_grid.depths, by_current.depths, atol=1e-12)
+    assert len(carried) == 30 and np.ptp([b.depths[0] for b in carried]) > 0.005  # it moved
+
+
+def test_a_velocity_grid_is_interpolated_between_its_nodes():
+    """Trilinear: exact for a velocity linear in x, y and z, from its nodes alone."""
+    from bubble_render.sim.flow import grid_velocity
+
+    low, high = np.array([0.0, -1.0, 2.0]), np.array([1.0, 1.0, 3.0])
+    axes = [np.linspace(a, b, n) for a, b, n in zip(low, high, (3, 5, 2), strict=True)]
+    nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+    gradient = np.array([[0.1, -0.2, 0.3], [0.0, 0.5, 0.0], [-0.4, 0.0, 0.2]])
+    grid = nodes @ gradient.T
+    points = np.random.default_rng(2).uniform(low, high, (500, 3))
+    np.testing.assert_allclose(grid_velocity(grid, low, high, points), points @ gradient.T)
