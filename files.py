@@ -26,6 +26,7 @@ __all__ = [
     "atomic_path",
     "atomic_stream",
     "read_bounded",
+    "regular_file",
     "remove_stale",
     "staged_path",
     "write_bytes",
@@ -171,3 +172,23 @@ def read_bounded(path: Path, limit: int) -> str | None:
         return data.decode("utf-8")
     except UnicodeDecodeError:
         return None
+
+
+def regular_file(path: str | Path, limit: int) -> os.stat_result:
+    """The status of the input file at `path` (an obstacle, a velocity grid), which must be a
+    regular file of at most `limit` bytes: a FIFO is never waited on, a device never read.
+
+    Raises
+    ------
+    ValueError
+        Naming what is wrong: it cannot be read, is not a regular file, or is too large.
+    """
+    try:
+        status = os.stat(path)
+    except OSError as error:
+        raise ValueError(f"cannot be read: {error.strerror}") from None
+    if not stat.S_ISREG(status.st_mode):
+        raise ValueError("is not a regular file")
+    if status.st_size > limit:
+        raise ValueError(f"is over {limit >> 20} MB")
+    return status

@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import functools
 import os
-import stat
 from pathlib import Path
 
 import numpy as np
 
+from bubble_render.files import regular_file
 from bubble_render.scene import Flow, Turbulence
 
 __all__ = [
@@ -109,13 +109,9 @@ def read_flow_grid(path: Path) -> np.ndarray:
         numbers of that shape with at least 2 nodes along each axis, or not finite.
     """
     try:
-        status = os.stat(path)
-    except OSError as error:
-        raise FlowGridError(f"cannot be read: {error.strerror}") from None
-    if not stat.S_ISREG(status.st_mode):
-        raise FlowGridError("is not a regular file")
-    if status.st_size > MAX_GRID_BYTES:
-        raise FlowGridError(f"is over {MAX_GRID_BYTES >> 20} MB")
+        status = regular_file(path, MAX_GRID_BYTES)
+    except ValueError as error:
+        raise FlowGridError(str(error)) from None
     return _read_grid(os.path.realpath(path), status.st_size, status.st_mtime_ns)
 
 

@@ -41,16 +41,13 @@ def read_obstacle(path: Path) -> tuple[np.ndarray, np.ndarray]:
         Naming what is wrong: unreadable, no faces, or open (a boundary edge).
     """
     import os
-    import stat
+
+    from bubble_render.files import regular_file
 
     try:
-        status = os.stat(path)
-    except OSError as error:
-        raise ObstacleError(f"cannot be read: {error.strerror}") from None
-    if not stat.S_ISREG(status.st_mode):
-        raise ObstacleError("is not a regular file")
-    if status.st_size > MAX_OBSTACLE_BYTES:
-        raise ObstacleError(f"is over {MAX_OBSTACLE_BYTES >> 20} MB")
+        status = regular_file(path, MAX_OBSTACLE_BYTES)
+    except ValueError as error:
+        raise ObstacleError(str(error)) from None
     return _read_mesh(os.path.realpath(path), status.st_size, status.st_mtime_ns)
 
 
