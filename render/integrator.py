@@ -120,7 +120,7 @@ class TracerView:
 
 
 class PixelTracer:
-    """Traces lists of pixels through one Mitsuba scene (a JIT variant set).
+    """Traces lists of pixels through the backdrop's scene and the bubbles' (a JIT variant set).
 
     Parameters
     ----------
@@ -220,13 +220,13 @@ class PixelTracer:
             standard error of its mean luminance (from the spread of its rounds' means) falls
             to `noise` times the luminance (or `NOISE_FLOOR` under it), or it has `spp`.
         velocities : (k, n, 3) float, optional
-            With `spread`: in each of the mesh's k sub-frame states (1 without `copies`), the
-            velocity of the bubble each pixel sees, Mitsuba units per frame interval. Each
-            sample then takes its own time, stratified over the shares of `spread` frame
-            intervals of the states that reach its pixel, and its camera ray is moved against
-            that bubble's motion over the time from its state's: it meets the geometry where
-            that bubble would be at the sample's time (bubbles moving alike, as a state's
-            neighbours do, all).
+            In each of the mesh's k sub-frame states (1 without `copies`), the velocity of
+            the bubble each pixel sees, Mitsuba units per frame interval (needed with
+            `copies`). Each sample then takes its own time, stratified over the shares of
+            `spread` frame intervals of the states that reach its pixel, and its camera ray is
+            moved against that bubble's motion over the time from its state's: it meets the
+            geometry where that bubble would be at the sample's time (bubbles moving alike, as
+            a state's neighbours do, all).
         spread : float
             Frame intervals each state's samples spread over (0: all at the state's time).
         copies : Copies, optional
@@ -260,7 +260,7 @@ class PixelTracer:
         # each pixel's rounds: `spp` samples' worth for each state it sees
         most = counts * (self.spp // round_size)
         motion = None
-        if velocities is not None and spread > 0:
+        if velocities is not None:
             # state by state, then pixel by pixel: a sample's row is state * n + its lane
             columns = np.asarray(velocities, dtype=np.float32).reshape(-1, 3).T
             # pixel by pixel, the states it sees first: a sample's state is at lane * k + i

@@ -157,18 +157,24 @@ class JitTracing:
         # lanes of a vector run as long as the longest: pixels that see as many states together
         order = np.argsort(reached.sum(axis=1), kind="stable")
         velocities, spread = None, 0.0
-        moving = [motion for motion in motions if motion is not None and motion.spread > 0]
-        if len(moving) == len(motions) and len(pixels):
+        moving = all(motion is not None and motion.spread > 0 for motion in motions)
+        # laid apart, the states are chosen by time: at their states' times alone if they
+        # do not move within them
+        if (moving or copies is not None) and len(pixels):
+            rows = [
+                np.zeros((len(footprint.rectangles), 3)) if motion is None else motion.velocities
+                for footprint, motion in zip(footprints, motions, strict=True)
+            ]
             # a pixel in no bubble's rectangle of a state meets none of its bubbles there
             velocities = np.stack(
                 [
-                    np.vstack([motion.velocities, np.zeros(3)]).astype(np.float32)[
+                    np.vstack([row, np.zeros(3)]).astype(np.float32)[
                         pixel_owners(footprint, self._camera, pixels[order])
                     ]
-                    for footprint, motion in zip(footprints, moving, strict=True)
+                    for footprint, row in zip(footprints, rows, strict=True)
                 ]
             )
-            spread = moving[0].spread
+            spread = motions[0].spread if moving and motions[0] is not None else 0.0
         traced = np.empty((len(pixels), len(CHANNELS)), dtype=np.float32)
         traced[order] = self._tracer.trace(
             pixels[order],
