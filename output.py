@@ -92,6 +92,9 @@ class RenderedFrame:
     timings: dict[str, float]
     #: where each pixel of the distorted frame takes its light from (`Shot.distortion_source`)
     distortion: np.ndarray | None = None
+    #: (h, w, 3) with a distortion, the plate as filmed (`Shot.filmed_plate`), which `plate`
+    #: lays out undistorted
+    filmed_plate: np.ndarray | None = None
 
 
 def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]:
@@ -115,7 +118,9 @@ def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]
     images = frame_images(scene, frame, result, job.plate)
     files = frame_files(scene, frame)
     margin, (height, width) = scene.render.overscan, images.element.shape[:2]
-    frame_plate = job.plate[margin : height - margin, margin : width - margin]
+    filmed_plate = job.filmed_plate
+    if filmed_plate is None:
+        filmed_plate = job.plate[margin : height - margin, margin : width - margin]
     staged = {}
     try:
         for path in files.values():
@@ -139,7 +144,7 @@ def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]
                 elif distortion is None:
                     colour = images.composite
                 else:  # the composite
-                    colour = over(seen, frame_plate)
+                    colour = over(seen, filmed_plate)
                 display, view = scene.display_transform or (None, None)
                 png = staged[files[f"{prefix}png"]]
                 write_png(png, colour, alpha, display, view, output.colorspace)

@@ -128,6 +128,9 @@ def render_loop(
                     rotation, translation = inputs.view or (np.eye(3), np.zeros(3))
                     renderer.set_view(inputs.sky, rotation, translation)
                     renderer.set_lens(shot.cameras[frame])
+                filmed = None  # the plate a distorted frame is composited over
+                if distortion is not None:
+                    filmed = shot.filmed_plate(frame) if inputs is None else inputs.filmed
                 seed = render_seed(scene, frame)
                 views = (shot.view(frame - 1), shot.view(frame), shot.view(frame + 1))
                 neighbours = None
@@ -173,6 +176,7 @@ def render_loop(
                     variant,
                     timings,
                     distortion,
+                    filmed,
                 )
                 pending = writer.submit(finish, job)
             if pending is not None:

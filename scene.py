@@ -1151,11 +1151,13 @@ class Output(_Model):
 
     distortion: Distortion | None = Field(
         None,
-        description="`{stmap}` or `{k1, k2, k3, p1, p2}`: also write each frame distorted as the "
-        "plate's lens distorts, into `distorted/` of `output.directory` (the EXR with every pass "
-        "distorted alike, colours and vectors blended between pixels, identifiers and depths "
-        "taken from the nearest; the PNG over the plate as it is). Give `render.overscan` for "
-        "what a barrel distortion pulls in from beyond the frame",
+        description="`{stmap}` or `{k1, k2, k3, p1, p2}`: the plate's lens. A plate file is "
+        "laid out undistorted behind the bubbles (so they refract the scene as the pinhole sees "
+        "it) and under the undistorted PNG; each frame is also written distorted as the lens "
+        "distorts, into `distorted/` of `output.directory` (the EXR with every pass distorted "
+        "alike, colours and vectors blended between pixels, identifiers and depths taken from "
+        "the nearest; the PNG over the plate as filmed). Give `render.overscan` for what a "
+        "barrel distortion pulls in from beyond the frame",
         json_schema_extra={"readme_field_rows": ["stmap", "k1"]},
     )
 

@@ -15,6 +15,11 @@ pixel coordinates (pixel centres at whole numbers). `distorted` samples any imag
   ``y (...) + p1 (r^2 + 2 y^2) + 2 p2 x y``; the pinhole's focal length in pixels scales both.
   A distorted pixel's undistorted point is found by Newton's method; a model that no point of
   the frame comes from, or that folds the frame over itself, is refused (`check_model`).
+
+The plate was filmed through the same lens, so the renderer lays it out undistorted on its
+canvas (`plate_map`: the source map undone) before the bubbles refract it: the undistorted
+element sees the scene as the pinhole would, and distorted again it lands where the plate shows
+it.
 """
 
 from __future__ import annotations
@@ -24,12 +29,21 @@ import math
 
 import numpy as np
 
-__all__ = ["check_model", "distorted", "lens_model", "model_source_map", "stmap_source_map"]
+__all__ = [
+    "check_model",
+    "distorted",
+    "lens_model",
+    "model_source_map",
+    "plate_map",
+    "stmap_source_map",
+]
 
 #: Newton's steps inverting the radial-tangential model (it converges in a few where it can)
 INVERSE_STEPS = 30
 #: the most a found point may miss its distorted pixel by, in pixels
 INVERSE_TOLERANCE = 1e-3
+#: Newton's steps undoing a source map (`plate_map`): a lens' map is smooth, a few do
+PLATE_MAP_STEPS = 20
 
 
 def lens_model(
@@ -193,3 +207,49 @@ def distorted(image: np.ndarray, source: np.ndarray, nearest: bool = False) -> n
         picked = upper * (1 - down) + lower * down
     picked = np.where(inside[..., None], picked, 0.0).astype(image.dtype)
     return picked.reshape(source.shape[:2] + image.shape[2:])
+
+
+def plate_map(source: np.ndarray, canvas: tuple[int, int]) -> np.ndarray:
+    """(H, W, 2) for each pixel of the (H, W) `canvas`, the (column, row) of the distorted frame
+    whose light the (h, w, 2) `source` map (a pixel of the distorted frame: its canvas
+    coordinates) takes from that pixel: the source map undone, by Newton's method on its
+    bilinear interpolation, and held to the frame's edge where the frame shows no light of the
+    canvas (the overscan's corners). `distorted` with it lays the plate as filmed out
+    undistorted on the canvas.
+
+    Examples
+    --------
+    >>> columns, rows = np.meshgrid(np.arange(4.0), np.arange(3.0))
+    >>> shifted = np.stack([columns + 1.5, rows + 1.0], axis=-1)  # light from 1.5 right, 1 down
+    >>> plate_map(shifted, (5, 7))[2, 3].tolist()  # the canvas pixel's light: that frame pixel
+    [1.5, 1.0]
+    """
+    height, width = source.shape[:2]
+    rows, columns = canvas
+    target = np.stack(np.meshgrid(np.arange(columns), np.arange(rows)), axis=-1).astype(float)
+    # the map with its derivatives along the frame's columns and rows, sampled together
+    fields = np.concatenate(
+        [source, np.gradient(source, axis=1), np.gradient(source, axis=0)], axis=-1
+    )
+    middle = source[height // 2, width // 2] - [width // 2, height // 2]
+    low, high = np.zeros(2), np.array([width - 1.0, height - 1.0])
+    point = np.clip(target - middle, low, high)
+    for _ in range(PLATE_MAP_STEPS):
+        sampled = distorted(fields, point)
+        miss = sampled[..., :2] - target
+        (a, c), (b, d) = np.moveaxis(sampled[..., 2:4], -1, 0), np.moveaxis(sampled[..., 4:], -1, 0)
+        with np.errstate(all="ignore"):
+            determinant = a * d - b * c
+            step = np.stack(
+                [
+                    (d * miss[..., 0] - b * miss[..., 1]) / determinant,
+                    (a * miss[..., 1] - c * miss[..., 0]) / determinant,
+                ],
+                axis=-1,
+            )
+        step = np.where(np.isfinite(step), step, 0.0)
+        moved = np.clip(point - step, low, high)
+        if np.abs(moved - point).max() < INVERSE_TOLERANCE / 10:
+            return moved
+        point = moved
+    return point

@@ -14,6 +14,7 @@ renders.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -54,17 +55,20 @@ class FrameInputs:
     ----------
     plate : (h, w, 3) float32
         The frame's plate, linear, in the working colour space, the canvas' size (its edge
-        repeated into the overscan).
+        repeated into the overscan; laid out undistorted with `output.distortion`).
     sky : (h', w', 3) float32 or None
         The frame's environment in the working colour space; None where it is the sequence's.
     view : View or None
         The world as the reference camera shows this frame's (`camera.view_transform`); None
         where this frame's camera is the reference.
+    filmed : (h, w, 3) float32 or None
+        With `output.distortion`, the plate as filmed (`Shot.filmed_plate`); else None.
     """
 
     plate: np.ndarray
     sky: np.ndarray | None
     view: View | None
+    filmed: np.ndarray | None = None
 
 
 class Shot:
@@ -132,7 +136,10 @@ class Shot:
         sky = None
         if self._light_follows and self.changes:
             sky = self._sky(plate, frame)
-        return FrameInputs(self._canvas_plate(plate), sky, self.view(frame))
+        filmed = None
+        if self._distortion_source is not None:
+            filmed = self._working(plate)
+        return FrameInputs(self._canvas_plate(plate), sky, self.view(frame), filmed)
 
     def holdout(self, frame: int) -> np.ndarray | None:
         """(h, w) the camera depth of the nearest obstacle at each pixel of `frame`'s canvas
@@ -149,9 +156,18 @@ class Shot:
             self._holdouts[camera] = obstacle_depths(self._obstacles, camera, width, height)
         return self._holdouts[camera]
 
+    def filmed_plate(self, frame: int) -> np.ndarray:
+        """(h, w, 3) `frame`'s plate as filmed (its lens' distortion and all), linear in the
+        working colour space: what a distorted frame is composited over."""
+        return self._working(self._linear_plate(frame))
+
     def distortion_source(self) -> np.ndarray | None:
         """The source map of `output.distortion` (`distortion`): for each pixel of the plate's
         frame, where in the canvas its light comes from; None without a distortion."""
+        return self._distortion_source
+
+    @functools.cached_property
+    def _distortion_source(self) -> np.ndarray | None:
         from bubble_render.render.distortion import model_source_map, stmap_source_map
         from bubble_render.render.images import read_image
 
@@ -189,13 +205,34 @@ class Shot:
             self._still_plate = plate
         return plate
 
+    @functools.cached_property
+    def _plate_map(self) -> np.ndarray | None:
+        """Where on the filmed plate each canvas pixel's light is (`distortion.plate_map`):
+        None without a distortion, or for the built-in plate, which no lens filmed."""
+        from bubble_render.render.distortion import plate_map
+
+        source = self._distortion_source
+        if source is None or self.scene.render.background == BUILTIN_BACKGROUND:
+            return None
+        width, height = self.canvas.render.resolution
+        return plate_map(source, (height, width))
+
     def _canvas_plate(self, plate: np.ndarray) -> np.ndarray:
-        """The plate in the working colour space, its edge repeated into the overscan."""
+        """The plate in the working colour space, laid out undistorted with a distortion, its
+        edge repeated into the overscan."""
+        from bubble_render.render.distortion import distorted
+
         margin = self.scene.render.overscan
-        working = convert(plate, "rec709", self.scene.output.colorspace)
+        working = self._working(plate)
+        if self._plate_map is not None:
+            return distorted(working, self._plate_map)
         if not margin:
             return working
         return np.pad(working, ((margin, margin), (margin, margin), (0, 0)), mode="edge")
+
+    def _working(self, plate: np.ndarray) -> np.ndarray:
+        """A linear Rec.709 `plate` in the working colour space."""
+        return convert(plate, "rec709", self.scene.output.colorspace)
 
     def _sky(self, plate: np.ndarray, frame: int) -> np.ndarray:
         sky = environment_pixels(self.scene, plate, self._plate_cameras[frame])

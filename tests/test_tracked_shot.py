@@ -460,6 +460,83 @@ def test_a_lens_model_distorts_and_its_own_inverse_undoes_it(tmp_path, jit_varia
     assert np.abs(_centroid(undone) - original).max() < 0.5
 
 
+def _pattern(columns: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """A detailed, smooth linear picture at (column, row) of the undistorted frame."""
+    return np.dstack(
+        [
+            0.45 + 0.35 * np.sin(columns / 5.1) * np.cos(rows / 4.3),
+            0.4 + 0.3 * np.cos(columns / 7.9 + rows / 6.1),
+            0.5 + 0.3 * np.sin(rows / 5.3),
+        ]
+    ).astype(np.float32)
+
+
+def test_a_distorted_plate_is_seen_undistorted_through_the_bubbles(tmp_path, jit_variant):
+    """Footage filmed through a barrel lens, rendered with that lens' STMap, is laid out
+    undistorted behind the bubble: the undistorted frame, bubble and all, is the one a camera
+    without distortion renders over the footage as that camera would film it, not the one
+    over the footage as it is; and the distorted frame is composited over the footage as it
+    is, pixel for pixel where there is no bubble."""
+    columns, rows = np.meshgrid(np.arange(WIDTH) + 0.5, np.arange(HEIGHT) + 0.5)
+    # the lens: a distorted pixel's light comes from further out in the undistorted frame
+    across = np.hypot(columns - WIDTH / 2, rows - HEIGHT / 2) / (WIDTH / 2)
+    spread = 1 + 0.08 * across**2
+    source_columns = WIDTH / 2 + (columns - WIDTH / 2) * spread
+    source_rows = HEIGHT / 2 + (rows - HEIGHT / 2) * spread
+    plates = {
+        "filmed": _pattern(source_columns, source_rows),
+        "undistorted": _pattern(columns, rows),
+    }
+    stmap = np.dstack([source_columns / WIDTH, 1 - source_rows / HEIGHT, np.zeros_like(rows)])
+    assert oiio.ImageBuf(stmap.astype(np.float32)).write(str(tmp_path / "distort.exr"))
+    composites, alpha = {}, None
+    for name, plate, distortion in (
+        ("laid out", "filmed", "distortion: {stmap: ../distort.exr}, "),
+        ("pinhole", "undistorted", ""),
+        ("as it is", "filmed", ""),
+    ):
+        folder = tmp_path / name.replace(" ", "-")
+        folder.mkdir()
+        assert oiio.ImageBuf(plates[plate]).write(str(folder / "plate.exr"))
+        scene = _scene(
+            folder,
+            "{position: [0, 0, 9], target: [0, 0, 0]}",
+            "  background: plate.exr\n  overscan: 16\n",
+            centre="2.3, 0.8",  # towards a corner, where the lens bends the most
+        )
+        text = (folder / "scene.yaml").read_text().replace("radius: 0.3", "radius: 0.7")
+        text = text.replace("output: {", "output: {" + distortion)
+        (folder / "scene.yaml").write_text(text)
+        scene = parse_scene(text, source=folder / "scene.yaml")
+        list(run(scene, [1], "all", jit_variant))
+        paths = frame_paths(scene, 1)
+        composites[name] = read_image(paths["png"])[0]
+        if name == "laid out":
+            layers = read_exr(paths["exr"])[1]  # over the plate's frame
+            alpha = layers["A"]
+            # the pixels whose light the bubble brings from inside the plate's frame, which
+            # the plain camera's plate shows too (beyond it, the edge repeated)
+            seen = sum(layers[f"transmit.{c}"] for c in "RGB") > 0
+            for axis in ("u", "v"):
+                seen &= (layers[f"stmap.{axis}"] > 0.02) & (layers[f"stmap.{axis}"] < 0.98)
+            distorted_png = read_image(paths["distorted png"])[0]
+            distorted_alpha = read_exr(paths["distorted exr"])[1]["A"]
+    assert alpha is not None
+    bubble = (alpha > 0.5) & seen
+    assert bubble.sum() > 200
+
+    def difference(name: str, where: np.ndarray) -> float:
+        return float(np.abs(composites["laid out"] - composites[name])[where].mean())
+
+    everywhere = np.ones_like(bubble)
+    for where in (everywhere, bubble):
+        assert difference("pinhole", where) < 0.01
+        assert difference("as it is", where) > 4 * difference("pinhole", where)
+    clear = distorted_alpha == 0
+    expected = np.round(linear_to_srgb(plates["filmed"]) * 255)
+    assert np.abs(np.round(distorted_png * 255) - expected)[clear].max() <= 1
+
+
 def test_a_pinhole_ignores_a_tracked_focus_pull_and_a_lens_follows_it(tmp_path):
     """A USD camera whose focusDistance changes: its first frame's is the distance the camera
     looks; a pinhole has no focus to pull, a lens with an fStop pulls it frame by frame."""
