@@ -31,6 +31,8 @@ SHEETS = {
     "default": (1, 12, 26, 48),
     "crowd-10k": (1, 16, 32, 48),
     "tracked-reef": (6, 12, 18, 24),
+    "leak-overhang": (24, 48, 72, 96),
+    "diver-mask": (12, 30, 48, 72),
 }
 TILE = (480, 270)
 

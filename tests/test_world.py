@@ -5,6 +5,8 @@ vertical plane through both axes do; that is what these tests hold the simulator
 expected values from the bubbles' own placement (the test's geometry), not from the simulator.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -233,6 +235,39 @@ world: {obstacles: [{file: slab.obj}]}
     # it left at the upper edge (the slab reaches 10 mm cos 25 = 9.1 mm up the slope in x) and
     # rose on above the slab
     assert path[touching, 0].max() > 0.008 and path[-1, 1] > middle[1] + 0.01
+
+
+@pytest.mark.parametrize("name", ["leak-overhang", "diver-mask"])
+def test_a_showcase_gathers_its_bubbles_under_the_slab_and_spills_them_past_its_end(name):
+    """The showcases as shipped (scenes/NAME.yaml and its obstacle): no bubble's centre ever
+    enters the slab, bubbles lie against its underside for hundreds of bubble-frames, and some
+    leave past its upper end and rise above it."""
+    root = Path(__file__).resolve().parents[1] / "scenes"
+    scene = load_scene(root / f"{name}.yaml")
+    lines = (root / "obstacles" / f"{name}.obj").read_text().splitlines()
+    corners = np.array([[float(v) for v in line.split()[1:]] for line in lines if line[:2] == "v "])
+    # the slab's frame from its corners (x, then y, then z slowest to fastest): along its
+    # slope, its normal, its depth
+    middle = corners.mean(axis=0)
+    edges = np.array([corners[4] - corners[0], corners[2] - corners[0], corners[1] - corners[0]])
+    half = np.linalg.norm(edges, axis=1) / 2
+    axes = edges / (2 * half[:, None])
+    np.testing.assert_allclose(axes @ axes.T, np.eye(3), atol=1e-6)
+    against = beyond = 0
+    for _, bubbles in simulate.frames(scene, np.random.default_rng(scene.seed)):
+        centres = np.column_stack([contour.centroid(bubbles.control_points), bubbles.depths])
+        local = (centres - middle) @ axes.T
+        outside = np.abs(local) - half
+        distance = np.linalg.norm(np.maximum(outside, 0.0), axis=1)  # 0 inside
+        radii = bubbles.equivalent_radii(3)
+        assert (outside.max(axis=1, initial=1.0) > 0).all()  # never inside
+        # a merged bubble stands at its parents' centre of mass, which may be nearer the slab
+        # than its new, larger radius until its next step pushes it out
+        assert (distance >= 0.5 * radii).all()
+        against += int(((distance < 1.05 * radii) & (local[:, 1] < 0)).sum())
+        beyond += int(((local[:, 0] > half[0]) & (local[:, 1] > 0)).sum())
+    assert against > 200
+    assert beyond > 10
 
 
 def _merged_first_step(placed: str):
