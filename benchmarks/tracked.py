@@ -3,14 +3,20 @@ still plate and a still camera, the kernels a moving camera's sequence compiles,
 a long shot.
 
 Run by hand from the repository root: ``.venv/bin/python benchmarks/tracked.py [--frames N]
-[--long N]``. The shot is `docs/make_tracked_shot.py`'s, made afresh in a temporary folder (so
-``--long`` frames of it can be had), rendered by `scenes/tracked-reef.yaml` as shipped:
+[--rounds N] [--long N]``. The shot is `docs/make_tracked_shot.py`'s, made afresh in a
+temporary folder (so ``--long`` frames of it can be had), rendered by
+`scenes/tracked-reef.yaml` as shipped:
 
-- ``time``: the median seconds a frame (its render and write, as the run reports them) of the
-  sequence with its plates and its track, and of the same scene over the shot's first plate
-  with the camera standing at the track's first frame, each run whole, the two interleaved;
-  their ratio; over the shipped 8-bit JPEG plates (each decoded through the display
-  transform's inverse) and over the same plates as linear half-float EXRs, as a scan's are.
+- ``time``: the median wall seconds a frame (from one frame's report to the next's: a run's
+  stages overlap, the next frame's meshes and plate made while this one renders and the one
+  before is written, so a stage's own seconds would count work done beside the render) of the
+  sequence with its plates and its track, of the plate sequence with the camera standing at
+  the track's first frame (the issue's figure: a plate sequence against a still plate), and of
+  the same scene over the shot's first plate with that still camera, each run whole, the three
+  interleaved; the first two over the last; over the shipped 8-bit JPEG plates (each decoded
+  through the display transform's inverse) and over the same plates as linear half-float EXRs,
+  as a scan's are. The track's own cost is mostly the camera's motion in the bubbles': their
+  streaks, and so the pixels traced, grow with it.
 - ``kernels``: the JIT kernels of over 500 operations the moving camera's run launched (one a
   sequence: a moving camera and a new plate compile nothing).
 - ``memory``: the resident memory after each frame of a ``--long`` sequence at 320x180, 8 spp;
@@ -42,28 +48,33 @@ def _as_exr(folder: Path) -> None:
         assert oiio.ImageBuf(pixels).write(str(jpeg.with_suffix(".exr")))
 
 
-def _scene(folder: Path, still: bool, overrides: dict | None = None, suffix: str = "jpg"):
+def _scene(
+    folder: Path,
+    still: bool,
+    overrides: dict | None = None,
+    suffix: str = "jpg",
+    plates: bool | None = None,
+):
+    """The shipped tracked shot over `folder`'s plates: its plate sequence and track, or
+    `still`, the first plate and the track's first camera; `plates` (default: not `still`)
+    takes the plate sequence whatever the camera."""
     from bubble_render.render.camera import camera_at
     from bubble_render.scene_file import load_scene, with_overrides
 
     (folder / "tracked-reef.yaml").write_text((ROOT / "scenes/tracked-reef.yaml").read_text())
     scene = load_scene(folder / "tracked-reef.yaml")
-    changes = {
-        "output.directory": str(folder / ("still" if still else "tracked")),
-        "render.background": f"plates/tracked-reef/reef.####.{suffix}",
+    sequence = not still if plates is None else plates
+    changes: dict = {
+        "output.directory": str(folder / f"{'still' if still else 'tracked'}-{sequence}"),
+        "render.background": f"plates/tracked-reef/reef.{'####' if sequence else '1001'}.{suffix}",
     }
     if still:
         first = camera_at(scene, 1)
-        changes.update(
-            {
-                "render.background": f"plates/tracked-reef/reef.1001.{suffix}",
-                "render.camera": {
-                    "fov": first.fov,
-                    "position": list(first.position),
-                    "target": list(first.target),
-                },
-            }
-        )
+        changes["render.camera"] = {
+            "fov": first.fov,
+            "position": list(first.position),
+            "target": list(first.target),
+        }
     return with_overrides(scene, {**changes, **(overrides or {})})
 
 
@@ -97,19 +108,25 @@ def frame_times(frames: int, rounds: int = 2) -> None:
         _as_exr(folder)
         every = list(range(1, frames + 1))
         for suffix in ("jpg", "exr"):
-            scenes = {still: _scene(folder, still, suffix=suffix) for still in (False, True)}
-            times: dict[bool, list[float]] = {False: [], True: []}
-            for _ in range(rounds):  # the two interleaved, each run whole (one renderer each)
-                for still in (False, True):
+            scenes = {
+                "plate sequence and track": _scene(folder, False, suffix=suffix),
+                "plate sequence, still camera": _scene(folder, True, suffix=suffix, plates=True),
+                "still plate and camera": _scene(folder, True, suffix=suffix),
+            }
+            times: dict[str, list[float]] = {name: [] for name in scenes}
+            for _ in range(rounds):  # interleaved, each run whole (one renderer each)
+                for name, scene in scenes.items():
                     render_loop.KEPT.clear()
-                    for done in pipeline.run(scenes[still], every, "all", variant, overwrite=True):
-                        times[still].append(done.timings["render"] + done.timings["write"])
-            moving, still = statistics.median(times[False]), statistics.median(times[True])
+                    for done in pipeline.run(scene, every, "all", variant, overwrite=True):
+                        times[name].append(done.seconds)
+            medians = {name: statistics.median(runs) for name, runs in times.items()}
+            still = medians["still plate and camera"]
             print(
-                f"time ({suffix} plates): plate sequence and track {moving:.3f} s a frame, still "
-                f"plate and camera {still:.3f} s: {moving / still:.3f}x (medians of {frames} "
-                f"frames x {rounds} runs each, interleaved, {variant})"
+                f"time ({suffix} plates, medians of {frames} frames x {rounds} runs each, "
+                f"interleaved, {variant}): still plate and camera {still:.3f} s a frame"
             )
+            for name, seconds in list(medians.items())[:2]:
+                print(f"  {name}: {seconds:.3f} s, {seconds / still:.3f}x")
         scenes = {still: _scene(folder, still) for still in (False, True)}
         render_loop.KEPT.clear()
         dr.set_flag(dr.JitFlag.KernelHistory, True)
@@ -161,8 +178,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=24)
     parser.add_argument("--long", type=int, default=200)
+    parser.add_argument("--rounds", type=int, default=2, help="interleaved runs of each")
     options = parser.parse_args()
-    frame_times(options.frames)
+    frame_times(options.frames, options.rounds)
     memory(options.long)
 
 

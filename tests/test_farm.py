@@ -87,6 +87,63 @@ def test_the_open_job_description_template_renders_the_frames_of_one_process(
     assert checksums(out) == reference
 
 
+def _parsed_progress(messages: list[str]) -> list[float]:
+    """The progress an Open Job Description runtime reads from `messages`, its actions' output
+    lines: openjd-sessions' own filter, the one its sessions put on their log."""
+    import logging
+
+    from openjd.sessions._action_filter import ActionMessageKind, ActionMonitoringFilter
+
+    progress: list[float] = []
+
+    def seen(kind, value, _cancel) -> None:
+        if kind == ActionMessageKind.PROGRESS:
+            progress.append(value)
+
+    monitor = ActionMonitoringFilter(session_id="run", callback=seen)
+    for message in messages:
+        record = logging.LogRecord("openjd", logging.INFO, __file__, 0, message, None, None)
+        record.session_id = "run"
+        monitor.filter(record)
+    return progress
+
+
+def test_openjd_run_runs_the_template_end_to_end_and_its_runtime_reads_the_progress(
+    write_scene, tmp_path, reference
+):
+    """The released command-line runtime (openjd-cli) runs the template, the Simulate step and
+    then the Render step's chunks, each as a process of its own: the frames are those of one
+    process, and each chunk's progress lines are read as progress, ending at 100."""
+    import json
+    import subprocess
+    import sys
+
+    tools = Path(sys.executable).parent
+    out = tmp_path / "farm"
+    parameters = {
+        "SceneFile": str(write_scene(SCENE)),
+        "OutputDir": str(out),
+        "Frames": "1-12",
+        "FramesPerTask": "5",
+        "BubbleRender": str(tools / "bubble-render"),
+    }
+    command = [str(tools / "openjd"), "run", str(FARM / "openjd-job.yaml"), "--step", "Render"]
+    command += ["--run-dependencies", "--output", "json"]
+    for name, value in parameters.items():
+        command += ["-p", f"{name}={value}"]
+    finished = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert finished.returncode == 0, finished.stderr[-2000:]
+    report = json.loads(finished.stdout)
+    assert report["status"] == "success"
+    assert report["chunks_run"] == 4  # Simulate, then 1-5, 6-10 and 11-12
+    messages = [line["message"] for line in report["logs"] if "message" in line]
+    progress = _parsed_progress(messages)
+    assert all(0.0 <= value <= 100.0 for value in progress)
+    assert progress.count(100.0) == 4  # each step's every process ends at 100
+    assert len(progress) == 12 + 12  # a line a frame: the simulation's and the renders'
+    assert checksums(out) == reference
+
+
 def test_a_stepped_range_of_the_template_reaches_the_command_line(write_scene, tmp_path):
     parameters = {"SceneFile": str(write_scene(SCENE)), "OutputDir": str(tmp_path / "farm")}
     tasks = _openjd_tasks({**parameters, "Frames": "1-23:2", "FramesPerTask": "4"})
