@@ -26,7 +26,7 @@ from bubble_render.hashes import render_hash
 from bubble_render.manifest import done, read_manifest
 from bubble_render.output import frame_files
 from bubble_render.preflight import check_machine, check_render, preflight
-from bubble_render.render_loop import render_loop
+from bubble_render.render_loop import meshed_frames, render_loop
 from bubble_render.scene import Scene
 from bubble_render.stages import STAGES, FrameDone, Stage, simulation_stage, stage_named
 
@@ -149,9 +149,10 @@ class Prepared:
         return replace(self, stage=STAGES["render"], states=states, cameras=cameras)
 
     def chunk(self, frames: list[int]) -> Prepared:
-        """`frames` of this `simulated` run, with their states alone."""
+        """`frames` of this `simulated` run, with their states and those they mesh alone
+        (`meshed_frames`)."""
         assert self.states is not None and self.cameras is not None, "a simulated run"
-        chosen = set(frames)
+        chosen = set(meshed_frames(self.scene, frames))
         return replace(
             self, frames=frames, states=[item for item in self.states if item[0] in chosen]
         )
@@ -172,13 +173,16 @@ class Prepared:
         if cameras is None:  # the default camera, framing the states of every frame
             source = _every_state(source)
             cameras = _default_cameras(scene, source, self.frames)
-        source = (item for item in source if item[0] in wanted)
-        if stage.records and writes:
-            source = recording(scene, source)
-        if not (scene.output.usd and writes):
-            source = (item for item in source if item[0] in todo)
+        # the frames rendered and their neighbours, whose shapes their shutters reach; and
+        # every frame of the run for its USD stage, skipped or not
+        staged = frozenset(wanted if scene.output.usd and writes else ())
+        meshed = set(meshed_frames(scene, todo)) | staged
+        source = (item for item in source if item[0] in wanted or item[0] in meshed)
+        if stage.records and writes:  # the run's frames, skipped or not
+            source = recording(scene, source, wanted)
+        source = (item for item in source if item[0] in meshed)
         shot = Shot(scene, cameras, self.lenses)
-        return render_loop(scene, source, shot, variant, todo, writes)
+        return render_loop(scene, source, shot, variant, todo, writes, staged)
 
 
 def _every_state(source: Iterable[FrameState]) -> list[FrameState]:
@@ -198,12 +202,14 @@ FRAMED_FRAMES = 2400
 
 
 def _states_needed(scene: Scene, frames: list[int]) -> list[int]:
-    """The frames whose states a run of `frames` needs: its own, or with the default camera
-    every frame it frames too (`FRAMED_FRAMES`), whichever frames a run renders."""
+    """The frames whose states a run of `frames` needs: those it meshes (`meshed_frames`), and
+    with the default camera every frame it frames too (`FRAMED_FRAMES`), whichever frames a
+    run renders."""
+    needed = meshed_frames(scene, frames)
     if scene.render.camera is not None:
-        return frames
+        return needed
     framed = min(scene.frames.count, FRAMED_FRAMES)
-    return sorted(set(range(1, framed + 1)) | set(frames))
+    return sorted(set(range(1, framed + 1)) | set(needed))
 
 
 def _default_cameras(
@@ -279,6 +285,10 @@ def prepare(scene: Scene, frames: list[int], stage: str, writes: bool = True) ->
     into memory, `Prepared.images`), what the render needs alone."""
     named = stage_named(stage)
     frames = check_frames(scene, frames)
+    if named.records and not named.renders:
+        # the simulation files a render of `frames` reads: the frames either side too, where
+        # it meshes them
+        frames = meshed_frames(scene, frames)
     states = None
     camera = scene.render.camera
     if named.reads_records:  # inputs first

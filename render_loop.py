@@ -9,7 +9,7 @@ import atexit
 import hashlib
 import time
 from collections import deque
-from collections.abc import Callable, Generator
+from collections.abc import Callable, Generator, Iterable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 from typing import TYPE_CHECKING
@@ -28,7 +28,30 @@ if TYPE_CHECKING:  # the render stage's modules load only when a run renders
     from bubble_render.render.shot import Shot
     from bubble_render.sim.bubble_mesh import BubbleMesh
 
-__all__ = ["IN_USE", "KEPT", "mesh_resolutions", "render_loop"]
+__all__ = ["IN_USE", "KEPT", "mesh_resolutions", "meshed_frames", "render_loop"]
+
+
+def meshed_frames(scene: Scene, frames: Iterable[int]) -> list[int]:
+    """The frames a render of `frames` meshes: its own and, where an open shutter's sub-frame
+    states change each bubble's shape towards the frames either side, those (within the
+    sequence) too, so that a frame renders alike in any run: alone, first or last of a chunk,
+    in a stepped range or after a resume.
+
+    Examples
+    --------
+    >>> from bubble_render.scene_file import parse_scene, with_overrides
+    >>> text = "version: 1\\nframes: {count: 9}\\nsimulation: {mode: realistic}\\n"
+    >>> blurred = parse_scene(text + "bubbles: {placed: [{center: [0, 0], radius: 0.001}]}")
+    >>> sharp = with_overrides(blurred, {"render.motion_blur.shutter": 0.0})
+    >>> meshed_frames(blurred, [1, 5]), meshed_frames(sharp, [1, 5])
+    ([1, 2, 4, 5, 6], [1, 5])
+    """
+    from bubble_render.render.shutter import shutter_times
+
+    wanted = set(frames)
+    if len(shutter_times(scene.shutter, scene.render.motion_blur.steps)) > 1:
+        wanted |= {frame + step for frame in wanted for step in (-1, 1)}
+    return sorted(frame for frame in wanted if 1 <= frame <= scene.frames.count)
 
 
 def render_loop(
@@ -38,10 +61,12 @@ def render_loop(
     variant: str,
     todo: set[int],
     writes: bool = True,
+    staged: frozenset[int] = frozenset(),
 ) -> Generator[FrameDone]:
     """Render the `todo` frames of `source`, three stages deep, each written to its files
     (`_written`), or with `writes` off kept in memory (`_held`: no file, no distorted copy, no
-    USD stage); the others of `source` are meshed for the USD stage only.
+    USD stage); the others of `source` are meshed only: for the shapes of their neighbours'
+    shutters (`meshed_frames`), and those of `staged` (the run's frames) for the USD stage.
 
     While Mitsuba renders frame N (it releases the GIL) in a worker of its own, one worker
     builds frame N+1's meshes (pymeshlab releases it too) and reads its plate, and another
@@ -100,8 +125,8 @@ def render_loop(
 
             look_ahead()
             pending = None
-            # the frame before's meshes, for the shapes across the shutter
-            previous_meshes: list[BubbleMesh] | None = None
+            # the frame before's number and meshes, for the shapes across the shutter
+            previous: tuple[int, list[BubbleMesh]] | None = None
             plate = np.zeros((0, 0, 3), np.float32)  # the renderer's, once it is made
             # the distorted copies are files: a frame kept in memory is the plate's frame alone
             distortion = shot.distortion_source() if writes else None
@@ -109,9 +134,10 @@ def render_loop(
             while (current := upcoming.popleft().result()) is not None:
                 frame, bubbles, motion, meshes, inputs, holdout, mesh_seconds = current
                 look_ahead()
-                before, previous_meshes = previous_meshes, meshes
-                if frame not in todo:  # only meshed, for the USD stage
-                    if usd_stage is not None:
+                before = previous[1] if previous is not None and previous[0] == frame - 1 else None
+                previous = frame, meshes
+                if frame not in todo:  # only meshed
+                    if usd_stage is not None and frame in staged:
                         usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
                     continue
                 render_start = time.perf_counter()
@@ -136,6 +162,8 @@ def render_loop(
                 neighbours = None
                 if ahead > 1:
                     following = upcoming[0].result()  # built while the frame before rendered
+                    if following is not None and following[0] != frame + 1:
+                        following = None  # a stepped range's next frame: not this one's next
                     neighbours = (
                         None if before is None else meshes_in_view(before, views[0]),
                         None if following is None else meshes_in_view(following[3], views[2]),

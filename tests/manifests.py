@@ -1,4 +1,5 @@
-"""What an output folder's manifest says of its frames, and whether the disk agrees."""
+"""What an output folder's manifest says of its frames, and whether the disk agrees; and a
+scene whose frames must be alike however a run is cut up."""
 
 from __future__ import annotations
 
@@ -6,6 +7,24 @@ import json
 from pathlib import Path
 
 from bubble_render.manifest import MANIFEST, file_record
+
+#: realistic mode's open shutter: each frame's sub-frame states change the bubbles' shapes
+#: towards the frames either side
+BLURRED_SCENE = """\
+version: 1
+seed: 4
+frames: {count: 10, fps: 1000}
+bubbles:
+  placed:
+    - {center: [-0.0011, -0.002], radius: 0.0011}
+    - {center: [0.0011, -0.002], radius: 0.001}
+simulation: {mode: realistic, water: contaminated, contact_time: 0}
+render:
+  resolution: [48, 27]
+  spp: 8
+  camera: {fov: 40, position: [0, 0, 0.03], target: [0, 0, 0]}
+output: {directory: OUT, formats: [exr, png]}
+"""
 
 
 def checksums(folder: Path) -> dict:

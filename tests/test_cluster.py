@@ -10,7 +10,7 @@ import threading
 import time
 
 import pytest
-from manifests import checksums, whole
+from manifests import BLURRED_SCENE, checksums, whole
 
 from bubble_render.cli import run
 from bubble_render.manifest import MANIFEST
@@ -81,6 +81,15 @@ def test_workers_render_the_bytes_of_one_process(write_scene, tmp_path, referenc
     assert sorted(map(int, frames)) == list(range(1, 17))  # each frame reported once
     assert checksums(tmp_path / "out") == reference
     assert whole(tmp_path / "out")
+
+
+def test_workers_render_a_blurred_shot_as_one_process_does(write_scene, tmp_path):
+    """Each worker's chunk meshes the frames either side of its own, whose shapes their
+    shutters reach: the bytes of one process."""
+    scene = write_scene(BLURRED_SCENE)
+    assert run([str(scene), "--out", str(tmp_path / "one")]) == 0
+    assert run([str(scene), "--workers", "2"]) == 0
+    assert checksums(tmp_path / "out") == checksums(tmp_path / "one")
 
 
 def test_a_worker_killed_mid_run_has_its_frames_rendered_elsewhere(

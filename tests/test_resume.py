@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from manifests import checksums, whole
+from manifests import BLURRED_SCENE, checksums, whole
 
 from bubble_render import hashes
 from bubble_render.cli import run
@@ -220,6 +220,26 @@ def test_frames_of_a_framed_scene_match_the_whole_run(write_scene, tmp_path):
     assert run([str(scene), "--stage", "sim", *chunk]) == 0
     assert run([str(scene), "--stage", "render", "--frames", "5-6", *chunk]) == 0
     assert checksums(tmp_path / "chunk") == {frame: full_run[frame] for frame in ("5", "6")}
+
+
+def test_a_blurred_frame_renders_alike_alone_in_a_chunk_a_stepped_range_or_a_resume(
+    write_scene, tmp_path
+):
+    """With the shutter open a frame's blur reaches its neighbours' shapes: a frame rendered
+    alone, first or last of a chunk, in a stepped range or by a resumed run is the bytes the
+    whole run renders (the neighbours are meshed, not rendered)."""
+    scene = write_scene(BLURRED_SCENE)
+    assert run([str(scene)]) == 0
+    whole_run = checksums(tmp_path / "out")
+    for name, frames in {"alone": "5", "chunk": "3-4", "stepped": "1-9:4"}.items():
+        folder = tmp_path / name
+        assert run([str(scene), "--frames", frames, "--out", str(folder)]) == 0
+        rendered = checksums(folder)
+        assert rendered and rendered == {frame: whole_run[frame] for frame in rendered}, name
+    resumed = tmp_path / "resumed"
+    assert run([str(scene), "--frames", "1-4", "--out", str(resumed)]) == 0
+    assert run([str(scene), "--out", str(resumed)]) == 0  # frames 5 on, after 4 was done
+    assert checksums(resumed) == whole_run
 
 
 def test_progress_lines_in_open_job_descriptions_and_tractors_syntax(write_scene, capsys):
