@@ -196,13 +196,11 @@ print("SHOWN", json.dumps(shown))
 
 
 def _alive(folder: Path) -> dict[int, int]:
-    """The bubbles alive on frames 1, 6 and 12, from the stage's own prims' points."""
-    from pxr import Usd, UsdGeom
+    """The bubbles alive on frames 1, 6 and 12, from the run's simulation files."""
+    from bubble_render.sim import records
 
-    stage = Usd.Stage.Open(str(folder / "out" / "bubbles.usd"))
-    meshes = [UsdGeom.Mesh(prim) for prim in stage.Traverse() if prim.IsA(UsdGeom.Mesh)]
     return {
-        frame: sum(1 for mesh in meshes if len(mesh.GetPointsAttr().Get(frame) or []) > 0)
+        frame: len(records.read_frame(folder / "out" / "sim" / f"frame.{frame:04d}.json").bubbles)
         for frame in (1, 6, 12)
     }
 
