@@ -520,12 +520,19 @@ class Flow(_Model):
         "measurement's, resampled to a regular grid), interpolated trilinearly between its "
         "nodes; beyond the box the velocity at its nearest side carries on",
     )
+    wakes: bool = Field(
+        False,
+        description="each bubble's wake lifts the water below it, so bubbles in line behind it "
+        "rise faster and catch up: the laminar far wake of Landau and Lifshitz (Fluid Mechanics, "
+        "section 21), `g V / (4 pi nu x) exp(-U r^2 / (4 nu x))` at `x` below a bubble of volume "
+        "`V` rising at `U` and `r` from its path (`sim/flow.py`)",
+    )
 
     @property
     def moves(self) -> bool:
         """Whether the water moves at all."""
         fields = (self.vortex, self.turbulence, self.grid)
-        return any(self.uniform) or any(field is not None for field in fields)
+        return any(self.uniform) or self.wakes or any(field is not None for field in fields)
 
 
 class Obstacle(_Model):

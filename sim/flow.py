@@ -15,6 +15,17 @@ directions; its curl is ``sum cos(k_m . x + phi_m + w t) (k_m x a_m)`` in closed
 term divergence-free on its own (``k . (k x a) = 0``). The amplitudes are scaled so that the
 root-mean-square speed is `speed`, and ``w = 2 pi speed / scale``: an eddy turns over in the
 time the water crosses it.
+
+Wakes (``wakes: true``) are the laminar far wake of a body that the fluid drags with force
+``F`` (Landau and Lifshitz, "Fluid Mechanics", 2nd ed. 1987, section 21): at a distance ``x``
+behind it and ``r`` from its path the fluid follows it at ``F / (4 pi rho nu x) exp(-U r^2 /
+(4 nu x))``. A bubble rising at its terminal speed ``U`` is dragged by its buoyancy, ``F = rho g
+V``, so its wake lifts the water below it at ``g V / (4 pi nu x) exp(-U r^2 / (4 nu x))``: a
+narrow column (a millimetre across a few centimetres below a 2 mm bubble) that carries the
+bubbles in line behind it faster, as bubble chains are seen to be. The formula holds far
+behind (``x`` much more than the diameter) in laminar flow; nearer than `WAKE_NEAR` diameters
+it is held at its value there, no wake is faster than the bubble making it, and the wakes of
+the bubbles above one add, up to the fastest of them.
 """
 
 from __future__ import annotations
@@ -36,6 +47,7 @@ __all__ = [
     "grid_velocity",
     "read_flow_grid",
     "turbulent_velocity",
+    "wake_velocity",
 ]
 
 #: the largest velocity grid file read (a 256^3 grid of float32 velocities is 200 MB)
@@ -43,6 +55,11 @@ MAX_GRID_BYTES = 256 << 20
 
 #: sinusoidal modes of the turbulence's potential
 MODES = 16
+#: diameters behind a bubble nearer than which its wake is held at its value there (the far
+#: wake's formula grows without bound as x goes to 0)
+WAKE_NEAR = 2.0
+#: bubbles a block of the wakes' pairwise sums takes (its arrays are this times the count)
+WAKE_BLOCK = 256
 
 
 def carried(
@@ -190,3 +207,45 @@ def _modes(turbulence: Turbulence) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     # the mean of cos^2 is a half: the sum of the modes' squared curls over 2 is the mean square
     curls *= turbulence.speed / np.sqrt((curls**2).sum() / 2.0)
     return wave_vectors, curls, rng.uniform(0.0, 2.0 * np.pi, MODES)
+
+
+def wake_velocity(
+    positions: np.ndarray, speeds: np.ndarray, volumes: np.ndarray, diameters: np.ndarray
+) -> np.ndarray:
+    """(N,) the upward speed, metres per second, at which the wakes of the bubbles above each
+    of N bubbles lift the water where it is (module docstring).
+
+    Parameters
+    ----------
+    positions : (N, 3) float
+        The bubbles' centres, metres (x, y up, z).
+    speeds : (N,) float
+        Their rise speeds through the water, metres per second.
+    volumes, diameters : (N,) float
+        Their volumes (cubic metres) and equivalent diameters (metres).
+
+    Examples
+    --------
+    >>> above = np.array([[0.0, 0.03, 0.0], [0.0, 0.0, 0.0]])  # 3 cm above the second
+    >>> volume = 4 / 3 * np.pi * 0.001**3
+    >>> lift = wake_velocity(above, np.array([0.2, 0.2]), np.full(2, volume), np.full(2, 0.002))
+    >>> bool(lift[0] == 0.0), round(float(lift[1]), 4)  # g V / (4 pi nu x)
+    (True, 0.1088)
+    """
+    from bubble_render.sim.physics import GRAVITY, VISCOSITY, WATER_DENSITY
+
+    count = len(positions)
+    kinematic = VISCOSITY / WATER_DENSITY
+    lift = np.zeros(count)
+    for start in range(0, count, WAKE_BLOCK):
+        rows = slice(start, start + WAKE_BLOCK)
+        # each bubble of the block (rows) in the wake of every bubble (columns)
+        behind = positions[None, :, 1] - positions[rows, None, 1]
+        distance = np.maximum(behind, WAKE_NEAR * diameters[None, :])
+        across = (positions[None, :, 0] - positions[rows, None, 0]) ** 2
+        across += (positions[None, :, 2] - positions[rows, None, 2]) ** 2
+        wake = GRAVITY * volumes[None, :] / (4.0 * np.pi * kinematic * distance)
+        wake *= np.exp(-speeds[None, :] * across / (4.0 * kinematic * distance))
+        wake = np.where(behind > 0, np.minimum(wake, speeds[None, :]), 0.0)
+        lift[rows] = np.minimum(wake.sum(axis=1), np.max(speeds, initial=0.0))
+    return lift

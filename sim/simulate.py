@@ -225,6 +225,10 @@ class Simulator:
                 )
                 translation += water[:, :2]
                 depth = depth + water[:, 2]
+                if self.flow.wakes:
+                    positions = np.column_stack([centers, bubbles.depths])
+                    lift = flow.wake_velocity(positions, bubbles.speeds, bubbles.volumes, diameters)
+                    translation[:, 1] += lift * self.seconds
             return translation, depth, {"speeds": speeds, "phases": phases, "turns": turns}
         if p.rise == "constant":
             translation = motion.rise(count, p.rise_speed)

@@ -270,6 +270,63 @@ def test_a_showcase_gathers_its_bubbles_under_the_slab_and_spills_them_past_its_
     assert beyond > 10
 
 
+def _wake_runs(wakes: bool) -> list:
+    """The states, a millisecond apart, of a 1 mm bubble 2 cm above a 0.6 mm one in line with
+    it, and of a 0.6 mm one 1.5 cm to the side of that, with or without `wakes`."""
+    text = f"""\
+version: 1
+seed: 4
+frames: {{count: 60, fps: 1000}}
+bubbles:
+  placed:
+    - {{center: [0.0, 0.02, 0.0], radius: 0.001}}
+    - {{center: [0.0, 0.0, 0.0], radius: 0.0006}}
+    - {{center: [0.015, 0.0, 0.0], radius: 0.0006}}
+simulation: {{mode: realistic, water: contaminated, steps_per_frame: 1}}
+world: {{flow: {{wakes: {str(wakes).lower()}}}}}
+"""
+    scene = parse_scene(text)
+    return [bubbles for _, bubbles in simulate.frames(scene, np.random.default_rng(4))]
+
+
+def test_a_bubble_in_line_behind_another_rises_faster_by_its_wake_alone():
+    """Landau and Lifshitz's laminar far wake, `g V / (4 pi nu x) exp(-U r^2 / (4 nu x))`,
+    computed here from the states: the bubble in line behind rises each step by exactly that
+    times the step more than in still water (its own rise depends on its own speed alone); the
+    leader and the bubble far to the side move as without wakes."""
+    woken, still = _wake_runs(True), _wake_runs(False)
+    gravity, nu, step = 9.81, 1.0e-3 / 998.0, 1e-3
+    lifted = 0
+    for k in range(len(woken) - 1):
+        now = woken[k]
+        centres = contour.centroid(now.control_points)
+        rises = [
+            contour.centroid(run[k + 1].control_points)[:, 1]
+            - contour.centroid(run[k].control_points)[:, 1]
+            for run in (woken, still)
+        ]
+        behind = centres[0, 1] - centres[1, 1]
+        leader_speed, volume = now.speeds[0], now.volumes[0]
+        diameter = 2 * np.cbrt(3 * volume / (4 * np.pi))
+        x = max(behind, 2 * diameter)
+        across = (centres[0, 0] - centres[1, 0]) ** 2 + (now.depths[0] - now.depths[1]) ** 2
+        wake = (
+            gravity * volume / (4 * np.pi * nu * x) * np.exp(-leader_speed * across / (4 * nu * x))
+        )
+        expected = min(wake, leader_speed)
+        assert rises[0][1] - rises[1][1] == pytest.approx(expected * step, rel=1e-6, abs=1e-12)
+        lifted += expected > 0.01
+        assert rises[0][0] == rises[1][0]  # nothing above the leader
+        assert rises[0][2] == pytest.approx(rises[1][2], abs=1e-12)  # 1.5 cm aside: nothing
+    assert lifted > 20  # the wake carried it once the leader was up to speed
+    gap = [
+        contour.centroid(run[-1].control_points)[0, 1]
+        - contour.centroid(run[-1].control_points)[1, 1]
+        for run in (woken, still)
+    ]
+    assert gap[0] < gap[1] - 0.002  # it caught up by millimetres
+
+
 def _merged_first_step(placed: str):
     """The state after the first 0.05 ms step of realistic bubbles `placed` (YAML list) that
     touch: the merged bubble, and the parents as they stood."""
