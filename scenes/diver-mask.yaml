@@ -3,7 +3,7 @@
 # they rise against the mask's edge, run along under it and spill past its end, carried to the
 # right by a 5 cm/s current; the ones behind the mask are held out where it stands in front of
 # them. Realistic mode (metres, seconds), filmed at 24 fps from 22 cm beside the diver, 3 m
-# down in Jerlov's oceanic type II. bubble-render scenes/diver-mask.yaml
+# down in Jerlov's coastal type 1C. bubble-render scenes/diver-mask.yaml
 # Plate and obstacle: scenes/plates/diver-mask.jpg and scenes/obstacles/diver-mask.obj, the same
 # mask edge, made by docs/make_obstacle_shots.py (the plate ray-cast from this camera).
 version: 1
@@ -41,7 +41,9 @@ render:
     position: [0, 0, 0.22]
     target: [0, 0, 0]
   motion_blur: {shutter: 0.5, steps: 8}
-  water: {absorption: true, depth: 3, type: II}
+  # the window's light against the plate's exposure, as the other daylight scenes set it
+  environment: {sky_brightness: 3}
+  water: {absorption: true, depth: 3, type: 1C}
 output:
   directory: renders/diver-mask
   name: bubbles.####

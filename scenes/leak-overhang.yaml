@@ -2,7 +2,7 @@
 # stream from the leak, rise against the shelf's underside, gather there, slide up its 22-degree
 # slope and spill from its upper edge, carried a little to the right by a 1 cm/s current; the
 # ones that rise past the shelf are held out where its face stands in front of them. Realistic
-# mode (metres, seconds), filmed at 24 fps from 26 cm, 8 m down in Jerlov's coastal type 3C.
+# mode (metres, seconds), filmed at 24 fps from 26 cm, 3 m down in Jerlov's coastal type 1C.
 # bubble-render scenes/leak-overhang.yaml
 # Plate and obstacle: scenes/plates/leak-overhang.jpg and scenes/obstacles/leak-overhang.obj,
 # the same shelf, made by docs/make_obstacle_shots.py (the plate ray-cast from this camera).
@@ -39,7 +39,9 @@ render:
     position: [0, -0.015, 0.26]
     target: [0, 0, 0]
   motion_blur: {shutter: 0.5, steps: 8}
-  water: {absorption: true, depth: 8, type: 3C}
+  # the window's light against the plate's exposure, as the other daylight scenes set it
+  environment: {sky_brightness: 3}
+  water: {absorption: true, depth: 3, type: 1C}
 output:
   directory: renders/leak-overhang
   name: bubbles.####
