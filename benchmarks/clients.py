@@ -62,6 +62,8 @@ output:
   usd: true
   colorspace: acescg
 """
+#: the run's last frame, in its folder: the one the image clients read
+LAST_FRAME = Path("out") / "bubbles.0012.exr"
 #: Dask's scheduler and worker, as ``dask scheduler`` and ``dask worker`` run them
 SCHEDULER = (sys.executable, "-m", "distributed.cli.dask_scheduler", "--no-dashboard")
 WORKER = (sys.executable, "-m", "distributed.cli.dask_worker", "--no-dashboard")
@@ -98,7 +100,7 @@ def cryptomatte(folder: Path) -> Row:
     import cryptomatte_api
     import OpenEXR
 
-    exr = folder / "out" / "bubbles.0012.exr"
+    exr = folder / LAST_FRAME
     (matte,) = cryptomatte_api.Cryptomatte.load(str(exr))
     manifest = matte.metadata().manifest()
     stored = dict(manifest.mapping_uint32())
@@ -119,7 +121,7 @@ def cryptomatte(folder: Path) -> Row:
 def openexr(folder: Path) -> Row:
     import OpenEXR
 
-    with OpenEXR.File(str(folder / "out" / "bubbles.0012.exr")) as image:
+    with OpenEXR.File(str(folder / LAST_FRAME)) as image:
         header = image.header()
         (x0, y0), (x1, y1) = header["dataWindow"]
         display = header["displayWindow"]
@@ -138,7 +140,7 @@ def colour_science(folder: Path) -> Row:
     import colour
     import OpenEXR
 
-    with OpenEXR.File(str(folder / "out" / "bubbles.0012.exr")) as image:
+    with OpenEXR.File(str(folder / LAST_FRAME)) as image:
         written = np.array(image.header()["chromaticities"], dtype=float).reshape(4, 2)
     space = colour.RGB_COLOURSPACES["ACEScg"]
     expected = np.vstack([space.primaries, space.whitepoint])
