@@ -79,7 +79,8 @@ def render_images(
     """Simulate and render `frames` (default: all) into memory: each frame's `FrameImages`
     (its element, composite and passes as numpy arrays), yielded as it is rendered. No file is
     read or written (no image, manifest, simulation file or USD stage; ``output.distortion``,
-    which the files carry, is not applied). The run is checked at once.
+    which the files carry, is not applied, and the plate is taken as it is). The run is checked
+    at once.
 
     Raises
     ------

@@ -8,7 +8,7 @@ frames come out.
 
 from __future__ import annotations
 
-from collections.abc import Container, Iterator
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -64,14 +64,10 @@ def _with_motion(item, previous, following):
     return frame, bubbles, trajectory.frame_motion(bubbles, previous, following)
 
 
-def recording(scene: Scene, source, frames: Container[int] | None = None) -> Iterator[FrameState]:
-    """The frames of `source`, each written to its ``sim`` file as it passes (those of `frames`
-    alone, if given)."""
+def recording(scene: Scene, source) -> Iterator[FrameState]:
+    """The frames of `source`, each written to its ``sim`` file as it passes."""
     parameters, digest = scene.simulation, simulation_hash(scene)
     for frame, bubbles, motion in source:
-        if frames is not None and frame not in frames:
-            yield frame, bubbles, motion
-            continue
         step = (frame - 1) * parameters.steps_per_frame
         clock = step / (scene.frames.fps * parameters.steps_per_frame)
         records.write_frame(

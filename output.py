@@ -92,8 +92,7 @@ class RenderedFrame:
     timings: dict[str, float]
     #: where each pixel of the distorted frame takes its light from (`Shot.distortion_source`)
     distortion: np.ndarray | None = None
-    #: (h, w, 3) with a distortion, the plate as filmed (`Shot.filmed_plate`), which `plate`
-    #: lays out undistorted
+    #: (h, w, 3) with a distortion, the plate as filmed (`Shot.filmed_plate`)
     filmed_plate: np.ndarray | None = None
 
 
@@ -118,9 +117,6 @@ def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]
     images = frame_images(scene, frame, result, job.plate)
     files = frame_files(scene, frame)
     margin, (height, width) = scene.render.overscan, images.element.shape[:2]
-    filmed_plate = job.filmed_plate
-    if filmed_plate is None:
-        filmed_plate = job.plate[margin : height - margin, margin : width - margin]
     staged = {}
     try:
         for path in files.values():
@@ -143,8 +139,9 @@ def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]
                     colour, alpha = seen[..., :3], seen[..., 3]
                 elif distortion is None:
                     colour = images.composite
-                else:  # the composite
-                    colour = over(seen, filmed_plate)
+                else:  # the composite, over the plate as filmed
+                    assert job.filmed_plate is not None, "a distorted frame's plate"
+                    colour = over(seen, job.filmed_plate)
                 display, view = scene.display_transform or (None, None)
                 png = staged[files[f"{prefix}png"]]
                 write_png(png, colour, alpha, display, view, output.colorspace)

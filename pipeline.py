@@ -158,11 +158,16 @@ class Prepared:
         )
 
     def _rendered(self, todo: set[int], variant: str, writes: bool = True) -> Generator[FrameDone]:
-        """The `todo` frames rendered, into their files, or into memory without `writes` (of
-        the run's, the others meshed for the USD stage)."""
+        """The `todo` frames rendered, into their files, or into memory without `writes`
+        (``output.distortion``, which the files carry, left out: the plate taken as it is); the
+        frames either side meshed where the shutter reaches their shapes, the run's other frames
+        for its USD stage, and the simulation files written where the stage records them."""
         from bubble_render.render.shot import Shot
 
         scene, stage, wanted = self.scene, self.stage, set(self.frames)
+        if not writes and scene.output.distortion is not None:
+            output = scene.output.model_copy(update={"distortion": None})
+            scene = scene.model_copy(update={"output": output})
         source: Iterable[FrameState]
         if self.states is not None:
             source = self.states
@@ -175,14 +180,17 @@ class Prepared:
             cameras = _default_cameras(scene, source, self.frames)
         # the frames rendered and their neighbours, whose shapes their shutters reach; and
         # every frame of the run for its USD stage, skipped or not
-        staged = frozenset(wanted if scene.output.usd and writes else ())
-        meshed = set(meshed_frames(scene, todo)) | staged
-        source = (item for item in source if item[0] in wanted or item[0] in meshed)
-        if stage.records and writes:  # the run's frames, skipped or not
-            source = recording(scene, source, wanted)
+        usd_frames = frozenset(wanted if scene.output.usd and writes else ())
+        meshed = set(meshed_frames(scene, todo)) | usd_frames
+        records = stage.records and writes
+        # the run's frames recorded, skipped or not, and the neighbours meshed with them
+        kept = meshed | wanted if records else meshed
+        source = (item for item in source if item[0] in kept)
+        if records:
+            source = recording(scene, source)
         source = (item for item in source if item[0] in meshed)
         shot = Shot(scene, cameras, self.lenses)
-        return render_loop(scene, source, shot, variant, todo, writes, staged)
+        return render_loop(scene, source, shot, variant, todo, writes, usd_frames)
 
 
 def _every_state(source: Iterable[FrameState]) -> list[FrameState]:
@@ -202,9 +210,9 @@ FRAMED_FRAMES = 2400
 
 
 def _states_needed(scene: Scene, frames: list[int]) -> list[int]:
-    """The frames whose states a run of `frames` needs: those it meshes (`meshed_frames`), and
-    with the default camera every frame it frames too (`FRAMED_FRAMES`), whichever frames a
-    run renders."""
+    """The frames whose states a run of `frames` needs: those it meshes (`meshed_frames`: the
+    frames either side too, where the shutter reaches their shapes), and with the default
+    camera every frame it frames too (`FRAMED_FRAMES`), whichever frames a run renders."""
     needed = meshed_frames(scene, frames)
     if scene.render.camera is not None:
         return needed
@@ -287,7 +295,7 @@ def prepare(scene: Scene, frames: list[int], stage: str, writes: bool = True) ->
     frames = check_frames(scene, frames)
     if named.records and not named.renders:
         # the simulation files a render of `frames` reads: the frames either side too, where
-        # it meshes them
+        # the shutter reaches their shapes
         frames = meshed_frames(scene, frames)
     states = None
     camera = scene.render.camera
@@ -311,7 +319,9 @@ def prepare(scene: Scene, frames: list[int], stage: str, writes: bool = True) ->
     poses = {(c.position, c.target, c.up) for c in (cameras or {}).values()}
     if cameras is not None and len(poses) > 1:
         # a moving camera may fly into a bubble: each frame is checked before any is written
-        states = states if states is not None else list(simulated(scene, frames))
+        states = (
+            states if states is not None else list(simulated(scene, _states_needed(scene, frames)))
+        )
         _check_camera_outside(scene, states, cameras)
     return Prepared(scene, frames, named, states, cameras, lenses)
 

@@ -28,14 +28,41 @@ if TYPE_CHECKING:  # the render stage's modules load only when a run renders
     from bubble_render.render.shot import Shot
     from bubble_render.sim.bubble_mesh import BubbleMesh
 
-__all__ = ["IN_USE", "KEPT", "mesh_resolutions", "meshed_frames", "render_loop"]
+__all__ = [
+    "IN_USE",
+    "KEPT",
+    "mesh_resolutions",
+    "meshed_frames",
+    "render_loop",
+    "shapes_change_in_the_shutter",
+]
+
+
+def shapes_change_in_the_shutter(scene: Scene) -> bool:
+    """Whether `scene`'s shutter has sub-frame states (open, more than one step), whose bubbles
+    change their shapes towards the frames either side."""
+    from bubble_render.render.shutter import shutter_times
+
+    return len(shutter_times(scene.shutter, scene.render.motion_blur.steps)) > 1
+
+
+def _either_side(frames: Iterable[int], count: int) -> list[int]:
+    """`frames` and the frames either side of each, within a sequence of `count`.
+
+    Examples
+    --------
+    >>> _either_side([1, 5], 5)
+    [1, 2, 4, 5]
+    """
+    wanted = {frame + step for frame in frames for step in (-1, 0, 1)}
+    return sorted(frame for frame in wanted if 1 <= frame <= count)
 
 
 def meshed_frames(scene: Scene, frames: Iterable[int]) -> list[int]:
-    """The frames a render of `frames` meshes: its own and, where an open shutter's sub-frame
-    states change each bubble's shape towards the frames either side, those (within the
-    sequence) too, so that a frame renders alike in any run: alone, first or last of a chunk,
-    in a stepped range or after a resume.
+    """The frames a render of `frames` meshes: its own and, where the shutter changes the
+    bubbles' shapes (`shapes_change_in_the_shutter`), those either side too, so that a frame
+    renders alike in any run: alone, first or last of a chunk, in a stepped range, on a worker
+    or after a resume.
 
     Examples
     --------
@@ -46,12 +73,9 @@ def meshed_frames(scene: Scene, frames: Iterable[int]) -> list[int]:
     >>> meshed_frames(blurred, [1, 5]), meshed_frames(sharp, [1, 5])
     ([1, 2, 4, 5, 6], [1, 5])
     """
-    from bubble_render.render.shutter import shutter_times
-
-    wanted = set(frames)
-    if len(shutter_times(scene.shutter, scene.render.motion_blur.steps)) > 1:
-        wanted |= {frame + step for frame in wanted for step in (-1, 1)}
-    return sorted(frame for frame in wanted if 1 <= frame <= scene.frames.count)
+    if shapes_change_in_the_shutter(scene):
+        return _either_side(frames, scene.frames.count)
+    return sorted(set(frames))
 
 
 def render_loop(
@@ -61,12 +85,12 @@ def render_loop(
     variant: str,
     todo: set[int],
     writes: bool = True,
-    staged: frozenset[int] = frozenset(),
+    usd_frames: frozenset[int] = frozenset(),
 ) -> Generator[FrameDone]:
     """Render the `todo` frames of `source`, three stages deep, each written to its files
     (`_written`), or with `writes` off kept in memory (`_held`: no file, no distorted copy, no
     USD stage); the others of `source` are meshed only: for the shapes of their neighbours'
-    shutters (`meshed_frames`), and those of `staged` (the run's frames) for the USD stage.
+    shutters (`meshed_frames`), and those of `usd_frames` (the run's) for the USD stage.
 
     While Mitsuba renders frame N (it releases the GIL) in a worker of its own, one worker
     builds frame N+1's meshes (pymeshlab releases it too) and reads its plate, and another
@@ -74,7 +98,6 @@ def render_loop(
     done as soon as its files are on disk, while the next one renders.
     """
     from bubble_render.render.shot import meshes_in_view, motion_in_view
-    from bubble_render.render.shutter import shutter_times
     from bubble_render.render.variant import with_jit_flags
     from bubble_render.sim.mesh import build_meshes
 
@@ -115,8 +138,7 @@ def render_loop(
         ):
             # an open shutter changes each bubble's shape towards the next frame's: its meshes
             # are wanted before the frame renders, so the mesher works two frames ahead
-            states = len(shutter_times(scene.shutter, scene.render.motion_blur.steps))
-            ahead = 2 if states > 1 else 1
+            ahead = 2 if shapes_change_in_the_shutter(scene) else 1
             upcoming: deque = deque()
 
             def look_ahead() -> None:
@@ -137,7 +159,7 @@ def render_loop(
                 before = previous[1] if previous is not None and previous[0] == frame - 1 else None
                 previous = frame, meshes
                 if frame not in todo:  # only meshed
-                    if usd_stage is not None and frame in staged:
+                    if usd_stage is not None and frame in usd_frames:
                         usd_stage.add_frame(frame, meshes, list(bubbles.parents), motion.forward)
                     continue
                 render_start = time.perf_counter()

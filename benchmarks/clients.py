@@ -262,6 +262,8 @@ def opencue(folder: Path, dtd: Path | None) -> Row:
 
 
 def dask_cluster(folder: Path) -> Row:
+    import distributed  # noqa: F401  (a missing package is a row of its own, not a wait)
+
     scheduler_file = folder / "scheduler.json"
     scheduler = subprocess.Popen(
         [*SCHEDULER, "--scheduler-file", str(scheduler_file), "--host", "127.0.0.1"],
@@ -273,6 +275,8 @@ def dask_cluster(folder: Path) -> Row:
         deadline = time.monotonic() + 60
         while not scheduler_file.exists() and time.monotonic() < deadline:
             time.sleep(0.1)
+        if not scheduler_file.exists():
+            return "Dask, separate processes", _version("distributed"), "no scheduler", False
         for _ in range(2):
             workers.append(
                 subprocess.Popen(
@@ -326,8 +330,10 @@ def main() -> None:
         for check in checks:
             try:
                 client, version, said, passed = check()
-            except ImportError as error:
-                client, version, said, passed = str(error.name), "not installed", "not run", None
+            except (ImportError, FileNotFoundError) as error:  # a client's package or command
+                missing = getattr(error, "name", None) or getattr(error, "filename", None)
+                client, version = str(missing), "not installed"
+                said, passed = f"not run: install {missing} (see the docstring)", None
             verdict = {True: "pass", False: "FAIL", None: "not run"}[passed]
             print(f"| {client} | {version} | {said} | {verdict} |", flush=True)
 

@@ -65,7 +65,9 @@ def _scene(
     scene = load_scene(folder / "tracked-reef.yaml")
     sequence = not still if plates is None else plates
     changes: dict = {
-        "output.directory": str(folder / f"{'still' if still else 'tracked'}-{sequence}"),
+        "output.directory": str(
+            folder / f"{'still-camera' if still else 'track'}-{'plates' if sequence else 'plate'}"
+        ),
         "render.background": f"plates/tracked-reef/reef.{'####' if sequence else '1001'}.{suffix}",
     }
     if still:

@@ -3,7 +3,8 @@
 (a diver's exhale under the edge of a mask, in a current).
 
 Run by hand from the repository root: ``.venv/bin/python docs/make_obstacle_shots.py``. Pure
-numpy with fixed numbers, so it makes the same files everywhere. Each shot's obstacle is a
+numpy with fixed numbers, so it makes the same pixels everywhere (the JPEG's bytes as the
+encoder there writes them). Each shot's obstacle is a
 tilted slab, written as a closed OBJ mesh (``scenes/obstacles/NAME.obj``, metres), and its
 plate (``scenes/plates/NAME.jpg``, 8-bit sRGB) is that very slab and the water behind it as the
 scene's own camera films them, ray-cast at the pixel centres: the obstacle the simulation
@@ -33,13 +34,10 @@ BOX_FACES = np.array([
 
 @dataclass(frozen=True)
 class Shot:
-    """A camera (as the scene file gives it: horizontal field of view, degrees) and a slab:
-    its centre, its length along its slope, thickness and extent in depth (metres), tilted
-    `tilt` degrees about the depth axis (rising to +x), in front of water of two colours."""
+    """A slab: its centre, its length along its slope, thickness and extent in depth (metres),
+    tilted `tilt` degrees about the depth axis (rising to +x), in front of water of two
+    colours; filmed by its scene file's camera (`camera`)."""
 
-    position: tuple[float, float, float]
-    target: tuple[float, float, float]
-    fov: float
     centre: tuple[float, float, float]
     size: tuple[float, float, float]
     tilt: float
@@ -51,9 +49,6 @@ class Shot:
 SHOTS = {
     # a rock shelf 11 cm long, 2 cm thick, rising 22 degrees to the right, over a seabed leak
     "leak-overhang": Shot(
-        position=(0.0, -0.015, 0.26),
-        target=(0.0, 0.0, 0.0),
-        fov=40.0,
         centre=(0.0, 0.0, -0.004),
         size=(0.11, 0.02, 0.05),
         tilt=22.0,
@@ -63,9 +58,6 @@ SHOTS = {
     ),
     # a mask's lower edge seen from beside the diver: a dark slab 9 cm wide, tilted 8 degrees
     "diver-mask": Shot(
-        position=(0.0, 0.0, 0.22),
-        target=(0.0, 0.0, 0.0),
-        fov=45.0,
         centre=(-0.03, 0.03, -0.01),
         size=(0.09, 0.028, 0.06),
         tilt=8.0,
@@ -96,16 +88,27 @@ def write_obj(path: Path, shot: Shot) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
-def _rays(shot: Shot) -> tuple[np.ndarray, np.ndarray]:
-    """The camera's position and (HEIGHT, WIDTH, 3) unit directions through the pixel centres
-    (a pinhole of horizontal field of view `fov`, +y up)."""
-    position = np.array(shot.position)
-    forward = np.array(shot.target) - position
+def camera(name: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """The position, target and horizontal field of view (degrees) of the camera of
+    ``scenes/NAME.yaml``, as the file gives them (read as YAML: the scene itself names the
+    files made here)."""
+    from ruamel.yaml import YAML
+
+    given = YAML(typ="safe").load((ROOT / "scenes" / f"{name}.yaml").read_text())
+    lens = given["render"]["camera"]
+    return np.array(lens["position"], float), np.array(lens["target"], float), float(lens["fov"])
+
+
+def _rays(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """The scene's camera position and (HEIGHT, WIDTH, 3) unit directions through the pixel
+    centres (a pinhole, +y up)."""
+    position, target, fov = camera(name)
+    forward = target - position
     forward /= np.linalg.norm(forward)
     right = np.cross(forward, [0.0, 1.0, 0.0])
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
-    tangent = math.tan(math.radians(shot.fov) / 2)
+    tangent = math.tan(math.radians(fov) / 2)
     across = ((np.arange(WIDTH) + 0.5) / WIDTH * 2 - 1) * tangent
     down = (1 - (np.arange(HEIGHT) + 0.5) / HEIGHT * 2) * tangent * HEIGHT / WIDTH
     directions = (
@@ -127,9 +130,11 @@ def _texture(points: np.ndarray) -> np.ndarray:
     return np.sin(points @ waves.T + phases) @ weights / weights.sum() * 2.0
 
 
-def plate(shot: Shot) -> np.ndarray:
-    """(HEIGHT, WIDTH, 3) sRGB-encoded values in 0-1: the slab and the water behind it."""
-    position, directions = _rays(shot)
+def plate(name: str) -> np.ndarray:
+    """(HEIGHT, WIDTH, 3) sRGB-encoded values in 0-1: the slab and the water behind it, as the
+    scene's camera films them."""
+    shot = SHOTS[name]
+    position, directions = _rays(name)
     centre, rotation, half = slab_frame(shot)
     # the slab's slabs: the ray in the box's own frame
     origin = (position - centre) @ rotation
@@ -178,7 +183,7 @@ def main() -> None:
         spec = oiio.ImageSpec(WIDTH, HEIGHT, 3, "uint8")
         spec.attribute("Compression", "jpeg:90")
         assert output.open(str(path), spec), oiio.geterror()
-        output.write_image(np.round(plate(shot) * 255).astype(np.uint8))
+        output.write_image(np.round(plate(name) * 255).astype(np.uint8))
         output.close()
         print(f"{path.relative_to(ROOT)}, {(obstacles / name).relative_to(ROOT)}.obj")
 

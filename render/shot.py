@@ -14,7 +14,6 @@ renders.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -110,6 +109,7 @@ class Shot:
             image == DAYLIGHT_ENVIRONMENT and background != BUILTIN_BACKGROUND
         )
         self._still_plate: np.ndarray | None = None
+        self._filmed_still: np.ndarray | None = None  # `filmed_plate` of a still plate
         #: the obstacles' triangles (`world.obstacles`), held out of the element; None without
         self._obstacles: np.ndarray | None = None
         if scene.world.obstacles:
@@ -118,6 +118,9 @@ class Shot:
             obstacles = scene_obstacles(scene)
             self._obstacles = None if obstacles is None else obstacles.triangles
         self._holdouts: dict[FrameCamera, np.ndarray] = {}
+        # made once, here: the mesher's thread and the renderer's both ask for them
+        self._distortion_source = self._source_map()
+        self._plate_map = self._laid_out(self._distortion_source)
 
     @property
     def changes(self) -> bool:
@@ -157,17 +160,23 @@ class Shot:
         return self._holdouts[camera]
 
     def filmed_plate(self, frame: int) -> np.ndarray:
-        """(h, w, 3) `frame`'s plate as filmed (its lens' distortion and all), linear in the
-        working colour space: what a distorted frame is composited over."""
-        return self._working(self._linear_plate(frame))
+        """(h, w, 3) `frame`'s plate as filmed, linear in the working colour space: what a
+        distorted frame is composited over (a plate file with its lens' distortion and all; the
+        built-in plate, which no lens filmed, as it is)."""
+        if self._filmed_still is not None:
+            return self._filmed_still
+        filmed = self._working(self._linear_plate(frame))
+        if not self.plate_sequence:
+            self._filmed_still = filmed
+        return filmed
 
     def distortion_source(self) -> np.ndarray | None:
         """The source map of `output.distortion` (`distortion`): for each pixel of the plate's
         frame, where in the canvas its light comes from; None without a distortion."""
         return self._distortion_source
 
-    @functools.cached_property
-    def _distortion_source(self) -> np.ndarray | None:
+    def _source_map(self) -> np.ndarray | None:
+        """`distortion_source`, made from the scene."""
         from bubble_render.render.distortion import model_source_map, stmap_source_map
         from bubble_render.render.images import read_image
 
@@ -205,13 +214,12 @@ class Shot:
             self._still_plate = plate
         return plate
 
-    @functools.cached_property
-    def _plate_map(self) -> np.ndarray | None:
-        """Where on the filmed plate each canvas pixel's light is (`distortion.plate_map`):
-        None without a distortion, or for the built-in plate, which no lens filmed."""
+    def _laid_out(self, source: np.ndarray | None) -> np.ndarray | None:
+        """Where on the filmed plate each canvas pixel's light is, for the distortion's
+        `source` map (`distortion.plate_map`): None without a distortion, or for the built-in
+        plate, which no lens filmed."""
         from bubble_render.render.distortion import plate_map
 
-        source = self._distortion_source
         if source is None or self.scene.render.background == BUILTIN_BACKGROUND:
             return None
         width, height = self.canvas.render.resolution

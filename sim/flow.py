@@ -246,6 +246,7 @@ def wake_velocity(
         across += (positions[None, :, 2] - positions[rows, None, 2]) ** 2
         wake = GRAVITY * volumes[None, :] / (4.0 * np.pi * kinematic * distance)
         wake *= np.exp(-speeds[None, :] * across / (4.0 * kinematic * distance))
-        wake = np.where(behind > 0, np.minimum(wake, speeds[None, :]), 0.0)
-        lift[rows] = np.minimum(wake.sum(axis=1), np.max(speeds, initial=0.0))
+        leaders = np.where(behind > 0, speeds[None, :], 0.0)  # the speeds of those above
+        wake = np.minimum(wake, leaders)
+        lift[rows] = np.minimum(wake.sum(axis=1), leaders.max(axis=1, initial=0.0))
     return lift

@@ -222,20 +222,45 @@ def test_frames_of_a_framed_scene_match_the_whole_run(write_scene, tmp_path):
     assert checksums(tmp_path / "chunk") == {frame: full_run[frame] for frame in ("5", "6")}
 
 
+#: a camera that dollies across the shot, its keys at the ends
+DOLLY = (
+    "{keys: [{frame: 1, position: [-0.004, 0, 0.03], target: [0, 0, 0]},"
+    " {frame: 10, position: [0.004, 0.001, 0.03], target: [0, 0, 0]}]}"
+)
+
+
+@pytest.mark.parametrize("camera", ["still", "dolly"])
 def test_a_blurred_frame_renders_alike_alone_in_a_chunk_a_stepped_range_or_a_resume(
-    write_scene, tmp_path
+    write_scene, tmp_path, camera
 ):
     """With the shutter open a frame's blur reaches its neighbours' shapes: a frame rendered
-    alone, first or last of a chunk, in a stepped range or by a resumed run is the bytes the
-    whole run renders (the neighbours are meshed, not rendered)."""
-    scene = write_scene(BLURRED_SCENE)
+    alone, first or last of a chunk, in a stepped range, by a resumed run, or by the render
+    stage over the simulation files of a run of it alone, is the bytes the whole run renders;
+    the neighbours are meshed, not rendered. Under a still camera and a moving one (whose
+    check for a camera inside a bubble simulates the frames first)."""
+    text = BLURRED_SCENE
+    if camera == "dolly":
+        text = text.replace(
+            "camera: {fov: 40, position: [0, 0, 0.03], target: [0, 0, 0]}", f"camera: {DOLLY}"
+        )
+        assert DOLLY in text
+    scene = write_scene(text)
     assert run([str(scene)]) == 0
     whole_run = checksums(tmp_path / "out")
-    for name, frames in {"alone": "5", "chunk": "3-4", "stepped": "1-9:4"}.items():
+    for name, frames, expected in (
+        ("alone", "5", {"5"}),
+        ("chunk", "3-4", {"3", "4"}),
+        ("stepped", "1-9:4", {"1", "5", "9"}),
+    ):
         folder = tmp_path / name
         assert run([str(scene), "--frames", frames, "--out", str(folder)]) == 0
         rendered = checksums(folder)
-        assert rendered and rendered == {frame: whole_run[frame] for frame in rendered}, name
+        assert set(rendered) == expected, name
+        assert rendered == {frame: whole_run[frame] for frame in rendered}, name
+    # the render stage over the simulation files that the run of frame 5 alone wrote
+    again = ["--stage", "render", "--frames", "5", "--out", str(tmp_path / "alone")]
+    assert run([str(scene), *again, "--overwrite"]) == 0
+    assert checksums(tmp_path / "alone")["5"] == whole_run["5"]
     resumed = tmp_path / "resumed"
     assert run([str(scene), "--frames", "1-4", "--out", str(resumed)]) == 0
     assert run([str(scene), "--out", str(resumed)]) == 0  # frames 5 on, after 4 was done

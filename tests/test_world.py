@@ -260,7 +260,7 @@ def test_a_showcase_gathers_its_bubbles_under_the_slab_and_spills_them_past_its_
         outside = np.abs(local) - half
         distance = np.linalg.norm(np.maximum(outside, 0.0), axis=1)  # 0 inside
         radii = bubbles.equivalent_radii(3)
-        assert (outside.max(axis=1, initial=1.0) > 0).all()  # never inside
+        assert (outside.max(axis=1) > 0).all() if len(bubbles) else True  # never inside
         # a merged bubble stands at its parents' centre of mass, which may be nearer the slab
         # than its new, larger radius until its next step pushes it out
         assert (distance >= 0.5 * radii).all()
@@ -325,6 +325,29 @@ def test_a_bubble_in_line_behind_another_rises_faster_by_its_wake_alone():
         for run in (woken, still)
     ]
     assert gap[0] < gap[1] - 0.002  # it caught up by millimetres
+
+
+def test_a_wake_is_held_near_its_bubble_and_wakes_add_up_to_the_fastest_above():
+    """The far wake's formula grows without bound behind a bubble: nearer than two diameters
+    it is held at its value there; two saturated wakes in line add up to the faster of the two
+    bubbles above, not to a fast bubble elsewhere."""
+    from bubble_render.sim.flow import wake_velocity
+
+    gravity, nu = 9.81, 1.0e-3 / 998.0
+    radius = 1e-4
+    volume, diameter = 4 / 3 * np.pi * radius**3, 2 * radius
+    close = np.array([[0.0, 1e-4, 0.0], [0.0, 0.0, 0.0]])  # half a diameter below it
+    lift = wake_velocity(close, np.array([0.05, 0.05]), np.full(2, volume), np.full(2, diameter))
+    held = gravity * volume / (4 * np.pi * nu * 2 * diameter)
+    assert lift[1] == pytest.approx(held, rel=1e-12) and held < 0.05
+    # two slow 1 mm bubbles just above a third, each wake more than its speed; and a fast
+    # bubble half a metre aside
+    big = 4 / 3 * np.pi * 1e-3**3
+    column = np.array([[0.0, 0.01, 0.0], [0.0, 0.005, 0.0], [0.0, 0.0, 0.0], [0.5, 0.0, 0.0]])
+    speeds = np.array([0.05, 0.04, 0.05, 0.3])
+    lift = wake_velocity(column, speeds, np.full(4, big), np.full(4, 0.002))
+    assert lift[2] == pytest.approx(0.05, rel=1e-12)  # 0.05 + 0.04, held to the faster above
+    assert lift[3] == 0.0 and lift[0] == 0.0  # nothing above either
 
 
 def _merged_first_step(placed: str):
