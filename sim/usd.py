@@ -14,6 +14,14 @@ its id as the constant primvar ``bubble_id`` (shaders read primvars), and ``bubb
 (the ids it merged from, empty for a released bubble), ``bubble:birthFrame`` and
 ``bubble:burstFrame`` (its first and last frame on the stage). The stage is Y-up in scene
 units, ``metersPerUnit`` set, ``/Bubbles`` its default prim.
+
+A prim holds one span of vertex correspondence: between two of its samples each vertex moves as
+the bubble does (its velocity) and its shape changes, so that a renderer sampling between frames
+(sub-frame motion blur) finds the bubble where it is. Where the mesher lays a bubble's vertices
+out anew (a merged bubble relaxed round gets the round mesh: its vertices jump by about its
+radius), or their count or faces change, the bubble goes on in a new prim,
+``bubble_<id>_<k>`` for its k-th span, with the same ``bubble_id``; the one before is empty
+from that frame, as after a burst.
 """
 
 from __future__ import annotations
@@ -26,7 +34,12 @@ from bubble_render.errors import OutputError, one_line
 from bubble_render.files import atomic_path
 from bubble_render.sim.bubble_mesh import BubbleMesh
 
-__all__ = ["UsdSequence", "check_usd"]
+__all__ = ["SPAN_BREAK", "UsdSequence", "check_usd"]
+
+#: a vertex further than this share of its bubble's radius from where the bubble's motion takes
+#: it, from one frame to the next, breaks the span (the motion's own change of shape between two
+#: frames is under a tenth)
+SPAN_BREAK = 0.5
 
 
 def check_usd() -> None:
@@ -59,13 +72,16 @@ class UsdSequence:
         UsdGeom.SetStageMetersPerUnit(self.stage, metres_per_unit)
         self.stage.SetDefaultPrim(UsdGeom.Xform.Define(self.stage, "/Bubbles").GetPrim())
         self.fps = fps
-        #: each bubble id's frames on the stage
-        self._frames: dict[int, list[int]] = {}
-        #: the bubbles the last frame added showed
-        self._shown: set[int] = set()
-        #: each bubble's extent at the last frame it showed: held where it is hidden, so that
+        #: each prim's frames on the stage (by path)
+        self._frames: dict[str, list[int]] = {}
+        #: the prims the last frame added showed
+        self._shown: set[str] = set()
+        #: each prim's extent at the last frame it showed: held where it is hidden, so that
         #: an extent interpolated up to its burst still holds its held points
-        self._extents: dict[int, np.ndarray] = {}
+        self._extents: dict[str, np.ndarray] = {}
+        #: each bubble's span (0: its first prim) and its mesh and motion at the last frame
+        self._spans: dict[int, int] = {}
+        self._last: dict[int, tuple[BubbleMesh, np.ndarray]] = {}
         #: the frames added
         self.frames: list[int] = []
 
@@ -86,10 +102,17 @@ class UsdSequence:
             extent = np.array(
                 [mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)], dtype=np.float32
             )
-            if bubble_id not in self._frames and self.frames:
-                # born after the stage's first frame: hidden, and empty, until then
-                _hide(self._mesh(bubble_id, ancestors), frame - 1, extent)
-            geometry = self._mesh(bubble_id, ancestors)
+            path = _prim_path(bubble_id, self._spans.setdefault(bubble_id, 0))
+            if path in self._shown and _breaks(*self._last[bubble_id], mesh):
+                # this span ends (emptied below, as after a burst) and a new one begins
+                self._spans[bubble_id] += 1
+                path = _prim_path(bubble_id, self._spans[bubble_id])
+            if path not in self._frames and self.frames:
+                # born (or going on in a new span) after the stage's first frame: hidden, and
+                # empty, until then
+                _hide(self._mesh(path, bubble_id, ancestors), frame - 1, extent)
+            geometry = self._mesh(path, bubble_id, ancestors)
+            self._last[bubble_id] = mesh, np.asarray(step, dtype=np.float64)
             velocity = np.tile(
                 np.asarray(step, dtype=np.float32) * self.fps, (len(mesh.vertices), 1)
             )
@@ -106,24 +129,24 @@ class UsdSequence:
             )
             geometry.GetFaceVertexIndicesAttr().Set(Vt.IntArray.FromNumpy(faces.ravel()), frame)
             geometry.GetExtentAttr().Set(Vt.Vec3fArray.FromNumpy(extent), frame)
-            self._extents[bubble_id] = extent
+            self._extents[path] = extent
             geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.inherited, frame)
-            self._frames.setdefault(bubble_id, []).append(frame)
-            shown.add(bubble_id)
+            self._frames.setdefault(path, []).append(frame)
+            shown.add(path)
         self.frames.append(frame)
-        for bubble_id in self._frames.keys() - shown:
-            geometry = UsdGeom.Mesh.Get(self.stage, _prim_path(bubble_id))
-            if bubble_id in self._shown:  # burst since the last frame: empty from now on
-                _hide(geometry, frame, self._extents[bubble_id])
+        for path in self._frames.keys() - shown:
+            geometry = UsdGeom.Mesh.Get(self.stage, path)
+            if path in self._shown:  # burst, or gone on in a new span: empty from now on
+                _hide(geometry, frame, self._extents[path])
             else:
                 geometry.GetVisibilityAttr().Set(UsdGeom.Tokens.invisible, frame)
         self._shown = shown
 
-    def _mesh(self, bubble_id: int, parents: tuple[int, ...]):
-        """The bubble's mesh prim, made with its lineage the first time it is met."""
+    def _mesh(self, path: str, bubble_id: int, parents: tuple[int, ...]):
+        """The mesh prim at `path` of a span of the bubble, made with its id and lineage the
+        first time it is met."""
         from pxr import Sdf, UsdGeom, Vt
 
-        path = _prim_path(bubble_id)
         existing = UsdGeom.Mesh.Get(self.stage, path)
         if existing:
             return existing
@@ -153,8 +176,8 @@ class UsdSequence:
         if self.frames:
             self.stage.SetStartTimeCode(min(self.frames))
             self.stage.SetEndTimeCode(max(self.frames))
-        for bubble_id, frames in self._frames.items():
-            prim = self.stage.GetPrimAtPath(_prim_path(bubble_id))
+        for prim_path, frames in self._frames.items():
+            prim = self.stage.GetPrimAtPath(prim_path)
             prim.CreateAttribute("bubble:birthFrame", Sdf.ValueTypeNames.Int).Set(min(frames))
             prim.CreateAttribute("bubble:burstFrame", Sdf.ValueTypeNames.Int).Set(max(frames))
         with atomic_path(path) as temporary:
@@ -185,5 +208,17 @@ def _hide(geometry, frame: int, extent: np.ndarray) -> None:
     geometry.GetFaceVertexIndicesAttr().Set(Vt.IntArray(), frame)
 
 
-def _prim_path(bubble_id: int) -> str:
-    return f"/Bubbles/bubble_{bubble_id}"
+def _breaks(before: BubbleMesh, step: np.ndarray, mesh: BubbleMesh) -> bool:
+    """Whether `mesh` breaks the vertex correspondence of the bubble's mesh `before` (the frame
+    before, moved on by its (3,) `step`): another count or faces, or a vertex further than
+    `SPAN_BREAK` of the bubble's radius from where the motion takes it."""
+    if len(mesh.vertices) != len(before.vertices) or not np.array_equal(mesh.faces, before.faces):
+        return True
+    radius = float(np.ptp(before.vertices, axis=0).max()) / 2
+    moved = before.vertices + step
+    return bool(np.abs(mesh.vertices - moved).max() > SPAN_BREAK * radius)
+
+
+def _prim_path(bubble_id: int, span: int = 0) -> str:
+    """``/Bubbles/bubble_<id>``, and ``bubble_<id>_<span>`` for its later spans."""
+    return f"/Bubbles/bubble_{bubble_id}" + (f"_{span}" if span else "")

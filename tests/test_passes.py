@@ -4,8 +4,10 @@ vectors, element depth, the data window, the colour space; and the USD cache, re
 
 from __future__ import annotations
 
+import itertools
 import json
 import struct
+from pathlib import Path
 
 import mmh3
 import numpy as np
@@ -17,7 +19,7 @@ from scipy.ndimage import map_coordinates
 from bubble_render.output import frame_paths, usd_path
 from bubble_render.pipeline import run
 from bubble_render.render.images import linear_to_srgb, over, read_exr, read_image
-from bubble_render.scene_file import load_scene
+from bubble_render.scene_file import load_scene, with_overrides
 from bubble_render.sim import simulate
 from bubble_render.sim.mesh import build_meshes
 
@@ -422,6 +424,44 @@ def test_the_usd_stage_holds_the_ply_frames_and_the_motion_as_velocities(
             np.testing.assert_allclose(
                 velocity[:, :2], np.tile(step * 24, (len(velocity), 1)), atol=1e-4
             )
+
+
+def test_a_merged_bubble_meshed_round_goes_on_in_a_prim_of_its_own(tmp_path, jit_variant):
+    """The default scene's merged bubbles relax round and get the round mesh, whose vertices
+    lie elsewhere: each prim's samples move as its velocities say (so a renderer sampling
+    between frames finds the bubble where it is, not 40 % smaller), a bubble re-meshed goes on
+    in a second prim with its id, and on every frame one of its prims holds its points."""
+    from pxr import Usd, UsdGeom
+
+    shipped = load_scene(Path(__file__).resolve().parents[1] / "scenes" / "default.yaml")
+    changes = {"render.resolution": [32, 18], "render.spp": 1, "render.noise": None}
+    changes |= {"output.usd": True, "output.directory": str(tmp_path), "output.meshes": False}
+    scene = with_overrides(shipped, changes)
+    list(run(scene, list(range(1, 17)), "all", jit_variant))
+    stage = Usd.Stage.Open(str(usd_path(scene)))
+    prims: dict[int, list] = {}
+    for prim in stage.Traverse():
+        if prim.IsA(UsdGeom.Mesh):
+            bubble_id = int(UsdGeom.PrimvarsAPI(prim).GetPrimvar("bubble_id").Get())
+            prims.setdefault(bubble_id, []).append(UsdGeom.Mesh(prim))
+    for meshes in prims.values():
+        for mesh in meshes:
+            frames = mesh.GetPointsAttr().GetTimeSamples()
+            for frame, after in itertools.pairwise(frames):
+                here = np.array(mesh.GetPointsAttr().Get(frame))
+                there = np.array(mesh.GetPointsAttr().Get(after))
+                if not len(here) or not len(there):
+                    continue
+                moved = here + np.array(mesh.GetVelocitiesAttr().Get(frame)) / 24
+                radius = np.ptp(here, axis=0).max() / 2
+                assert np.abs(there - moved).max() < 0.25 * radius, (mesh.GetPath(), frame)
+    spanned = {i: meshes for i, meshes in prims.items() if len(meshes) > 1}
+    assert spanned, "a merged bubble relaxes round within 16 frames"
+    for meshes in spanned.values():
+        assert [m.GetPrim().GetName() for m in meshes][1].endswith("_1")
+        for frame in range(1, 17):
+            holding = [len(m.GetPointsAttr().Get(frame) or []) > 0 for m in meshes]
+            assert sum(holding) <= 1, frame  # one prim at a time holds the bubble
 
 
 def test_the_stmap_footprint_is_the_plate_pixels_a_pixel_spans():
