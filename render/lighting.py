@@ -146,11 +146,15 @@ def _daylight_environment(
     plate_there = float(gradient[row, column] @ LUMINANCE)
     outside = np.degrees(np.arccos(direction[:, :1, 1])) > critical_angle()  # a row each
     weight = behind[..., None]
-    sky = np.float32(sky_brightness * plate_there / max(model_there, 1e-12)) * window
     # the plate's colours a row each, outside the window
     scattered_there = (gradient[:, :1] * outside[..., None]).astype(np.float32)
-    light_map = weight * seen + (1.0 - weight) * (scattered_there + sky)
-    return light_map.astype(np.float32)
+    # weight * seen + (1 - weight) * (scattered_there + sky), in place: a plate sequence's
+    # light is made anew every frame
+    light_map = np.float32(sky_brightness * plate_there / max(model_there, 1e-12)) * window
+    light_map += scattered_there
+    light_map *= np.float32(1.0) - weight
+    light_map += weight * seen
+    return light_map.astype(np.float32, copy=False)
 
 
 @functools.lru_cache(maxsize=2)

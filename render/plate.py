@@ -6,6 +6,7 @@ plate's display values: linearised through the PNG's display transform, as an 8-
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -195,6 +196,42 @@ def plate_environment(
     return (weight * seen + (1.0 - weight) * gradient).astype(np.float32)
 
 
+@functools.lru_cache(maxsize=2)
+def _plate_view(
+    forward: tuple[float, float, float],
+    up: tuple[float, float, float],
+    tangent: float,
+    plate: tuple[int, int],
+    small: tuple[int, int],
+    width: int,
+    height: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the plate lies in each direction of a `width` x `height` map, for a camera looking
+    along `forward` (`up`, ``tan(fov / 2)`` `tangent`) at a (rows, columns) `plate`, read
+    through the (rows, columns) `small` plate: how far the direction is behind the view
+    (`plate_light`'s ``behind``), the small plate's texel it sees (its flat index), and, a row
+    of the map each, where in the small plate's rows its elevation falls. Read-only and kept:
+    a still camera's plate sequence asks for the same every frame."""
+    direction = directions(width, height)
+    # the view's axes as columns: one product gives each direction in the camera's frame, in
+    # single precision (the light is made anew every frame of a moving camera)
+    axes = np.stack(view_axes(np.array(forward), np.array(up)), axis=1).astype(np.float32)
+    across, above, depth = np.moveaxis(direction.astype(np.float32) @ axes, -1, 0)
+    ahead = np.where(depth > 1e-6, depth, np.float32(1e-6))
+    x = across / ahead / np.float32(tangent)
+    y = above / ahead / np.float32(tangent * plate[0] / plate[1])
+    beyond = np.maximum(np.maximum(np.abs(x), np.abs(y)) - 1.0, 0.0)
+    behind = np.where(depth > 0, np.exp(-((beyond / 0.5) ** 2)), 0.0)
+    col = np.clip(((x + 1) / 2 * small[1]).astype(int), 0, small[1] - 1)
+    row = np.clip(((1 - y) / 2 * small[0]).astype(int), 0, small[0] - 1)
+    # by elevation alone: one value a row of the map, the same across it
+    place = (1.0 - (direction[:, :1, 1] + 1.0) / 2.0) * (small[0] - 1)
+    kept = behind, row * small[1] + col, place
+    for array in kept:
+        array.setflags(write=False)
+    return kept
+
+
 def plate_light(
     plate: np.ndarray,
     forward: np.ndarray,
@@ -224,22 +261,10 @@ def plate_light(
     # made anew every frame)
     shape = (PLATE_LIGHT_WIDTH, max(1, round(PLATE_LIGHT_WIDTH * rows / cols)))
     small = _resized(np.maximum(plate, 0.0), *shape, filtername="box")
-    direction = directions(width, height)
-    # the view's axes as columns: one product gives each direction in the camera's frame, in
-    # single precision (the light is made anew every frame of a moving camera)
-    axes = np.stack(view_axes(forward, up), axis=1).astype(np.float32)
-    across, above, depth = np.moveaxis(direction.astype(np.float32) @ axes, -1, 0)
-    ahead = np.where(depth > 1e-6, depth, np.float32(1e-6))
-    x = across / ahead / np.float32(tangent)
-    y = above / ahead / np.float32(tangent * rows / cols)
-    beyond = np.maximum(np.maximum(np.abs(x), np.abs(y)) - 1.0, 0.0)
-    behind = np.where(depth > 0, np.exp(-((beyond / 0.5) ** 2)), 0.0)
-    col = np.clip(((x + 1) / 2 * small.shape[1]).astype(int), 0, small.shape[1] - 1)
-    row = np.clip(((1 - y) / 2 * small.shape[0]).astype(int), 0, small.shape[0] - 1)
-    seen = small[row, col]
+    view = (tuple(map(float, forward)), tuple(map(float, up)), float(tangent))
+    behind, texel, place = _plate_view(*view, (rows, cols), small.shape[:2], width, height)
+    seen = np.take(small.reshape(-1, small.shape[2]), texel, axis=0)
     profile = small.mean(axis=1)
-    # by elevation alone: one value a row of the map, the same across it
-    place = (1.0 - (direction[:, :1, 1] + 1.0) / 2.0) * (len(profile) - 1)
     gradient = np.stack(
         [np.interp(place, np.arange(len(profile)), profile[:, c]) for c in range(3)], axis=-1
     )
