@@ -34,6 +34,7 @@ _API = {
     "render_frames": "bubble_render.api",
     "render_frames_iter": "bubble_render.api",
     "render_images": "bubble_render.api",
+    "replated": "bubble_render.render.passes",
     "simulate": "bubble_render.api",
     "with_overrides": "bubble_render.scene_file",
 }

@@ -1,17 +1,20 @@
 """Figures of the compositing passes: what they cost a frame, and how well the STMap re-plates.
 
-Run by hand from the repository root: ``.venv/bin/python benchmarks/passes.py [--package DIR]``
-(a few minutes on 2 cores). ``--package DIR`` imports bubble_render from another checkout
-(``git worktree add /tmp/before <commit>``) for the cost section, so that the same script times
-the code before the passes and after.
+Run by hand from the repository root: ``.venv/bin/python benchmarks/passes.py [--package DIR]
+[--photograph FILE ...] [--skip-cost]`` (a few minutes on 2 cores). ``--package DIR`` imports
+bubble_render from another checkout (``git worktree add /tmp/before <commit>``), so that the
+same script measures the code before a change and after.
 
 1. Cost: frames 1, 26 and 48 of the default scene through the pipeline (640x360, its 128 spp):
    seconds in the renderer, seconds writing the frame's files, the EXR's size, and resident
    memory after the frames; then the whole sequence's wall seconds per frame (the frame time an
    artist waits, writing overlapping the next frame's render).
-2. STMap: frame 26 rendered over the built-in plate, its element rebuilt over two plates it never
-   saw (`reflect + transmit x STMap(plate)`, bilinear as Nuke's STMap node) against real renders
-   over them: PSNR over the bubble pixels (peak 1).
+2. STMap: frame 26 rendered over the built-in plate, its element rebuilt over plates it never
+   saw (`reflect + transmit x STMap(plate)`: bilinear as Nuke's STMap node, and box-filtered
+   by ``stmapblur.size`` as the README's recipe has it, `passes.replated`) against real renders
+   over them: PSNR over the bubble pixels (peak 1). The plates: a smooth gradient, the shipped
+   ``dusk-reef.exr`` and reef wall, and each ``--photograph`` (an 8-bit one decoded as sRGB;
+   scikit-image's wheel holds CC0 photographs, ``skimage/data/coffee.png`` among them).
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ if "--package" in sys.argv:
     (links / "bubble_render").symlink_to(checkout)
     sys.path.insert(0, str(links))  # before the editable install's finder
 
+import argparse
 import resource
 import tempfile
 import time
@@ -38,7 +42,7 @@ from scipy.ndimage import map_coordinates
 from bubble_render.pipeline import run
 from bubble_render.render.camera import camera_at
 from bubble_render.render.images import read_image, srgb_to_linear
-from bubble_render.render.passes import stmap_footprint
+from bubble_render.render.passes import frame_images, replated
 from bubble_render.render.plate import fit_to_view, underwater_plate
 from bubble_render.render.sequence import SequenceRenderer
 from bubble_render.render.variant import choose_variant
@@ -80,28 +84,17 @@ def cost(variant: str) -> None:
     print(f"peak resident memory {peak:.0f} MB")
 
 
-def _lookup(plate, stmap, blur=None):
-    """The plate where (h, w, 2) `stmap` points, bilinear as Nuke's STMap node; with `blur`
-    ((h, w), plate pixels: the ``stmapblur.size`` pass), averaged over a box that wide about it
-    (a summed-area table), as the node's blur channel filters."""
+def _point_lookup(plate, stmap):
+    """The plate where (h, w, 2) `stmap` points, bilinear as Nuke's STMap node without a blur
+    channel."""
     height, width, _ = plate.shape
     x, y = stmap[..., 0] * width - 0.5, (1.0 - stmap[..., 1]) * height - 0.5
-    if blur is None:
-        return np.dstack(
-            [map_coordinates(plate[..., c], [y, x], order=1, mode="nearest") for c in range(3)]
-        )
-    table = np.zeros((height + 1, width + 1, 3))
-    table[1:, 1:] = plate.cumsum(axis=0).cumsum(axis=1)
-    half = np.maximum(blur, 1.0) / 2
-    left = np.clip(np.rint(x + 0.5 - half), 0, width - 1).astype(int)
-    right = np.clip(np.rint(x + 0.5 + half), left + 1, width).astype(int)
-    top = np.clip(np.rint(y + 0.5 - half), 0, height - 1).astype(int)
-    bottom = np.clip(np.rint(y + 0.5 + half), top + 1, height).astype(int)
-    total = table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
-    return total / ((right - left) * (bottom - top))[..., None]
+    return np.dstack(
+        [map_coordinates(plate[..., c], [y, x], order=1, mode="nearest") for c in range(3)]
+    )
 
 
-def stmap(variant: str) -> None:
+def stmap(variant: str, photographs: list[Path]) -> None:
     scene = load_scene(ROOT / "scenes" / "default.yaml")
     width, height = scene.render.resolution
     states = simulate.frames(scene, np.random.default_rng(scene.seed))
@@ -121,23 +114,26 @@ def stmap(variant: str) -> None:
             height,
         ),
     }
+    for photograph in photographs:
+        pixels, linear = read_image(photograph)
+        plates[f"photograph {photograph.name}"] = fit_to_view(
+            pixels if linear else srgb_to_linear(pixels), width, height
+        )
     frames = {}
     for name, plate in plates.items():
         plate = np.ascontiguousarray(plate, dtype=np.float32)
         renderer = SequenceRenderer(scene, camera_at(scene), plate, sky, variant)
         frames[name] = (plate, renderer.render(meshes, seed=26))
-    _, passes = frames["built-in (rendered over)"]
-    covered = passes.coverage > 0
-    reached = passes.transmit.sum(axis=-1) > 0
-    blur = stmap_footprint(passes.stmap, reached, (width, height))
+    _, result = frames["built-in (rendered over)"]
+    passes = frame_images(scene, 26, result, plates["built-in (rendered over)"]).passes
+    covered = result.coverage > 0
+    alpha = result.coverage[..., None]
     for name, (plate, truth) in list(frames.items())[1:]:
-        alpha = passes.coverage[..., None]
-        figures = []
-        for filtered in (None, blur):
-            rebuilt = passes.reflect + passes.transmit * _lookup(plate, passes.stmap, filtered)
-            rebuilt += (1 - alpha) * plate
-            error = np.mean((rebuilt - truth.beauty)[covered] ** 2)
-            figures.append(10 * np.log10(1 / error))
+        point = result.reflect + result.transmit * _point_lookup(plate, result.stmap)
+        figures = [
+            10 * np.log10(1 / np.mean((light + (1 - alpha) * plate - truth.beauty)[covered] ** 2))
+            for light in (point, replated(passes, plate))
+        ]
         print(
             f"STMap rebuild over {name}: PSNR {figures[0]:.1f} dB (point lookup), "
             f"{figures[1]:.1f} dB (filtered by stmapblur.size)"
@@ -145,11 +141,23 @@ def stmap(variant: str) -> None:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--package", type=Path, help="import bubble_render from this checkout")
+    parser.add_argument(
+        "--photograph",
+        type=Path,
+        action="append",
+        default=[],
+        help="a photograph to re-plate over too (8-bit: sRGB; float: linear); repeatable",
+    )
+    parser.add_argument("--skip-cost", action="store_true", help="the STMap figures alone")
+    arguments = parser.parse_args()
     variant = choose_variant("auto").variant
     print(f"variant {variant}")
-    cost(variant)
-    if "--package" not in sys.argv:
-        stmap(variant)
+    if not arguments.skip_cost:
+        cost(variant)
+    if arguments.package is None:
+        stmap(variant, arguments.photograph)
 
 
 if __name__ == "__main__":

@@ -31,7 +31,10 @@ The layers a compositor re-plates with come from the same paths: the light of a 
 ends on the plate is that plate texel's emission times the path's weight, so the tracer keeps
 the light of every other emitter (``reflect``), the weight of the plate (``transmit``: with the
 water, the share the direct view's absorption leaves, so that it multiplies the plate as seen)
-and, weighted by the weight's luminance, the plate coordinate the path reached (``stmap``).
+and, weighted by the weight's luminance, the plate coordinate the path reached first
+(``stmap``: its straight-through refraction; the weaker internal reflections that reach the
+plate later, elsewhere, are counted there too, so that one coordinate a pixel keeps to the
+plate detail most of its light shows).
 The bubbles a pixel's camera rays first meet are counted per slot, up to `SLOTS` distinct
 bubbles a pixel, and ranked by their counts in the kernel (Cryptomatte's ranks).
 
@@ -473,8 +476,15 @@ class PixelTracer:
             weight = weight * mi.Spectrum(dr.exp(self._sigma * distance))
         weight = dr.select(on_plate, weight, 0.0)
         coordinate = mi.Point2f(uv) * self._plate_scale - self._plate_shift
+        # each arrival counts at the coordinate of the path's first: its straight-through
+        # refraction, which holds most of the plate's weight. An internal reflection reaches
+        # the plate a few per cent as bright, far from it, and its own coordinate would pull
+        # the mean away from where the pixel's plate detail is
+        first = on_plate & ~lights["arrived"]
+        lights["first_coordinate"] = dr.select(first, coordinate, lights["first_coordinate"])
+        lights["arrived"] = lights["arrived"] | on_plate
         lights["transmit"] += weight
-        lights["stmap"] += mi.luminance(weight) * coordinate
+        lights["stmap"] += mi.luminance(weight) * lights["first_coordinate"]
         return lights
 
     def _arrive(self, lights, ray, hit, throughput, in_water, active, copy, previous=None):
@@ -648,6 +658,8 @@ class PixelTracer:
             "reflect": mi.Spectrum(0.0),
             "transmit": mi.Spectrum(0.0),
             "stmap": mi.Point2f(0.0),
+            "first_coordinate": mi.Point2f(0.0),
+            "arrived": mi.Bool(False),
         }
         initial = (
             sampler,

@@ -15,7 +15,14 @@ from bubble_render.errors import RenderError
 from bubble_render.render.images import bubble_element, denoise, over
 from bubble_render.scene import Scene
 
-__all__ = ["COLOUR_PASSES", "FOOTPRINT_LAYER", "FrameImages", "frame_images", "stmap_footprint"]
+__all__ = [
+    "COLOUR_PASSES",
+    "FOOTPRINT_LAYER",
+    "FrameImages",
+    "frame_images",
+    "replated",
+    "stmap_footprint",
+]
 
 #: the passes that are light (kept as half floats in the EXR, as the element is)
 COLOUR_PASSES = tuple(f"{name}.{channel}" for name in ("reflect", "transmit") for channel in "RGB")
@@ -85,6 +92,45 @@ def stmap_footprint(stmap: np.ndarray, reached: np.ndarray, size: tuple[int, int
     ]
     footprint[box] = _footprint_in(stmap[box], reached[box], np.asarray(size, dtype=np.float64))
     return footprint
+
+
+def replated(passes: dict[str, np.ndarray], plate: np.ndarray) -> np.ndarray:
+    """The bubbles' light over a new plate from a frame's `passes`, as the README's Nuke recipe
+    rebuilds it: ``reflect`` plus ``transmit`` times the plate where ``stmap`` points, averaged
+    over a box as many plate pixels wide about it as ``stmapblur.size`` says (at least one), as
+    the STMap node filters by its blur channel. Over that plate it is
+    ``replated + (1 - A) plate``.
+
+    Parameters
+    ----------
+    passes : dict of str to (h, w) float
+        ``reflect.R`` ... ``transmit.B``, ``stmap.u``, ``stmap.v`` and ``stmapblur.size``, as
+        `FrameImages.passes` holds them or `images.read_exr` reads them.
+    plate : (h', w', 3) float
+        The new plate, linear, over the plate's frame (the STMap's 0-1).
+
+    Returns
+    -------
+    light : (h, w, 3) float64
+        Premultiplied, as the element's R, G, B.
+    """
+    height, width = plate.shape[:2]
+    x = passes["stmap.u"] * width
+    y = (1.0 - passes["stmap.v"]) * height
+    # a summed-area table: any box's sum from four of its entries
+    table = np.zeros((height + 1, width + 1, 3))
+    table[1:, 1:] = np.asarray(plate, dtype=np.float64).cumsum(axis=0).cumsum(axis=1)
+    half = np.maximum(passes[FOOTPRINT_LAYER], 1.0) / 2
+    left = np.clip(np.rint(x - half), 0, width - 1).astype(int)
+    right = np.clip(np.rint(x + half), left + 1, width).astype(int)
+    top = np.clip(np.rint(y - half), 0, height - 1).astype(int)
+    bottom = np.clip(np.rint(y + half), top + 1, height).astype(int)
+    total = table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
+    seen = total / ((right - left) * (bottom - top))[..., None]
+    layers = {
+        name: np.dstack([passes[f"{name}.{c}"] for c in "RGB"]) for name in ("reflect", "transmit")
+    }
+    return layers["reflect"] + layers["transmit"] * seen
 
 
 def _footprint_in(stmap: np.ndarray, reached: np.ndarray, scale: np.ndarray) -> np.ndarray:

@@ -14,11 +14,20 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 import shapely
+from published import N_AIR, N_WATER
 from scipy.ndimage import map_coordinates
 
 from bubble_render.output import frame_paths, usd_path
 from bubble_render.pipeline import run
-from bubble_render.render.images import linear_to_srgb, over, read_exr, read_image
+from bubble_render.render.images import (
+    linear_to_srgb,
+    over,
+    read_exr,
+    read_image,
+    srgb_to_linear,
+)
+from bubble_render.render.passes import replated
+from bubble_render.render.plate import fit_to_view
 from bubble_render.scene_file import load_scene, with_overrides
 from bubble_render.sim import simulate
 from bubble_render.sim.mesh import build_meshes
@@ -62,8 +71,8 @@ def _textured_plate(width, height):
     return np.dstack([stripes, 0.7 * stripes + 0.1, 0.3 + 0.2 * stripes]).astype(np.float32)
 
 
-def _render(write_scene, tmp_path, variant, name, plate, camera=FRONT, changes=None):
-    """Frame 2 of `SCENE` over `plate` from `camera`, with `changes` (`conftest.changed`)."""
+def _render(write_scene, tmp_path, variant, name, plate, camera=FRONT, changes=None, frame=2):
+    """`frame` of `SCENE` over `plate` from `camera`, with `changes` (`conftest.changed`)."""
     plate_path = _write_plate(tmp_path / f"{name}.exr", plate)
     changes = {
         "render.camera": camera,
@@ -72,7 +81,7 @@ def _render(write_scene, tmp_path, variant, name, plate, camera=FRONT, changes=N
         **(changes or {}),
     }
     scene = load_scene(write_scene(SCENE, f"{name}.yaml", changes))
-    list(run(scene, [2], "all", variant))
+    list(run(scene, [frame], "all", variant))
     return scene
 
 
@@ -117,6 +126,30 @@ def test_reflect_plus_transmit_times_the_stmap_rebuilds_the_bubbles_over_a_new_p
     assert _psnr(unlit[covered], expected[covered]) < 25.0
 
 
+#: a CC0 photograph (Rachel Michetti's, scikit-image's ``coffee``), 192x128
+PHOTOGRAPH = Path(__file__).parent / "data" / "coffee.png"
+
+
+def test_the_passes_rebuild_the_bubbles_over_a_photograph_by_the_readme_recipe(
+    write_scene, tmp_path, jit_variant
+):
+    # a photograph's detail is what a pixel seen through a bubble averages over several plate
+    # pixels of; the STMap keeps to the plate point most of a pixel's light comes from, and
+    # the recipe's box filter (stmapblur.size) averages about it as the render did
+    width, height = 96, 60
+    photograph = fit_to_view(srgb_to_linear(read_image(PHOTOGRAPH)[0]), width, height)
+    rendered = _render(write_scene, tmp_path, jit_variant, "first", _textured_plate(width, height))
+    again = _render(write_scene, tmp_path, jit_variant, "second", photograph)
+    _, passes = read_exr(frame_paths(rendered, 2)["exr"])
+    _, truth = read_exr(frame_paths(again, 2)["exr"])
+    alpha = passes["A"][..., None]
+    covered = passes["A"] > 0
+    assert covered.sum() > 300
+    expected = np.dstack([truth[c] for c in "RGB"]) + (1 - truth["A"][..., None]) * photograph
+    rebuilt = replated(passes, photograph) + (1 - alpha) * photograph
+    assert _psnr(rebuilt[covered], expected[covered]) >= 30.0
+
+
 def _axes(camera):
     """The camera's position, right, up and forward (up: y, as the scene's look-at has it)."""
     position = np.array(camera["position"], dtype=float)
@@ -141,6 +174,88 @@ def _meshes(scene, frame):
     states = simulate.frames(scene, np.random.default_rng(scene.seed))
     bubbles = next(state for number, state in states if number == frame)
     return build_meshes(bubbles, scene.mesh.profile_points, scene.mesh.segments)
+
+
+def _refracted(direction, normal, eta):
+    """Snell's law and Fresnel's for unit (n, 3) `direction` meeting unit `normal` (against
+    it), relative index `eta` (from over to): the refracted unit direction (NaN where it is
+    totally reflected) and the share of unpolarised light transmitted, (n,)."""
+    incident = -np.sum(direction * normal, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore"):
+        refracted = np.sqrt(1.0 - eta**2 * (1.0 - incident**2))
+        s = (eta * incident - refracted) / (eta * incident + refracted)
+        p = (eta * refracted - incident) / (eta * refracted + incident)
+        return eta * direction + (eta * incident - refracted) * normal, 1 - (s**2 + p**2)[:, 0] / 2
+
+
+def _through_sphere(origin, direction, centre, radius):
+    """Rays from `origin` along unit (n, 3) `direction` through an air sphere in water,
+    refracted in and out: where they leave it, their direction then (NaN: no way through),
+    and the share of their light that gets through, (n,)."""
+    offset = origin - centre
+    b = direction @ offset
+    with np.errstate(invalid="ignore"):
+        entry = origin + (-b - np.sqrt(b**2 - (offset @ offset - radius**2)))[:, None] * direction
+    inside, entering = _refracted(direction, (entry - centre) / radius, N_WATER / N_AIR)
+    # the chord from the entry point along the refracted ray
+    exit_point = entry - 2 * np.sum(inside * (entry - centre), axis=-1, keepdims=True) * inside
+    onward, leaving = _refracted(inside, (centre - exit_point) / radius, N_AIR / N_WATER)
+    return exit_point, onward, entering * leaving
+
+
+def test_the_stmap_points_where_snells_law_refracts_each_pixel_through_a_lone_bubble(
+    write_scene, tmp_path, jit_variant
+):
+    # a lone bubble's straight-through refraction, traced by Snell's law through the sphere the
+    # mesh is: the plate point each pixel's STMap names. Its internal reflections, a few per
+    # cent of the light, arrive elsewhere and must not pull the coordinate off it
+    width, height = 192, 120
+    changes = {
+        "bubbles.placed": [{"center": [0.0, 0.0], "radius": 0.8}],
+        "render.resolution": [width, height],
+        "render.background_distance": 6.0,
+    }
+    plate = _smooth_plate(width, height, 0.3)
+    scene = _render(write_scene, tmp_path, jit_variant, "lone", plate, changes=changes, frame=1)
+    _, passes = read_exr(frame_paths(scene, 1)["exr"])
+    (mesh,) = _meshes(scene, 1)
+    centre = mesh.vertices.mean(axis=0)
+    distances = np.linalg.norm(mesh.vertices - centre, axis=1)
+    radius = distances.mean()
+    assert np.ptp(distances) < 0.02 * radius  # a sphere, as the analytic trace takes it
+    position, right, up, forward = _axes(FRONT)
+    tangent = np.tan(np.radians(FRONT["fov"]) / 2)
+    plate_depth = np.linalg.norm(np.array(FRONT["target"]) - position) + 6.0
+    columns, rows = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+
+    def plate_point(column, row):
+        """The plate (u, v) that pixel positions' rays reach through the sphere, and their
+        transmitted share of light."""
+        x, y = (2 * column / width - 1) * tangent, (1 - 2 * row / height) * tangent * height / width
+        direction = forward + x[..., None] * right + y[..., None] * up
+        direction = (direction / np.linalg.norm(direction, axis=-1, keepdims=True)).reshape(-1, 3)
+        leaving, onward, share = _through_sphere(position, direction, centre, radius)
+        along = (plate_depth - (leaving - position) @ forward) / (onward @ forward)
+        reached = leaving + along[:, None] * onward - position
+        u = (reached @ right / (plate_depth * tangent) + 1) / 2
+        v = (reached @ up / (plate_depth * tangent * height / width) + 1) / 2
+        return u.reshape(column.shape), v.reshape(column.shape), share.reshape(column.shape)
+
+    # each pixel's mean over an 8 x 8 grid of its rays, by their light, as the STMap weights
+    # its samples; pixels whose rays all get through (none totally reflected at the rim) and
+    # whose plate point is well inside the plate
+    grid = (np.arange(8) + 0.5) / 8 - 0.5
+    rays = [plate_point(columns + x, rows + y) for x in grid for y in grid]
+    u, v, share = np.moveaxis(np.array(rays), 1, 0)
+    through = np.all(np.isfinite(share), axis=0)
+    with np.errstate(invalid="ignore"):
+        u, v = (np.sum(coordinate * share, axis=0) / share.sum(axis=0) for coordinate in (u, v))
+    chosen = through & (u > 0.1) & (u < 0.9) & (v > 0.1) & (v < 0.9) & (passes["A"] > 0.999)
+    assert chosen.sum() > 400
+    miss = np.hypot((passes["stmap.u"] - u) * width, (passes["stmap.v"] - v) * height)
+    # the mesh's facets, strips between its meridians, bend rays a few tenths of a plate pixel
+    # off the sphere's; a mean with the internal reflections' coordinates is pixels off
+    assert miss[chosen].max() < 1.0  # plate pixels
 
 
 def _decoded(channels, header):
