@@ -15,7 +15,8 @@ from conftest import scene_file
 
 from bubble_render.output import frame_paths
 from bubble_render.pipeline import run
-from bubble_render.render.images import read_exr, write_png
+from bubble_render.render.colour import colour_space
+from bubble_render.render.images import display_to_linear, read_exr, read_image, write_png
 from bubble_render.scene_file import load_scene
 
 ACES = ("sRGB - Display", "ACES 2.0 - SDR 100 nits (Rec.709)")
@@ -94,6 +95,25 @@ def test_the_plate_comes_out_of_the_png_as_it_went_in(tmp_path, mode):
     assert away.mean() > 0.5
     difference = np.abs(_png(paths["png"])[away] - plate[away].astype(int))
     assert difference.max() <= 1  # the 8-bit round trip, at most one code value
+
+
+@pytest.mark.parametrize("depth", [oiio.UINT8, oiio.UINT16])
+def test_a_plate_is_linearised_as_the_inverse_transform_takes_each_pixel(tmp_path, depth, rng):
+    # the plate's colours are each taken once and spread back: the same as the transform of
+    # every pixel, from an 8-bit file (few colours, many pixels each) or a 16-bit one
+    top = 255 if depth == oiio.UINT8 else 65535
+    codes = rng.integers(0, top + 1, size=(30, 40, 3))
+    codes[:10] = codes[10:20]  # colours many pixels share
+    codes[20:] = codes[10:20, :, [1, 0, 2]]  # and colours of the same channels in other orders
+    buffer = oiio.ImageBuf(oiio.ImageSpec(40, 30, 3, depth))
+    buffer.set_pixels(oiio.ROI(0, 40, 0, 30, 0, 1, 0, 3), codes.astype(np.float32) / top)
+    assert buffer.write(str(tmp_path / "plate.png"))
+    encoded, linear = read_image(tmp_path / "plate.png")
+    assert not linear
+    every = oiio.ImageBufAlgo.ociodisplay(
+        oiio.ImageBuf(encoded), *ACES, colour_space("rec709"), inverse=True
+    ).get_pixels(oiio.FLOAT)[..., :3]
+    np.testing.assert_array_equal(display_to_linear(encoded, ACES), every)
 
 
 @pytest.mark.parametrize("kind", ["a FIFO", "a directory"])
