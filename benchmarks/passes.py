@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import sys
 
-if "--package" in sys.argv:
+if "--package" in sys.argv:  # before anything imports bubble_render (not --package=DIR)
     import pathlib
     import tempfile
 
@@ -42,7 +42,6 @@ from scipy.ndimage import map_coordinates
 from bubble_render.pipeline import run
 from bubble_render.render.camera import camera_at
 from bubble_render.render.images import read_image, srgb_to_linear
-from bubble_render.render.passes import frame_images, replated
 from bubble_render.render.plate import fit_to_view, underwater_plate
 from bubble_render.render.sequence import SequenceRenderer
 from bubble_render.render.variant import choose_variant
@@ -95,6 +94,9 @@ def _point_lookup(plate, stmap):
 
 
 def stmap(variant: str, photographs: list[Path]) -> None:
+    # here, not above: a checkout from before these passes (``--package``) times the cost alone
+    from bubble_render.render.passes import frame_images, replated
+
     scene = load_scene(ROOT / "scenes" / "default.yaml")
     width, height = scene.render.resolution
     states = simulate.frames(scene, np.random.default_rng(scene.seed))
@@ -142,7 +144,9 @@ def stmap(variant: str, photographs: list[Path]) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--package", type=Path, help="import bubble_render from this checkout")
+    parser.add_argument(
+        "--package", type=Path, help="import bubble_render from this checkout (--package DIR)"
+    )
     parser.add_argument(
         "--photograph",
         type=Path,

@@ -135,8 +135,8 @@ class FrameRender:
 
     @cached_property
     def stmap(self) -> np.ndarray:
-        """(h, w, 2) the plate coordinate (0-1, v up) the pixel's paths reached, their mean
-        weighted by ``transmit``'s luminance; 0 where none reached it."""
+        """(h, w, 2) the plate coordinate (0-1, v up) the pixel's paths first reached, their
+        mean weighted by ``transmit``'s luminance; 0 where none reached it."""
         weight = self.transmit @ LUMINANCE
         start = FRAME_CHANNELS.index("stmap.u")
         weighted = self.image[..., start : start + 2]

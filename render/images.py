@@ -44,40 +44,17 @@ def display_to_linear(encoded: np.ndarray, transform: tuple[str, str] | None = N
         return srgb_to_linear(encoded)
     display, view = transform
     # each colour once: an 8-bit plate holds a few thousand, and the inverse of a display
-    # transform costs as much a pixel as the rest of a plate's reading
-    first, inverse = _distinct_colours(np.asarray(encoded).reshape(-1, 3))
+    # transform costs as much a pixel as the rest of a plate's reading (16-bit steps tell any
+    # 8- or 16-bit value apart)
+    steps = np.rint(np.asarray(encoded, dtype=np.float64).reshape(-1, 3) * 65535).astype(np.uint64)
+    keys = (steps[:, 0] << np.uint64(32)) | (steps[:, 1] << np.uint64(16)) | steps[:, 2]
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
     colours = np.ascontiguousarray(encoded.reshape(-1, 3)[first][None], dtype=np.float32)
     linear = oiio.ImageBufAlgo.ociodisplay(
         oiio.ImageBuf(colours), display, view, colour_space("rec709"), inverse=True
     )
     pixels = pixels_of(linear, f"OpenColorIO inverse of display {display!r}, view {view!r}")
-    return np.ascontiguousarray(pixels[0, inverse, :3].reshape(encoded.shape), np.float32)
-
-
-def _distinct_colours(colours: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For (n, 3) colours 0-1: an index of each distinct colour, in the order of their values,
-    and for each colour which of those it is, (n,) both, as `np.unique`'s ``return_index`` and
-    ``return_inverse`` give them (16-bit steps tell any 8- or 16-bit value apart)."""
-    scaled = colours * np.float32(255)
-    codes = np.rint(scaled)
-    if np.abs(scaled - codes).max(initial=0.0) < 1e-3:
-        # 8-bit values (every frame of an 8-bit plate sequence): a 24-bit code each, numbered
-        # through a table of all codes, in a third of the time np.unique takes to sort them
-        # with their indices (the table is allocated, not written, but where the colours are)
-        # exact in single precision: every code and partial sum is below 2 ** 24
-        keys = (codes @ np.array([1 << 16, 1 << 8, 1], dtype=np.float32)).astype(np.int32)
-        ordered = np.sort(keys)
-        distinct = ordered[np.concatenate([[True], ordered[1:] != ordered[:-1]])]
-        number = np.empty(1 << 24, dtype=np.int32)
-        number[distinct] = np.arange(len(distinct), dtype=np.int32)
-        inverse = number[keys]
-        first = np.empty(len(distinct), dtype=np.intp)
-        first[inverse] = np.arange(len(keys))
-        return first, inverse
-    steps = np.rint(np.asarray(colours, dtype=np.float64) * 65535).astype(np.uint64)
-    keys = (steps[:, 0] << np.uint64(32)) | (steps[:, 1] << np.uint64(16)) | steps[:, 2]
-    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    return first, inverse.ravel()
+    return np.ascontiguousarray(pixels[0, inverse.ravel(), :3].reshape(encoded.shape), np.float32)
 
 
 def linear_to_srgb(linear: np.ndarray) -> np.ndarray:

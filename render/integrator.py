@@ -76,8 +76,9 @@ SLOTS = 4
 #: the tracer's channels per pixel, means over its samples: the path-traced light from the plate
 #: and from everything else (``reflect``), the share of samples that saw the backdrop, the bubble
 #: coverage (A) and, premultiplied by it, the depth and the normal; the plate's weight
-#: (``transmit``) and, times its luminance, the plate coordinate reached; the slot + 1 of each of
-#: the pixel's bubbles (0: none) and its share of the samples; then the number of samples taken
+#: (``transmit``) and, times its luminance, the plate coordinate first reached; the slot + 1 of
+#: each of the pixel's bubbles (0: none) and its share of the samples; then the number of samples
+#: taken
 CHANNELS = (
     *("plate.R", "plate.G", "plate.B", "reflect.R", "reflect.G", "reflect.B"),
     *("backdrop", "A", "Z", "N.X", "N.Y", "N.Z"),
@@ -467,9 +468,11 @@ class PixelTracer:
         values["stmap.u"], values["stmap.v"] = light["stmap"].x, light["stmap"].y
         return values, dr.select(bubble, slot, 0.0)
 
-    def _reached_plate(self, lights, weight, uv, on_plate, distance):
+    def _reached_plate(self, lights, weight, uv, on_plate, distance, sampled=False):
         """`lights` with a path's arrival on the plate at texture `uv`, with `weight`, where
-        `on_plate`; `distance` from the camera to the point (the water's direct view there)."""
+        `on_plate`; `distance` from the camera to the point (the water's direct view there).
+        `sampled`: the arrival of an emitter sample, whose point on the plate is the light's
+        sample rather than where the path goes, so it is never the path's first."""
         dr, mi = self._dr, self._mi
         if self._water:
             # the plate emits what the direct view's absorption takes back: its weight as seen
@@ -480,11 +483,13 @@ class PixelTracer:
         # refraction, which holds most of the plate's weight. An internal reflection reaches
         # the plate a few per cent as bright, far from it, and its own coordinate would pull
         # the mean away from where the pixel's plate detail is
-        first = on_plate & ~lights["arrived"]
-        lights["first_coordinate"] = dr.select(first, coordinate, lights["first_coordinate"])
-        lights["arrived"] = lights["arrived"] | on_plate
+        if not sampled:
+            first = on_plate & ~lights["arrived"]
+            lights["first_coordinate"] = dr.select(first, coordinate, lights["first_coordinate"])
+            lights["arrived"] = lights["arrived"] | on_plate
+        counted = dr.select(lights["arrived"], lights["first_coordinate"], coordinate)
         lights["transmit"] += weight
-        lights["stmap"] += mi.luminance(weight) * lights["first_coordinate"]
+        lights["stmap"] += mi.luminance(weight) * counted
         return lights
 
     def _arrive(self, lights, ray, hit, throughput, in_water, active, copy, previous=None):
@@ -591,9 +596,9 @@ class PixelTracer:
         """The light along the path of camera `ray`, whose preliminary first hit is `first`
         (the bubbles of `copy`, `_intersect`):
         ``plate`` (its emission reached), ``reflect`` (every other emitter's), ``transmit``
-        (the plate's weight) and ``stmap`` (the plate coordinate times that weight's
-        luminance); and the shading normal at the first hit (0 where the path is not
-        `active`)."""
+        (the plate's weight) and ``stmap`` (the plate coordinate the path first reached,
+        times that weight's luminance); and the shading normal at the first hit (0 where the
+        path is not `active`)."""
         dr, mi = self._dr, self._mi
 
         def body(sampler, ray, hit, lights, throughput, eta, depth, previous, state):
@@ -712,6 +717,7 @@ class PixelTracer:
             direction.uv,
             on_plate,
             dr.norm(direction.p - self._position),
+            sampled=True,
         )
 
 

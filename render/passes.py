@@ -107,7 +107,8 @@ def replated(passes: dict[str, np.ndarray], plate: np.ndarray) -> np.ndarray:
         ``reflect.R`` ... ``transmit.B``, ``stmap.u``, ``stmap.v`` and ``stmapblur.size``, as
         `FrameImages.passes` holds them or `images.read_exr` reads them.
     plate : (h', w', 3) float
-        The new plate, linear, over the plate's frame (the STMap's 0-1).
+        The new plate, linear, over the plate's frame (the STMap's 0-1), at the render's
+        resolution (`render.resolution`, whose pixels ``stmapblur.size`` counts).
 
     Returns
     -------
@@ -121,10 +122,11 @@ def replated(passes: dict[str, np.ndarray], plate: np.ndarray) -> np.ndarray:
     table = np.zeros((height + 1, width + 1, 3))
     table[1:, 1:] = np.asarray(plate, dtype=np.float64).cumsum(axis=0).cumsum(axis=1)
     half = np.maximum(passes[FOOTPRINT_LAYER], 1.0) / 2
-    left = np.clip(np.rint(x - half), 0, width - 1).astype(int)
-    right = np.clip(np.rint(x + half), left + 1, width).astype(int)
-    top = np.clip(np.rint(y - half), 0, height - 1).astype(int)
-    bottom = np.clip(np.rint(y + half), top + 1, height).astype(int)
+    # edges rounded half up, so that a box is as wide wherever its centre falls
+    left = np.clip(np.floor(x - half + 0.5), 0, width - 1).astype(int)
+    right = np.clip(np.floor(x + half + 0.5), left + 1, width).astype(int)
+    top = np.clip(np.floor(y - half + 0.5), 0, height - 1).astype(int)
+    bottom = np.clip(np.floor(y + half + 0.5), top + 1, height).astype(int)
     total = table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
     seen = total / ((right - left) * (bottom - top))[..., None]
     layers = {

@@ -148,6 +148,9 @@ def test_the_passes_rebuild_the_bubbles_over_a_photograph_by_the_readme_recipe(
     expected = np.dstack([truth[c] for c in "RGB"]) + (1 - truth["A"][..., None]) * photograph
     rebuilt = replated(passes, photograph) + (1 - alpha) * photograph
     assert _psnr(rebuilt[covered], expected[covered]) >= 30.0
+    # what the photograph seen through the bubbles gives: without it they are not rebuilt
+    reflected = np.dstack([passes[f"reflect.{c}"] for c in "RGB"])
+    assert _psnr((reflected + (1 - alpha) * photograph)[covered], expected[covered]) < 25.0
 
 
 def _axes(camera):
@@ -203,17 +206,20 @@ def _through_sphere(origin, direction, centre, radius):
     return exit_point, onward, entering * leaving
 
 
+@pytest.mark.parametrize("roughness", [0.0, 0.05])
 def test_the_stmap_points_where_snells_law_refracts_each_pixel_through_a_lone_bubble(
-    write_scene, tmp_path, jit_variant
+    write_scene, tmp_path, jit_variant, roughness
 ):
     # a lone bubble's straight-through refraction, traced by Snell's law through the sphere the
     # mesh is: the plate point each pixel's STMap names. Its internal reflections, a few per
-    # cent of the light, arrive elsewhere and must not pull the coordinate off it
+    # cent of the light, arrive elsewhere and must not pull the coordinate off it, nor, on a
+    # rough bubble, the light sampled from the plate
     width, height = 192, 120
     changes = {
         "bubbles.placed": [{"center": [0.0, 0.0], "radius": 0.8}],
         "render.resolution": [width, height],
         "render.background_distance": 6.0,
+        "render.roughness": roughness,
     }
     plate = _smooth_plate(width, height, 0.3)
     scene = _render(write_scene, tmp_path, jit_variant, "lone", plate, changes=changes, frame=1)
@@ -254,8 +260,13 @@ def test_the_stmap_points_where_snells_law_refracts_each_pixel_through_a_lone_bu
     assert chosen.sum() > 400
     miss = np.hypot((passes["stmap.u"] - u) * width, (passes["stmap.v"] - v) * height)
     # the mesh's facets, strips between its meridians, bend rays a few tenths of a plate pixel
-    # off the sphere's; a mean with the internal reflections' coordinates is pixels off
-    assert miss[chosen].max() < 1.0  # plate pixels
+    # off the sphere's; a mean with the internal reflections' coordinates is pixels off, and
+    # one with a rough surface's light samples on the plate (points the light picks, not the
+    # path) tens of pixels. A rough surface spreads each pixel's refraction over a few plate
+    # pixels about Snell's point, so that only its median holds to it
+    assert np.median(miss[chosen]) < 0.5  # plate pixels
+    if roughness == 0:
+        assert miss[chosen].max() < 1.0
 
 
 def _decoded(channels, header):
