@@ -33,8 +33,8 @@ the light of every other emitter (``reflect``), the weight of the plate (``trans
 water, the share the direct view's absorption leaves, so that it multiplies the plate as seen)
 and, weighted by the weight's luminance, the plate coordinate the path reached first
 (``stmap``: its straight-through refraction; the weaker internal reflections that reach the
-plate later, elsewhere, are counted there too, so that one coordinate a pixel keeps to the
-plate detail most of its light shows).
+plate later, elsewhere, are counted at that first coordinate too, so that one coordinate a
+pixel keeps to the plate detail most of its light shows).
 The bubbles a pixel's camera rays first meet are counted per slot, up to `SLOTS` distinct
 bubbles a pixel, and ranked by their counts in the kernel (Cryptomatte's ranks).
 
