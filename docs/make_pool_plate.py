@@ -19,6 +19,12 @@ ROOT = Path(__file__).resolve().parents[1]
 WIDTH, HEIGHT = 960, 540
 #: the wall's height in view, metres; tiles of 12.5 cm
 VIEW_HEIGHT, TILE = 1.6, 0.125
+#: the plate's mean linear luminance: exposed as a camera's reflected-light meter exposes a
+#: scene, to about 12 % (its mid-grey). The wall as lit here averages 39 %, 1.7 stops over:
+#: against it the display's shoulder held the bubbles' mean at 1.2 times the water's
+MEAN_LUMINANCE = 0.12
+#: Rec.709 luminance weights
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
 
 def pool_plate(width: int = WIDTH, height: int = HEIGHT) -> np.ndarray:
@@ -46,6 +52,7 @@ def pool_plate(width: int = WIDTH, height: int = HEIGHT) -> np.ndarray:
     water = np.array([0.10, 0.48, 0.66]) * (0.75 + 0.35 * y / VIEW_HEIGHT)[..., None]
     veil = (0.55 + 0.2 * (1.0 - y / VIEW_HEIGHT))[..., None]
     linear = (1.0 - veil) * lit * np.array([0.55, 0.85, 1.0]) + veil * water
+    linear *= MEAN_LUMINANCE / float(np.mean(linear @ LUMINANCE))
     encoded = np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
     return np.clip(encoded, 0.0, 1.0)
 

@@ -5,7 +5,8 @@
 # sky and a high sun through Snell's window mirrored in their tops and rims, the plate's blue for
 # the light the water scatters. bubble-render scenes/sunlit-pool.yaml
 # Plate: scenes/plates/sunlit-pool.jpg (8-bit, display-referred: read through the inverse of
-# the PNG's display transform), made by docs/make_pool_plate.py.
+# the PNG's display transform), made by docs/make_pool_plate.py, exposed as a camera's meter
+# exposes it (mean luminance 12 %).
 version: 1
 seed: 24
 frames:
@@ -40,8 +41,7 @@ render:
     aperture: 0.0015
     focus_distance: 0.2
   motion_blur: {shutter: 0.5, steps: 8}
-  # a pool's white walls scatter far more than open water: the window, against the plate, brighter
-  environment: {sun_elevation: 65, sun_azimuth: 20, sky_brightness: 2}
+  environment: {sun_elevation: 65, sun_azimuth: 20}
   water: {absorption: true, depth: 1.5, type: IB}
 output:
   directory: renders/sunlit-pool
