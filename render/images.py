@@ -43,18 +43,60 @@ def display_to_linear(encoded: np.ndarray, transform: tuple[str, str] | None = N
     if transform is None:
         return srgb_to_linear(encoded)
     display, view = transform
-    # each colour once: an 8-bit plate holds a few thousand, and the inverse of a display
-    # transform costs as much a pixel as the rest of a plate's reading (16-bit steps tell any
-    # 8- or 16-bit value apart)
-    steps = np.rint(np.asarray(encoded, dtype=np.float64).reshape(-1, 3) * 65535).astype(np.uint64)
+    flat = np.asarray(encoded, dtype=np.float32).reshape(-1, 3)
+    # an 8-bit plate holds a few thousand colours (16-bit steps tell any 8- or 16-bit value
+    # apart, in single precision too)
+    steps = np.rint(flat * np.float32(65535)).astype(np.uint64)
     keys = (steps[:, 0] << np.uint64(32)) | (steps[:, 1] << np.uint64(16)) | steps[:, 2]
-    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    colours = np.ascontiguousarray(encoded.reshape(-1, 3)[first][None], dtype=np.float32)
-    linear = oiio.ImageBufAlgo.ociodisplay(
-        oiio.ImageBuf(colours), display, view, colour_space("rec709"), inverse=True
+    colours, inverse = _distinct(keys, flat)
+    linear = _ociodisplay(colours, display, view, "rec709", inverse=True)
+    return linear.take(inverse, axis=0).reshape(np.shape(encoded))
+
+
+def _distinct(keys: np.ndarray, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A pixel of each distinct key among (n,) `keys`, of (n, 3) `pixels`: (k, 3) colours, and
+    the (n,) index of each pixel's. A sort and a search: half the time of ``np.unique``'s sort
+    with indices, as a plate sequence's every frame and every PNG ask for it."""
+    ordered = np.sort(keys)
+    distinct = ordered[np.concatenate(([True], ordered[1:] != ordered[:-1]))]
+    inverse = np.searchsorted(distinct, keys)
+    pixel_of_key = np.empty(len(distinct), np.intp)
+    pixel_of_key[inverse] = np.arange(len(keys))
+    return pixels[pixel_of_key], inverse
+
+
+def _ociodisplay(
+    colours: np.ndarray, display: str, view: str, working: str, inverse: bool = False
+) -> np.ndarray:
+    """(n, 3) linear `colours` in the working space `working` through OpenColorIO's (display,
+    view) transform (or its `inverse`, display-referred colours to linear): (n, 3) float32."""
+    buffer = oiio.ImageBufAlgo.ociodisplay(
+        oiio.ImageBuf(np.ascontiguousarray(colours[None], dtype=np.float32)),
+        display,
+        view,
+        colour_space(working),
+        inverse=inverse,
     )
-    pixels = pixels_of(linear, f"OpenColorIO inverse of display {display!r}, view {view!r}")
-    return np.ascontiguousarray(pixels[0, inverse.ravel(), :3].reshape(encoded.shape), np.float32)
+    direction = "inverse of display" if inverse else "display"
+    return pixels_of(buffer, f"OpenColorIO {direction} {display!r}, view {view!r}")[0, :, :3]
+
+
+def _display_encoded(colour: np.ndarray, display: str, view: str, working: str) -> np.ndarray:
+    """(h, w, 3) linear `colour` in `working` through OpenColorIO's (display, view): each
+    distinct colour once (a composite's plate repeats an 8-bit plate's few thousand colours
+    over most of the frame; OpenColorIO gives each pixel the same whatever its neighbours)."""
+    flat = np.ascontiguousarray(colour, dtype=np.float32).reshape(-1, 3)
+    bits = flat.view(np.uint32).astype(np.uint64)
+    # the three channels' bits mixed into one key: a clash of two colours is checked for
+    keys = ((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ (bits[:, 2] * np.uint64(GOLDEN))
+    colours, inverse = _distinct(keys, flat)
+    if not np.array_equal(colours[inverse], flat):  # two colours of one key: each pixel its own
+        colours, inverse = flat, np.arange(len(flat))
+    return _ociodisplay(colours, display, view, working).take(inverse, axis=0).reshape(colour.shape)
+
+
+#: 2^64 over the golden ratio: multiplying by it spreads a channel's bits over the whole key
+GOLDEN = 0x9E3779B97F4A7C15
 
 
 def linear_to_srgb(linear: np.ndarray) -> np.ndarray:
@@ -251,9 +293,7 @@ def write_png(
         weight = alpha[..., None]
         colour = np.where(weight > 0, colour / np.where(weight > 0, weight, 1.0), 0.0)
     if display is not None:
-        linear = oiio.ImageBuf(np.ascontiguousarray(colour, dtype=np.float32))
-        buffer = oiio.ImageBufAlgo.ociodisplay(linear, display, view or "", colour_space(working))
-        encoded = pixels_of(buffer, f"OpenColorIO display {display!r}, view {view!r}")[..., :3]
+        encoded = _display_encoded(colour, display, view or "", working)
     else:
         encoded = linear_to_srgb(convert(colour, working, "rec709"))
     if alpha is not None:

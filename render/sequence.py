@@ -225,7 +225,9 @@ class SequenceRenderer:
             if sky is not None:
                 # Mitsuba's envmap keeps its texels with a column of wrap-around on each side
                 wrapped = np.concatenate([sky[:, -1:], sky, sky[:, :1]], axis=1)
-                params["sky.data"] = type(params["sky.data"])(wrapped.astype(np.float32))
+                params["sky.data"] = type(params["sky.data"])(
+                    wrapped.astype(np.float32, copy=False)
+                )
         for index, light in enumerate(self.settings.lights):
             view = (rotation, translation)
             params[f"light_{index}.to_world"] = light_transform(

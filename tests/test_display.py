@@ -116,6 +116,29 @@ def test_a_plate_is_linearised_as_the_inverse_transform_takes_each_pixel(tmp_pat
     np.testing.assert_array_equal(display_to_linear(encoded, ACES), every)
 
 
+@pytest.mark.parametrize("clash", [False, True])
+def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
+    tmp_path, rng, clash, monkeypatch
+):
+    # a composite: a plate of few colours over most of the frame, a bubble's unique ones;
+    # each colour is encoded once and spread back. With every key made to clash (the key
+    # mixing of the third channel switched off, and colours alike but for it) it must notice
+    # and encode each pixel its own
+    from bubble_render.render import images
+
+    plate = rng.random((8, 3)).astype(np.float32)[rng.integers(0, 8, size=(30, 40))]
+    plate[:, :, 2] = plate[:, :, 2] if not clash else rng.random((30, 40)).astype(np.float32)
+    plate[10:20, 15:25] = 4.0 * rng.random((10, 10, 3)).astype(np.float32)
+    if clash:
+        monkeypatch.setattr(images, "GOLDEN", 0)
+    write_png(tmp_path / "composite.png", plate, None, *ACES)
+    every = oiio.ImageBufAlgo.ociodisplay(
+        oiio.ImageBuf(plate), *ACES, colour_space("rec709")
+    ).get_pixels(oiio.FLOAT)[..., :3]
+    expected = np.round(np.clip(every, 0.0, 1.0) * 255.0).astype(int)
+    np.testing.assert_array_equal(_png(tmp_path / "composite.png"), expected)
+
+
 @pytest.mark.parametrize("kind", ["a FIFO", "a directory"])
 def test_an_ocio_that_names_no_config_is_one_line_not_a_hang(tmp_path, kind):
     """OpenColorIO would wait on a FIFO for ever (``validate`` too); a folder is no config."""
