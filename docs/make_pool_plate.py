@@ -33,10 +33,12 @@ def pool_plate(width: int = WIDTH, height: int = HEIGHT) -> np.ndarray:
     rows, columns = np.mgrid[0:height, 0:width].astype(np.float64)
     y = (1.0 - rows / height) * VIEW_HEIGHT  # metres up the wall from the view's bottom
     x = (columns - width / 2) / height * VIEW_HEIGHT
-    # tiles: pale blue-white, grout lines a little darker, a dark blue lane line
+    # tiles: pale blue-white, grout lines a little darker, a dark blue lane line off to the
+    # left: right behind the exhale, a stripe narrower than the bubbles' surroundings showed
+    # through them bluer than the water around them (their hue shift +1 degree)
     grout = np.maximum(np.abs(((x / TILE) % 1.0) - 0.5), np.abs(((y / TILE) % 1.0) - 0.5))
     tile = np.where(grout > 0.455, 0.62, 1.0)[..., None] * np.array([0.80, 0.90, 0.94])
-    lane = np.abs(x - 0.15) < 0.11
+    lane = np.abs(x + 0.9) < 0.11
     tile[lane] *= np.array([0.25, 0.35, 0.65])
     tile *= 1.0 + 0.04 * rng.standard_normal((height, width, 1))
     # caustics: bright ridges where a sum of warped waves crosses zero
