@@ -19,9 +19,10 @@ ROOT = Path(__file__).resolve().parents[1]
 WIDTH, HEIGHT = 960, 540
 #: the wall's height in view, metres; tiles of 12.5 cm
 VIEW_HEIGHT, TILE = 1.6, 0.125
-#: the plate's mean linear luminance: exposed as a camera's reflected-light meter exposes a
-#: scene, to about 12 % (its mid-grey). The wall as lit here averages 39 %, 1.7 stops over:
-#: against it the display's shoulder held the bubbles' mean at 1.2 times the water's
+#: the plate's mean luminance as its sRGB values decode: exposed as a camera's reflected-light
+#: meter exposes a scene, to about 12 % (its mid-grey). The wall as lit here averages 39 %,
+#: 1.7 stops over: against it the display's shoulder held the bubbles' mean at 1.2 times the
+#: water's
 MEAN_LUMINANCE = 0.12
 #: Rec.709 luminance weights
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])

@@ -42,34 +42,62 @@ def display_to_linear(encoded: np.ndarray, transform: tuple[str, str] | None = N
     shows them as they were, or through the sRGB decoding curve when there is none."""
     if transform is None:
         return srgb_to_linear(encoded)
-    display, view = transform
-    flat = np.asarray(encoded, dtype=np.float32).reshape(-1, 3)
-    # an 8-bit plate holds a few thousand colours (16-bit steps tell any 8- or 16-bit value
-    # apart, in single precision too)
-    steps = np.rint(flat * np.float32(65535)).astype(np.uint64)
+    # an 8-bit plate holds a few thousand colours: 16-bit steps tell any 8- or 16-bit value
+    # apart, and a generated plate's colours within a step take their first pixel's
+    steps = np.rint(np.asarray(encoded, dtype=np.float64).reshape(-1, 3) * 65535).astype(np.uint64)
     keys = (steps[:, 0] << np.uint64(32)) | (steps[:, 1] << np.uint64(16)) | steps[:, 2]
-    colours, inverse = _distinct(keys, flat)
-    linear = _ociodisplay(colours, display, view, "rec709", inverse=True)
-    return linear.take(inverse, axis=0).reshape(np.shape(encoded))
+    return _each_colour_once(encoded, keys, *transform, "rec709", inverse=True)
 
 
-def _distinct(keys: np.ndarray, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A pixel of each distinct key among (n,) `keys`, of (n, 3) `pixels`: (k, 3) colours, and
-    the (n,) index of each pixel's. A sort and a search: half the time of ``np.unique``'s sort
-    with indices, as a plate sequence's every frame and every PNG ask for it."""
+def _display_encoded(colour: np.ndarray, display: str, view: str, working: str) -> np.ndarray:
+    """(h, w, 3) linear `colour` in `working` through OpenColorIO's (display, view), exactly as
+    the whole image through it (OpenColorIO gives each pixel the same whatever its neighbours),
+    each distinct colour once: a composite's plate repeats an 8-bit plate's few thousand
+    colours over most of the frame."""
+    bits = np.asarray(colour, dtype=np.float32).reshape(-1, 3).view(np.uint32).astype(np.uint64)
+    keys = ((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ (bits[:, 2] * np.uint64(KEY_MIX))
+    return _each_colour_once(colour, keys, display, view, working, exact=True)
+
+
+#: 2^64 over the golden ratio: multiplied by it, the third channel's bits spread over a key
+KEY_MIX = 0x9E3779B97F4A7C15
+
+
+def _each_colour_once(
+    pixels: np.ndarray,
+    keys: np.ndarray,
+    display: str,
+    view: str,
+    working: str,
+    inverse: bool = False,
+    exact: bool = False,
+) -> np.ndarray:
+    """(h, w, 3) `pixels` through `_ociodisplay`, once for each distinct one of the (h * w,)
+    `keys` (the colour of its first pixel); `exact`: keys that two colours may share, checked
+    bit for bit, every pixel taken on its own where any do."""
+    flat = np.asarray(pixels, dtype=np.float32).reshape(-1, 3)
+    # a sort and a search: half the time of np.unique's sort with indices (every PNG and a
+    # plate sequence's every frame ask for it)
     ordered = np.sort(keys)
-    distinct = ordered[np.concatenate(([True], ordered[1:] != ordered[:-1]))]
-    inverse = np.searchsorted(distinct, keys)
-    pixel_of_key = np.empty(len(distinct), np.intp)
-    pixel_of_key[inverse] = np.arange(len(keys))
-    return pixels[pixel_of_key], inverse
+    new = np.ones(len(ordered), dtype=bool)
+    new[1:] = ordered[1:] != ordered[:-1]
+    distinct = ordered[new]
+    key_of_pixel = np.searchsorted(distinct, keys)
+    first = np.full(len(distinct), len(keys), dtype=np.intp)
+    np.minimum.at(first, key_of_pixel, np.arange(len(keys)))
+    if exact and not np.array_equal(
+        flat[first][key_of_pixel].view(np.uint32), flat.view(np.uint32)
+    ):
+        first = key_of_pixel = np.arange(len(keys))
+    converted = _ociodisplay(flat[first], display, view, working, inverse)
+    return converted.take(key_of_pixel, axis=0).reshape(np.shape(pixels))
 
 
 def _ociodisplay(
     colours: np.ndarray, display: str, view: str, working: str, inverse: bool = False
 ) -> np.ndarray:
-    """(n, 3) linear `colours` in the working space `working` through OpenColorIO's (display,
-    view) transform (or its `inverse`, display-referred colours to linear): (n, 3) float32."""
+    """(n, 3) colours through OpenColorIO's (display, view) transform, from linear in the
+    working space `working` to display-referred, or with `inverse` back: (n, 3) float32."""
     buffer = oiio.ImageBufAlgo.ociodisplay(
         oiio.ImageBuf(np.ascontiguousarray(colours[None], dtype=np.float32)),
         display,
@@ -79,24 +107,6 @@ def _ociodisplay(
     )
     direction = "inverse of display" if inverse else "display"
     return pixels_of(buffer, f"OpenColorIO {direction} {display!r}, view {view!r}")[0, :, :3]
-
-
-def _display_encoded(colour: np.ndarray, display: str, view: str, working: str) -> np.ndarray:
-    """(h, w, 3) linear `colour` in `working` through OpenColorIO's (display, view): each
-    distinct colour once (a composite's plate repeats an 8-bit plate's few thousand colours
-    over most of the frame; OpenColorIO gives each pixel the same whatever its neighbours)."""
-    flat = np.ascontiguousarray(colour, dtype=np.float32).reshape(-1, 3)
-    bits = flat.view(np.uint32).astype(np.uint64)
-    # the three channels' bits mixed into one key: a clash of two colours is checked for
-    keys = ((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ (bits[:, 2] * np.uint64(GOLDEN))
-    colours, inverse = _distinct(keys, flat)
-    if not np.array_equal(colours[inverse], flat):  # two colours of one key: each pixel its own
-        colours, inverse = flat, np.arange(len(flat))
-    return _ociodisplay(colours, display, view, working).take(inverse, axis=0).reshape(colour.shape)
-
-
-#: 2^64 over the golden ratio: multiplying by it spreads a channel's bits over the whole key
-GOLDEN = 0x9E3779B97F4A7C15
 
 
 def linear_to_srgb(linear: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@
 # the light the water scatters. bubble-render scenes/sunlit-pool.yaml
 # Plate: scenes/plates/sunlit-pool.jpg (8-bit, display-referred: read through the inverse of
 # the PNG's display transform), made by docs/make_pool_plate.py, exposed as a camera's meter
-# exposes it (mean luminance 12 %).
+# exposes it (mean luminance 12 % as its sRGB values decode).
 version: 1
 seed: 24
 frames:

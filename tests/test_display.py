@@ -120,18 +120,25 @@ def test_a_plate_is_linearised_as_the_inverse_transform_takes_each_pixel(tmp_pat
 def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
     tmp_path, rng, clash, monkeypatch
 ):
-    # a composite: a plate of few colours over most of the frame, a bubble's unique ones;
-    # each colour is encoded once and spread back. With every key made to clash (the key
-    # mixing of the third channel switched off, and colours alike but for it) it must notice
-    # and encode each pixel its own
+    # a composite: a plate of eight colours over most of the frame, a bubble's own colours,
+    # encoded a colour at a time. With every key made to clash (the third channel left out
+    # of the keys, and colours alike but for it), each pixel must be encoded on its own
     from bubble_render.render import images
 
     plate = rng.random((8, 3)).astype(np.float32)[rng.integers(0, 8, size=(30, 40))]
-    plate[:, :, 2] = plate[:, :, 2] if not clash else rng.random((30, 40)).astype(np.float32)
     plate[10:20, 15:25] = 4.0 * rng.random((10, 10, 3)).astype(np.float32)
     if clash:
-        monkeypatch.setattr(images, "GOLDEN", 0)
+        plate[:, :, 2] = rng.random((30, 40)).astype(np.float32)
+        monkeypatch.setattr(images, "KEY_MIX", 0)
+    encoded = []
+    ociodisplay = images._ociodisplay
+    monkeypatch.setattr(
+        images,
+        "_ociodisplay",
+        lambda colours, *args: encoded.append(len(colours)) or ociodisplay(colours, *args),
+    )
     write_png(tmp_path / "composite.png", plate, None, *ACES)
+    assert encoded == [30 * 40 if clash else 8 + 10 * 10]
     every = oiio.ImageBufAlgo.ociodisplay(
         oiio.ImageBuf(plate), *ACES, colour_space("rec709")
     ).get_pixels(oiio.FLOAT)[..., :3]
