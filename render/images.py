@@ -74,7 +74,7 @@ def _each_colour_once(
 ) -> np.ndarray:
     """(h, w, 3) `pixels` through `_ociodisplay`, once for each distinct one of the (h * w,)
     `keys` (the colour of its first pixel); `exact`: keys that two colours may share, checked
-    bit for bit, every pixel taken on its own where any do."""
+    bit for bit, every pixel taken on its own where any do, or where most keys are distinct."""
     flat = np.asarray(pixels, dtype=np.float32).reshape(-1, 3)
     # a sort and a search: half the time of np.unique's sort with indices (every PNG and a
     # plate sequence's every frame ask for it)
@@ -82,6 +82,10 @@ def _each_colour_once(
     new = np.ones(len(ordered), dtype=bool)
     new[1:] = ordered[1:] != ordered[:-1]
     distinct = ordered[new]
+    if exact and 2 * len(distinct) > len(keys):
+        # a plate resampled to the frame (every pixel a colour of its own): the search and
+        # the gathers would cost more than they save (1.6 s against 0.9 at 1080p)
+        return _ociodisplay(flat, display, view, working, inverse).reshape(np.shape(pixels))
     key_of_pixel = np.searchsorted(distinct, keys)
     first = np.full(len(distinct), len(keys), dtype=np.intp)
     np.minimum.at(first, key_of_pixel, np.arange(len(keys)))
