@@ -116,18 +116,21 @@ def test_a_plate_is_linearised_as_the_inverse_transform_takes_each_pixel(tmp_pat
     np.testing.assert_array_equal(display_to_linear(encoded, ACES), every)
 
 
-@pytest.mark.parametrize("clash", [False, True])
+@pytest.mark.parametrize("plate_kind", ["few colours", "keys that clash", "resampled"])
 def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
-    tmp_path, rng, clash, monkeypatch
+    tmp_path, rng, plate_kind, monkeypatch
 ):
     # a composite: a plate of eight colours over most of the frame, a bubble's own colours,
     # encoded a colour at a time. With every key made to clash (the third channel left out
-    # of the keys, and colours alike but for it), each pixel must be encoded on its own
+    # of the keys, and colours alike but for it), or a plate resampled to the frame (every
+    # pixel its own colour), each pixel must be encoded on its own
     from bubble_render.render import images
 
     plate = rng.random((8, 3)).astype(np.float32)[rng.integers(0, 8, size=(30, 40))]
+    if plate_kind == "resampled":
+        plate = rng.random((30, 40, 3)).astype(np.float32)
     plate[10:20, 15:25] = 4.0 * rng.random((10, 10, 3)).astype(np.float32)
-    if clash:
+    if plate_kind == "keys that clash":
         plate[:, :, 2] = rng.random((30, 40)).astype(np.float32)
         monkeypatch.setattr(images, "KEY_MIX", 0)
     encoded = []
@@ -138,7 +141,7 @@ def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
         lambda colours, *args: encoded.append(len(colours)) or ociodisplay(colours, *args),
     )
     write_png(tmp_path / "composite.png", plate, None, *ACES)
-    assert encoded == [30 * 40 if clash else 8 + 10 * 10]
+    assert encoded == [8 + 10 * 10 if plate_kind == "few colours" else 30 * 40]
     every = oiio.ImageBufAlgo.ociodisplay(
         oiio.ImageBuf(plate), *ACES, colour_space("rec709")
     ).get_pixels(oiio.FLOAT)[..., :3]
