@@ -52,15 +52,28 @@ def display_to_linear(encoded: np.ndarray, transform: tuple[str, str] | None = N
 def _display_encoded(colour: np.ndarray, display: str, view: str, working: str) -> np.ndarray:
     """(h, w, 3) linear `colour` in `working` through OpenColorIO's (display, view), exactly as
     the whole image through it (OpenColorIO gives each pixel the same whatever its neighbours),
-    each distinct colour once: a composite's plate repeats an 8-bit plate's few thousand
-    colours over most of the frame."""
-    bits = np.asarray(colour, dtype=np.float32).reshape(-1, 3).view(np.uint32).astype(np.uint64)
-    keys = ((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ (bits[:, 2] * np.uint64(KEY_MIX))
-    return _each_colour_once(colour, keys, display, view, working, exact=True)
+    each distinct colour once where most pixels share theirs: a composite's plate repeats an
+    8-bit plate's few thousand colours over most of the frame, unless it was resampled to it."""
+    flat = np.asarray(colour, dtype=np.float32).reshape(-1, 3)
+    sample = _colour_keys(flat[::SAMPLE_STEP])
+    if 2 * len(np.unique(sample)) > len(sample):
+        # the keys, their sort and search would cost more than they save: 0.1 s of a 1080p
+        # frame's 1.0
+        return _ociodisplay(colour, display, view, working)
+    return _each_colour_once(colour, _colour_keys(flat), display, view, working, exact=True)
+
+
+def _colour_keys(colours: np.ndarray) -> np.ndarray:
+    """(n,) uint64 keys of (n, 3) float32 `colours`, their bits mixed: equal colours, equal
+    keys (two others may share one)."""
+    bits = colours.view(np.uint32).astype(np.uint64)
+    return ((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ (bits[:, 2] * np.uint64(KEY_MIX))
 
 
 #: 2^64 over the golden ratio: multiplied by it, the third channel's bits spread over a key
 KEY_MIX = 0x9E3779B97F4A7C15
+#: one pixel in this many, sampled, tells whether most of an image's colours are distinct
+SAMPLE_STEP = 16
 
 
 def _each_colour_once(
@@ -74,43 +87,52 @@ def _each_colour_once(
 ) -> np.ndarray:
     """(h, w, 3) `pixels` through `_ociodisplay`, once for each distinct one of the (h * w,)
     `keys` (the colour of its first pixel); `exact`: keys that two colours may share, checked
-    bit for bit, every pixel taken on its own where any do, or where most keys are distinct."""
-    flat = np.asarray(pixels, dtype=np.float32).reshape(-1, 3)
+    bit for bit, the image taken whole where any do."""
+    image = np.asarray(pixels, dtype=np.float32)
+    flat = image.reshape(-1, 3)
     # a sort and a search: half the time of np.unique's sort with indices (every PNG and a
     # plate sequence's every frame ask for it)
     ordered = np.sort(keys)
     new = np.ones(len(ordered), dtype=bool)
     new[1:] = ordered[1:] != ordered[:-1]
     distinct = ordered[new]
-    if exact and 2 * len(distinct) > len(keys):
-        # a plate resampled to the frame (every pixel a colour of its own): the search and
-        # the gathers would cost more than they save (1.6 s against 0.9 at 1080p)
-        return _ociodisplay(flat, display, view, working, inverse).reshape(np.shape(pixels))
     key_of_pixel = np.searchsorted(distinct, keys)
     first = np.full(len(distinct), len(keys), dtype=np.intp)
     np.minimum.at(first, key_of_pixel, np.arange(len(keys)))
-    if exact and not np.array_equal(
-        flat[first][key_of_pixel].view(np.uint32), flat.view(np.uint32)
-    ):
-        first = key_of_pixel = np.arange(len(keys))
-    converted = _ociodisplay(flat[first], display, view, working, inverse)
-    return converted.take(key_of_pixel, axis=0).reshape(np.shape(pixels))
+    colours = flat[first]
+    if exact and not np.array_equal(colours[key_of_pixel].view(np.uint32), flat.view(np.uint32)):
+        return _ociodisplay(image, display, view, working, inverse)
+    converted = _ociodisplay(_in_rows(colours), display, view, working, inverse)
+    return converted.reshape(-1, 3)[: len(colours)].take(key_of_pixel, axis=0).reshape(image.shape)
+
+
+def _in_rows(colours: np.ndarray) -> np.ndarray:
+    """(n, 3) `colours` as an image of rows of `OCIO_ROW`, the last filled out with black:
+    OpenImageIO's threads share out an image's rows (one row is one thread's)."""
+    width = min(len(colours), OCIO_ROW) or 1
+    rows = np.zeros((-(-len(colours) // width) * width, 3), dtype=np.float32)
+    rows[: len(colours)] = colours
+    return rows.reshape(-1, width, 3)
+
+
+#: the colours a row of `_in_rows` holds
+OCIO_ROW = 1024
 
 
 def _ociodisplay(
-    colours: np.ndarray, display: str, view: str, working: str, inverse: bool = False
+    image: np.ndarray, display: str, view: str, working: str, inverse: bool = False
 ) -> np.ndarray:
-    """(n, 3) colours through OpenColorIO's (display, view) transform, from linear in the
-    working space `working` to display-referred, or with `inverse` back: (n, 3) float32."""
+    """An (h, w, 3) image through OpenColorIO's (display, view) transform, from linear in the
+    working space `working` to display-referred, or with `inverse` back: (h, w, 3) float32."""
     buffer = oiio.ImageBufAlgo.ociodisplay(
-        oiio.ImageBuf(np.ascontiguousarray(colours[None], dtype=np.float32)),
+        oiio.ImageBuf(np.ascontiguousarray(image, dtype=np.float32)),
         display,
         view,
         colour_space(working),
         inverse=inverse,
     )
     direction = "inverse of display" if inverse else "display"
-    return pixels_of(buffer, f"OpenColorIO {direction} {display!r}, view {view!r}")[0, :, :3]
+    return pixels_of(buffer, f"OpenColorIO {direction} {display!r}, view {view!r}")[..., :3]
 
 
 def linear_to_srgb(linear: np.ndarray) -> np.ndarray:

@@ -138,7 +138,9 @@ def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
     monkeypatch.setattr(
         images,
         "_ociodisplay",
-        lambda colours, *args: encoded.append(len(colours)) or ociodisplay(colours, *args),
+        lambda image, *args: (
+            encoded.append(image.shape[0] * image.shape[1]) or ociodisplay(image, *args)
+        ),
     )
     write_png(tmp_path / "composite.png", plate, None, *ACES)
     assert encoded == [8 + 10 * 10 if plate_kind == "few colours" else 30 * 40]
