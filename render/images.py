@@ -53,14 +53,16 @@ def _display_encoded(colour: np.ndarray, display: str, view: str, working: str) 
     """(h, w, 3) linear `colour` in `working` through OpenColorIO's (display, view), exactly as
     the whole image through it (OpenColorIO gives each pixel the same whatever its neighbours),
     each distinct colour once where most pixels share theirs: a composite's plate repeats an
-    8-bit plate's few thousand colours over most of the frame, unless it was resampled to it."""
-    flat = np.asarray(colour, dtype=np.float32).reshape(-1, 3)
+    8-bit plate's few thousand colours over most of the frame, unless the plate was resampled
+    to the frame."""
+    image = np.asarray(colour, dtype=np.float32)
+    flat = image.reshape(-1, 3)
     sample = _colour_keys(flat[::SAMPLE_STEP])
     if 2 * len(np.unique(sample)) > len(sample):
-        # the keys, their sort and search would cost more than they save: 0.1 s of a 1080p
-        # frame's 1.0
-        return _ociodisplay(colour, display, view, working)
-    return _each_colour_once(colour, _colour_keys(flat), display, view, working, exact=True)
+        # keying and sorting a resampled plate's colours (1.4 million at 1080p) would cost
+        # 0.1 s more than OpenColorIO saves on them
+        return _ociodisplay(image, display, view, working)
+    return _each_colour_once(image, _colour_keys(flat), display, view, working, exact=True)
 
 
 def _colour_keys(colours: np.ndarray) -> np.ndarray:
@@ -108,7 +110,7 @@ def _each_colour_once(
 
 def _in_rows(colours: np.ndarray) -> np.ndarray:
     """(n, 3) `colours` as an image of rows of `OCIO_ROW`, the last filled out with black:
-    OpenImageIO's threads share out an image's rows (one row is one thread's)."""
+    OpenImageIO's threads split an image by rows, never within one."""
     width = min(len(colours), OCIO_ROW) or 1
     rows = np.zeros((-(-len(colours) // width) * width, 3), dtype=np.float32)
     rows[: len(colours)] = colours

@@ -100,13 +100,14 @@ def test_the_plate_comes_out_of_the_png_as_it_went_in(tmp_path, mode):
 @pytest.mark.parametrize("depth", [oiio.UINT8, oiio.UINT16])
 def test_a_plate_is_linearised_as_the_inverse_transform_takes_each_pixel(tmp_path, depth, rng):
     # the plate's colours are each taken once and spread back: the same as the transform of
-    # every pixel, from an 8-bit file (few colours, many pixels each) or a 16-bit one
+    # every pixel, from an 8-bit file (few colours, many pixels each) or a 16-bit one; more
+    # colours than a row of OpenColorIO's image holds
     top = 255 if depth == oiio.UINT8 else 65535
-    codes = rng.integers(0, top + 1, size=(30, 40, 3))
-    codes[:10] = codes[10:20]  # colours many pixels share
-    codes[20:] = codes[10:20, :, [1, 0, 2]]  # and colours of the same channels in other orders
-    buffer = oiio.ImageBuf(oiio.ImageSpec(40, 30, 3, depth))
-    buffer.set_pixels(oiio.ROI(0, 40, 0, 30, 0, 1, 0, 3), codes.astype(np.float32) / top)
+    codes = rng.integers(0, top + 1, size=(60, 40, 3))
+    codes[:20] = codes[20:40]  # colours many pixels share
+    codes[40:] = codes[20:40, :, [1, 0, 2]]  # and colours of the same channels in other orders
+    buffer = oiio.ImageBuf(oiio.ImageSpec(40, 60, 3, depth))
+    buffer.set_pixels(oiio.ROI(0, 40, 0, 60, 0, 1, 0, 3), codes.astype(np.float32) / top)
     assert buffer.write(str(tmp_path / "plate.png"))
     encoded, linear = read_image(tmp_path / "plate.png")
     assert not linear
@@ -123,7 +124,8 @@ def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
     # a composite: a plate of eight colours over most of the frame, a bubble's own colours,
     # encoded a colour at a time. With every key made to clash (the third channel left out
     # of the keys, and colours alike but for it), or a plate resampled to the frame (every
-    # pixel its own colour), each pixel must be encoded on its own
+    # pixel its own colour, told from a sample before any pixel is keyed), the image must go
+    # through OpenColorIO whole
     from bubble_render.render import images
 
     plate = rng.random((8, 3)).astype(np.float32)[rng.integers(0, 8, size=(30, 40))]
@@ -133,7 +135,15 @@ def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
     if plate_kind == "keys that clash":
         plate[:, :, 2] = rng.random((30, 40)).astype(np.float32)
         monkeypatch.setattr(images, "KEY_MIX", 0)
-    encoded = []
+    encoded, keyed = [], []
+    each_colour_once = images._each_colour_once
+    monkeypatch.setattr(
+        images,
+        "_each_colour_once",
+        lambda pixels, *args, **kwargs: (
+            keyed.append(pixels.size // 3) or each_colour_once(pixels, *args, **kwargs)
+        ),
+    )
     ociodisplay = images._ociodisplay
     monkeypatch.setattr(
         images,
@@ -144,6 +154,7 @@ def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
     )
     write_png(tmp_path / "composite.png", plate, None, *ACES)
     assert encoded == [8 + 10 * 10 if plate_kind == "few colours" else 30 * 40]
+    assert keyed == ([] if plate_kind == "resampled" else [30 * 40])
     every = oiio.ImageBufAlgo.ociodisplay(
         oiio.ImageBuf(plate), *ACES, colour_space("rec709")
     ).get_pixels(oiio.FLOAT)[..., :3]
