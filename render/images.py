@@ -42,11 +42,40 @@ def display_to_linear(encoded: np.ndarray, transform: tuple[str, str] | None = N
     shows them as they were, or through the sRGB decoding curve when there is none."""
     if transform is None:
         return srgb_to_linear(encoded)
-    # an 8-bit plate holds a few thousand colours: 16-bit steps tell any 8- or 16-bit value
-    # apart, and a generated plate's colours within a step take their first pixel's
+    image = np.asarray(encoded, dtype=np.float32)
+    levels = _eight_bit_levels(image)
+    if levels is not None:
+        # an 8-bit file's plate (a plate sequence's every frame): its colours told apart by
+        # their codes, each one's place in a table of all 2^24 (a binary search would take
+        # three times as long); only the table's pages that the plate's colours fall in are
+        # ever touched
+        codes = (levels[:, 0] << 16) | (levels[:, 1] << 8) | levels[:, 2]
+        distinct = _distinct(codes)
+        place = np.empty(1 << 24, dtype=np.int32)
+        place[distinct] = np.arange(len(distinct), dtype=np.int32)
+        channels = np.stack([distinct >> 16, (distinct >> 8) & 255, distinct & 255], axis=-1)
+        colours = channels.astype(np.float32) * EIGHT_BIT_STEP
+        return _converted(colours, place[codes], image.shape, *transform, "rec709", inverse=True)
+    # 16-bit steps tell any 16-bit value apart, and a generated plate's colours within a step
+    # take their first pixel's
     steps = np.rint(np.asarray(encoded, dtype=np.float64).reshape(-1, 3) * 65535).astype(np.uint64)
     keys = (steps[:, 0] << np.uint64(32)) | (steps[:, 1] << np.uint64(16)) | steps[:, 2]
-    return _each_colour_once(encoded, keys, *transform, "rec709", inverse=True)
+    return _each_colour_once(image, keys, *transform, "rec709", inverse=True)
+
+
+#: an 8-bit code's step as OpenImageIO reads it: code * (1 / 255) in single precision
+EIGHT_BIT_STEP = np.float32(1 / 255)
+
+
+def _eight_bit_levels(image: np.ndarray) -> np.ndarray | None:
+    """(h * w, 3) uint32 the 8-bit codes of (h, w, 3) float32 `image` where it is an 8-bit
+    file's as OpenImageIO reads it (each value bit for bit a code times `EIGHT_BIT_STEP`);
+    None where it is not."""
+    flat = image.reshape(-1, 3)
+    levels = np.clip(np.rint(flat * np.float32(255)), 0, 255)
+    if not np.array_equal((levels * EIGHT_BIT_STEP).view(np.uint32), flat.view(np.uint32)):
+        return None
+    return levels.astype(np.uint32)
 
 
 def _display_encoded(colour: np.ndarray, display: str, view: str, working: str) -> np.ndarray:
@@ -92,20 +121,38 @@ def _each_colour_once(
     bit for bit, the image taken whole where any do."""
     image = np.asarray(pixels, dtype=np.float32)
     flat = image.reshape(-1, 3)
-    # a sort and a search: half the time of np.unique's sort with indices (every PNG and a
-    # plate sequence's every frame ask for it)
-    ordered = np.sort(keys)
-    new = np.ones(len(ordered), dtype=bool)
-    new[1:] = ordered[1:] != ordered[:-1]
-    distinct = ordered[new]
+    # a sort and a search: half the time of np.unique's sort with indices (every PNG asks)
+    distinct = _distinct(keys)
     key_of_pixel = np.searchsorted(distinct, keys)
     first = np.full(len(distinct), len(keys), dtype=np.intp)
     np.minimum.at(first, key_of_pixel, np.arange(len(keys)))
     colours = flat[first]
     if exact and not np.array_equal(colours[key_of_pixel].view(np.uint32), flat.view(np.uint32)):
         return _ociodisplay(image, display, view, working, inverse)
+    return _converted(colours, key_of_pixel, image.shape, display, view, working, inverse)
+
+
+def _distinct(keys: np.ndarray) -> np.ndarray:
+    """The distinct values of (n,) `keys`, sorted: by a sort, a fifth of `np.unique`'s time."""
+    ordered = np.sort(keys)
+    new = np.ones(len(ordered), dtype=bool)
+    new[1:] = ordered[1:] != ordered[:-1]
+    return ordered[new]
+
+
+def _converted(
+    colours: np.ndarray,
+    key_of_pixel: np.ndarray,
+    shape: tuple[int, ...],
+    display: str,
+    view: str,
+    working: str,
+    inverse: bool = False,
+) -> np.ndarray:
+    """The (h, w, 3) `shape` image whose pixels are the (n, 3) `colours` at the (h * w,)
+    `key_of_pixel`, each colour through `_ociodisplay` once."""
     converted = _ociodisplay(_in_rows(colours), display, view, working, inverse)
-    return converted.reshape(-1, 3)[: len(colours)].take(key_of_pixel, axis=0).reshape(image.shape)
+    return converted.reshape(-1, 3)[: len(colours)].take(key_of_pixel, axis=0).reshape(shape)
 
 
 def _in_rows(colours: np.ndarray) -> np.ndarray:

@@ -134,7 +134,8 @@ def _daylight_environment(
     scattered light where the camera looks would be the plate's brightness there."""
     width, height = DAYLIGHT_SIZE
     window, scattered = _window_and_scattered(light)
-    seen, behind, gradient = plate_light(plate, forward, up, tangent, width, height)
+    from_plate = plate_light(plate, forward, up, tangent, width, height)
+    gradient = from_plate.gradient
     ahead = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
     direction = directions(width, height)
     # where the camera looks, or below the window's edge when it looks up into the window,
@@ -145,16 +146,12 @@ def _daylight_environment(
     model_there = float(scattered[row, column] @ LUMINANCE)
     plate_there = float(gradient[row, column] @ LUMINANCE)
     outside = np.degrees(np.arccos(direction[:, :1, 1])) > critical_angle()  # a row each
-    weight = behind[..., None]
     # the plate's colours a row each, outside the window
     scattered_there = (gradient[:, :1] * outside[..., None]).astype(np.float32)
-    # weight * seen + (1 - weight) * (scattered_there + sky), in place: a plate sequence's
-    # light is made anew every frame
+    # in place: a plate sequence's light is made anew every frame
     light_map = np.float32(sky_brightness * plate_there / max(model_there, 1e-12)) * window
     light_map += scattered_there
-    light_map *= np.float32(1.0) - weight
-    light_map += weight * seen
-    return light_map.astype(np.float32, copy=False)
+    return from_plate.over(light_map).astype(np.float32, copy=False)
 
 
 @functools.lru_cache(maxsize=2)

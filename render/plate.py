@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import OpenImageIO as oiio
@@ -17,6 +18,7 @@ from bubble_render.render.daylight import directions, view_axes
 from bubble_render.render.images import display_to_linear, read_image
 
 __all__ = [
+    "PlateLight",
     "fit_to_view",
     "load_plate",
     "plate_environment",
@@ -188,12 +190,11 @@ def plate_environment(
     sky : (height, width, 3) float32
         Linear radiance, in Mitsuba's ``envmap`` layout (top row straight up, +y).
     """
-    seen, behind, gradient = plate_light(plate, forward, up, tangent, width, height)
+    light = plate_light(plate, forward, up, tangent, width, height)
     theta = (np.arange(height) + 0.5) / height * 180.0
     window = 1.0 / (1.0 + np.exp((theta - SNELL_WINDOW_DEGREES) / 2.5))
-    gradient = gradient * (1.0 + (WINDOW_GAIN - 1.0) * window)[:, None, None]
-    weight = behind[..., None]
-    return (weight * seen + (1.0 - weight) * gradient).astype(np.float32)
+    gradient = light.gradient * (1.0 + (WINDOW_GAIN - 1.0) * window)[:, None, None]
+    return light.over(gradient).astype(np.float32)
 
 
 @functools.lru_cache(maxsize=2)
@@ -208,8 +209,8 @@ def _plate_view(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where the plate lies in each direction of a `width` x `height` map, for a camera looking
     along `forward` (`up`, ``tan(fov / 2)`` `tangent`) at a (rows, columns) `plate`, read
-    through the (rows, columns) `small` plate: how far the direction is behind the view
-    (`plate_light`'s ``behind``), the small plate's texel it sees (its flat index), and, a row
+    through the (rows, columns) `small` plate: the directions behind the view (`PlateLight`'s
+    ``where`` and ``weight``), the small plate's texel each sees (its flat index), and, a row
     of the map each, where in the small plate's rows its elevation falls. Read-only and kept:
     a still camera's plate sequence asks for the same every frame."""
     direction = directions(width, height)
@@ -226,10 +227,47 @@ def _plate_view(
     row = np.clip(((1 - y) / 2 * small[0]).astype(int), 0, small[0] - 1)
     # by elevation alone: one value a row of the map, the same across it
     place = (1.0 - (direction[:, :1, 1] + 1.0) / 2.0) * (small[0] - 1)
-    kept = behind, row * small[1] + col, place
+    # a fifth of the map: the plate is blended in there alone (a plate sequence's light is
+    # made anew every frame)
+    where = np.flatnonzero(behind > 0)
+    kept = where, behind.reshape(-1, 1)[where], (row * small[1] + col).reshape(-1)[where], place
     for array in kept:
         array.setflags(write=False)
     return kept
+
+
+class PlateLight(NamedTuple):
+    """The plate as light in each direction of an equirectangular map (`plate_light`): what
+    the camera sees in the directions behind the bubbles, and the plate's colours by elevation.
+
+    Attributes
+    ----------
+    where : (m,) int
+        The map's directions (flat indices) behind the bubbles: within the view and beyond it,
+        where the plate's light falls off.
+    weight : (m, 1) float32
+        How far each is behind them: 1 within the view, falling off beyond it.
+    seen : (m, 3) float32
+        The softened plate in those directions, its edges carried on beyond the view.
+    gradient : (height, width, 3) float
+        The plate's mean rows from top to bottom by elevation: up sees the top, down the bottom.
+    """
+
+    where: np.ndarray
+    weight: np.ndarray
+    seen: np.ndarray
+    gradient: np.ndarray
+
+    def over(self, light: np.ndarray) -> np.ndarray:
+        """(height, width, 3) `light` with the plate seen over it where the bubbles are in
+        front of it, ``weight * seen + (1 - weight) * light``, in place where it is writable."""
+        if not light.flags.writeable or not light.flags.c_contiguous:
+            light = light.copy()
+        flat = light.reshape(-1, 3)
+        flat[self.where] = flat[self.where] * (np.float32(1.0) - self.weight) + (
+            self.weight * self.seen
+        )
+        return light
 
 
 def plate_light(
@@ -239,20 +277,10 @@ def plate_light(
     tangent: float,
     width: int,
     height: int,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The plate as light in each direction of an equirectangular map: what the camera sees
-    there, how far that direction is behind the bubbles, and the plate's colours by elevation.
+) -> PlateLight:
+    """The plate as light in each direction of an equirectangular map (`PlateLight`).
 
     Parameters as `plate_environment`'s.
-
-    Returns
-    -------
-    seen : (height, width, 3) float
-        The softened plate, its edges carried on beyond the view.
-    behind : (height, width) float
-        1 within the view, falling off beyond it, 0 away from it.
-    gradient : (height, width, 3) float
-        The plate's mean rows from top to bottom by elevation: up sees the top, down the bottom.
     """
     rows, cols = plate.shape[:2]
     # no light is negative: an 8-bit plate's saturated colours may decode below 0 through the
@@ -262,10 +290,10 @@ def plate_light(
     shape = (PLATE_LIGHT_WIDTH, max(1, round(PLATE_LIGHT_WIDTH * rows / cols)))
     small = _resized(np.maximum(plate, 0.0), *shape, filtername="box")
     view = (tuple(map(float, forward)), tuple(map(float, up)), float(tangent))
-    behind, texel, place = _plate_view(*view, (rows, cols), small.shape[:2], width, height)
+    where, weight, texel, place = _plate_view(*view, (rows, cols), small.shape[:2], width, height)
     seen = np.take(small.reshape(-1, small.shape[2]), texel, axis=0)
     profile = small.mean(axis=1)
     gradient = np.stack(
         [np.interp(place, np.arange(len(profile)), profile[:, c]) for c in range(3)], axis=-1
     )
-    return seen, behind, np.broadcast_to(gradient, (height, width, 3))
+    return PlateLight(where, weight, seen, np.broadcast_to(gradient, (height, width, 3)))

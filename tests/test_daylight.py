@@ -224,6 +224,33 @@ def test_daylight_over_a_plate_stays_bounded_whichever_way_the_camera_looks(tilt
     assert tilted[window].max() < 3.0 * level[window].max()
 
 
+def test_daylight_over_a_plate_shows_the_plate_ahead_and_its_rows_elsewhere():
+    """Ahead of the camera (here across the map's seam) the light is the plate's own, each half
+    its colour; away from the view it is the plate's rows alone: a plate of the same rows with
+    its halves swapped lights everything more than 100 degrees off the view the same."""
+    red, blue = np.array([0.6, 0.1, 0.05], np.float32), np.array([0.05, 0.2, 0.7], np.float32)
+    plate = np.empty((360, 640, 3), dtype=np.float32)
+    plate[:, :320], plate[:, 320:] = red, blue
+    forward, up, tangent = np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]), 0.36
+    skies = [
+        lighting._daylight_environment(_light(), 1.0, image, forward, up, tangent)
+        for image in (plate, plate[:, ::-1])
+    ]
+    direction = daylight.directions(skies[0].shape[1], skies[0].shape[0])
+    ahead = -direction[..., 2]
+    across = direction[..., 0] / np.maximum(ahead, 1e-6) / tangent  # -1 to 1 over the view
+    level = np.abs(direction[..., 1]) < 0.05
+    left, right = level & (across > -0.9) & (across < -0.2), level & (across > 0.2) & (across < 0.9)
+    assert left.any() and right.any()
+    assert skies[0][left].min() > 0 and skies[0][right].min() > 0
+    np.testing.assert_allclose(skies[0][left], np.broadcast_to(red, skies[0][left].shape), 1e-5)
+    np.testing.assert_allclose(skies[0][right], np.broadcast_to(blue, skies[0][right].shape), 1e-5)
+    np.testing.assert_allclose(skies[1][left], np.broadcast_to(blue, skies[1][left].shape), 1e-5)
+    away = ahead < np.cos(np.radians(100.0))
+    # (the rows' means summed in another order: to the last bit or so)
+    np.testing.assert_allclose(skies[0][away], skies[1][away], rtol=1e-5)
+
+
 PAPER = """
     version: 1
     frames: {count: 1}
