@@ -25,6 +25,7 @@ from bubble_render.scene import Scene
 
 if TYPE_CHECKING:
     from bubble_render.render.frame_render import FrameRender
+    from bubble_render.render.images import StillBackdrop
 
 __all__ = [
     "KEYFRAMES_FILE",
@@ -94,6 +95,8 @@ class RenderedFrame:
     distortion: np.ndarray | None = None
     #: (h, w, 3) with a distortion, the plate as filmed (`Shot.filmed_plate`)
     filmed_plate: np.ndarray | None = None
+    #: a still plate's display encoding, kept from frame to frame of a run
+    backdrop: StillBackdrop | None = None
 
 
 def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]:
@@ -143,8 +146,13 @@ def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]
                     assert job.filmed_plate is not None, "a distorted frame's plate"
                     colour = over(seen, job.filmed_plate)
                 display, view = scene.display_transform or (None, None)
+                backdrop = None
+                if job.backdrop is not None and display is not None and colour is images.composite:
+                    backdrop = job.backdrop.of(
+                        job.plate, margin, display, view or "", output.colorspace
+                    )
                 png = staged[files[f"{prefix}png"]]
-                write_png(png, colour, alpha, display, view, output.colorspace)
+                write_png(png, colour, alpha, display, view, output.colorspace, backdrop)
         timings = {**job.timings, "write": time.perf_counter() - start}
         seconds = timings["render"] + timings["write"]
         commit(Path(output.directory), frame, render_hash(scene, job.variant), seconds, staged)

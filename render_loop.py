@@ -97,6 +97,7 @@ def render_loop(
     writes frame N-1's files, so a frame costs little more than its render. A frame is reported
     done as soon as its files are on disk, while the next one renders.
     """
+    from bubble_render.render.images import StillBackdrop
     from bubble_render.render.shot import meshes_in_view, motion_in_view
     from bubble_render.render.variant import with_jit_flags
     from bubble_render.sim.mesh import build_meshes
@@ -152,6 +153,7 @@ def render_loop(
             plate = np.zeros((0, 0, 3), np.float32)  # the renderer's, once it is made
             # the distorted copies are files: a frame kept in memory is the plate's frame alone
             distortion = shot.distortion_source() if writes else None
+            backdrop = None if shot.plate_sequence else StillBackdrop()
             start = time.perf_counter()
             while (current := upcoming.popleft().result()) is not None:
                 frame, bubbles, motion, meshes, inputs, holdout, mesh_seconds = current
@@ -227,6 +229,7 @@ def render_loop(
                     timings,
                     distortion,
                     filmed,
+                    backdrop,
                 )
                 pending = writer.submit(finish, job)
             if pending is not None:

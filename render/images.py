@@ -16,6 +16,7 @@ from bubble_render.render.buffers import pixels_of
 from bubble_render.render.colour import colour_space, convert
 
 __all__ = [
+    "StillBackdrop",
     "bubble_element",
     "data_window",
     "denoise",
@@ -364,6 +365,7 @@ def write_png(
     display: str | None = None,
     view: str | None = None,
     working: str = "rec709",
+    backdrop: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> None:
     """A linear (h, w, 3) image in the working space `working` (`colour.SPACES`) as an 8-bit
     PNG.
@@ -372,12 +374,18 @@ def write_png(
     OpenImageIO's built-in one), plain sRGB encoding of its Rec.709 otherwise. With `alpha`
     (h, w), `colour` is taken as premultiplied by it and written unassociated, as PNG wants:
     divided by the alpha before the display encoding, the alpha a fourth channel.
+
+    `backdrop`, with a display and no `alpha`: an (h, w, 3) plate and its display encoding
+    (`StillBackdrop`); the pixels of `colour` that are the plate's bit for bit take that
+    encoding, and the others alone go through OpenColorIO.
     """
     height, width, _ = colour.shape
     if alpha is not None:
         weight = alpha[..., None]
         colour = np.where(weight > 0, colour / np.where(weight > 0, weight, 1.0), 0.0)
-    if display is not None:
+    if display is not None and backdrop is not None and alpha is None:
+        encoded = _over_backdrop(colour, *backdrop, display, view or "", working)
+    elif display is not None:
         encoded = _display_encoded(colour, display, view or "", working)
     else:
         encoded = linear_to_srgb(convert(colour, working, "rec709"))
@@ -388,6 +396,46 @@ def write_png(
     # zlib level 3: half the time of the default 6 for files about a sixth larger
     spec.attribute("png:compressionLevel", 3)
     _write(Path(path), spec, np.round(np.clip(encoded, 0.0, 1.0) * 255.0).astype(np.uint8))
+
+
+def _over_backdrop(
+    colour: np.ndarray, plate: np.ndarray, shown: np.ndarray, display: str, view: str, working: str
+) -> np.ndarray:
+    """`_display_encoded` of (h, w, 3) `colour`: the encoding `shown` of the (h, w, 3) `plate`
+    wherever a pixel is the plate's bit for bit (OpenColorIO gives a pixel the same whatever
+    its neighbours), the others' through OpenColorIO."""
+    image = np.asarray(colour, dtype=np.float32)
+    bits, plate_bits = image.view(np.uint32), np.asarray(plate, dtype=np.float32).view(np.uint32)
+    covered = bits[..., 0] != plate_bits[..., 0]
+    for channel in (1, 2):
+        covered |= bits[..., channel] != plate_bits[..., channel]
+    encoded = np.array(shown, dtype=np.float32)
+    pixels = image[covered]
+    if len(pixels):
+        through = _display_encoded(_in_rows(pixels), display, view, working)
+        encoded[covered] = through.reshape(-1, 3)[: len(pixels)]
+    return encoded
+
+
+class StillBackdrop:
+    """A still plate's display encoding for `write_png`'s ``backdrop``: made the first time a
+    frame's PNG asks for it and kept for the frames after, which show the same plate wherever
+    no bubble covers it (a resampled plate's encoding is most of a 1080p PNG's time)."""
+
+    def __init__(self) -> None:
+        self._made: tuple | None = None
+
+    def of(
+        self, plate: np.ndarray, margin: int, display: str, view: str, working: str
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(h, w, 3) the canvas' `plate` less its overscan `margin`, and its display encoding
+        through (`display`, `view`) from the working space `working`."""
+        key = (display, view, working, margin)
+        if self._made is None or self._made[0] is not plate or self._made[1] != key:
+            height, width = plate.shape[:2]
+            seen = plate[margin : height - margin, margin : width - margin]
+            self._made = plate, key, seen, _display_encoded(seen, display, view, working)
+        return self._made[2], self._made[3]
 
 
 def check_denoiser() -> None:

@@ -206,7 +206,7 @@ def _plate_view(
     small: tuple[int, int],
     width: int,
     height: int,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Where the plate lies in each direction of a `width` x `height` map, for a camera looking
     along `forward` (`up`, ``tan(fov / 2)`` `tangent`) at a (rows, columns) `plate`, read
     through the (rows, columns) `small` plate: the directions behind the view (`PlateLight`'s

@@ -162,6 +162,46 @@ def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
     np.testing.assert_array_equal(_png(tmp_path / "composite.png"), expected)
 
 
+def test_a_still_plates_encoding_is_made_once_and_shows_each_frame_as_the_whole_image_does(
+    tmp_path, rng, monkeypatch
+):
+    # two frames over one resampled plate (every pixel its own colour) with an overscan: the
+    # first PNG encodes the plate's frame once, each then encodes only the pixels a bubble
+    # covers, and both are the transform of their whole image. A plate pixel of -0.0 comes
+    # out of `over` as +0.0, not the plate's bits: it goes through OpenColorIO as its own
+    from bubble_render.render import images
+
+    margin = 2
+    plate = rng.random((30 + 2 * margin, 40 + 2 * margin, 3)).astype(np.float32)
+    plate[margin + 3, margin + 5] = -0.0
+    seen = plate[margin:-margin, margin:-margin]
+    encoded = []
+    ociodisplay = images._ociodisplay
+    monkeypatch.setattr(
+        images,
+        "_ociodisplay",
+        lambda image, *args: (
+            encoded.append(image.shape[0] * image.shape[1]) or ociodisplay(image, *args)
+        ),
+    )
+    backdrop = images.StillBackdrop()
+    for frame, (top, left) in enumerate([(8, 10), (15, 22)]):
+        element = np.zeros((30, 40, 4), dtype=np.float32)
+        element[top : top + 6, left : left + 6] = 0.3 + rng.random((6, 6, 4)).astype(np.float32)
+        composite = images.over(element, seen)
+        path = tmp_path / f"frame{frame}.png"
+        write_png(
+            path, composite, None, *ACES, "rec709", backdrop.of(plate, margin, *ACES, "rec709")
+        )
+        every = oiio.ImageBufAlgo.ociodisplay(
+            oiio.ImageBuf(composite), *ACES, colour_space("rec709")
+        ).get_pixels(oiio.FLOAT)[..., :3]
+        expected = np.round(np.clip(every, 0.0, 1.0) * 255.0).astype(int)
+        np.testing.assert_array_equal(_png(path), expected)
+    # the plate's frame, then each frame's 36 covered pixels and the -0.0 one (a row of 37)
+    assert encoded == [30 * 40, 37, 37]
+
+
 @pytest.mark.parametrize("kind", ["a FIFO", "a directory"])
 def test_an_ocio_that_names_no_config_is_one_line_not_a_hang(tmp_path, kind):
     """OpenColorIO would wait on a FIFO for ever (``validate`` too); a folder is no config."""
