@@ -48,8 +48,9 @@ def display_to_linear(encoded: np.ndarray, transform: tuple[str, str] | None = N
     if levels is not None:
         # an 8-bit file's plate (a plate sequence's every frame): its colours told apart by
         # their codes, each one's place in a table of all 2^24 (a binary search would take
-        # three times as long); only the table's pages that the plate's colours fall in are
-        # ever touched
+        # three times as long). The table is 64 MB of address space, of which the pages the
+        # plate's colours fall in are touched: all of it, at worst, where the kernel backs it
+        # with huge pages, for the moment the call takes
         codes = (levels[:, 0] << 16) | (levels[:, 1] << 8) | levels[:, 2]
         distinct = _distinct(codes)
         place = np.empty(1 << 24, dtype=np.int32)
@@ -73,10 +74,13 @@ def _eight_bit_levels(image: np.ndarray) -> np.ndarray | None:
     file's as OpenImageIO reads it (each value bit for bit a code times `EIGHT_BIT_STEP`);
     None where it is not."""
     flat = image.reshape(-1, 3)
-    levels = np.clip(np.rint(flat * np.float32(255)), 0, 255)
-    if not np.array_equal((levels * EIGHT_BIT_STEP).view(np.uint32), flat.view(np.uint32)):
+    with np.errstate(invalid="ignore"):  # a NaN's code is any number: the check refuses it
+        levels = np.clip(np.rint(flat * np.float32(255)), 0, 255).astype(np.uint32)
+    # the codes' own values, so that neither a NaN nor a -0.0 passes for code 0
+    steps = levels.astype(np.float32) * EIGHT_BIT_STEP
+    if not np.array_equal(steps.view(np.uint32), flat.view(np.uint32)):
         return None
-    return levels.astype(np.uint32)
+    return levels
 
 
 def _display_encoded(colour: np.ndarray, display: str, view: str, working: str) -> np.ndarray:
@@ -134,7 +138,8 @@ def _each_colour_once(
 
 
 def _distinct(keys: np.ndarray) -> np.ndarray:
-    """The distinct values of (n,) `keys`, sorted: by a sort, a fifth of `np.unique`'s time."""
+    """The distinct values of (n,) `keys`, sorted: a sort and a mask, a fifth of the time of
+    `np.unique`, which hashes them first."""
     ordered = np.sort(keys)
     new = np.ones(len(ordered), dtype=bool)
     new[1:] = ordered[1:] != ordered[:-1]
@@ -420,10 +425,12 @@ def _over_backdrop(
 class StillBackdrop:
     """A still plate's display encoding for `write_png`'s ``backdrop``: made the first time a
     frame's PNG asks for it and kept for the frames after, which show the same plate wherever
-    no bubble covers it (a resampled plate's encoding is most of a 1080p PNG's time)."""
+    no bubble covers it (a resampled plate's encoding is most of a 1080p PNG's time). One a
+    run, asked by its one writer thread alone: it takes no lock."""
 
     def __init__(self) -> None:
-        self._made: tuple | None = None
+        #: the canvas plate, the transform and margin, the plate's frame and its encoding
+        self._made: tuple[np.ndarray, tuple, np.ndarray, np.ndarray] | None = None
 
     def of(
         self, plate: np.ndarray, margin: int, display: str, view: str, working: str
@@ -431,11 +438,23 @@ class StillBackdrop:
         """(h, w, 3) the canvas' `plate` less its overscan `margin`, and its display encoding
         through (`display`, `view`) from the working space `working`."""
         key = (display, view, working, margin)
-        if self._made is None or self._made[0] is not plate or self._made[1] != key:
+        if self._made is None or self._made[1] != key or not _same_bits(self._made[0], plate):
             height, width = plate.shape[:2]
             seen = plate[margin : height - margin, margin : width - margin]
             self._made = plate, key, seen, _display_encoded(seen, display, view, working)
         return self._made[2], self._made[3]
+
+
+def _same_bits(kept: np.ndarray, plate: np.ndarray) -> bool:
+    """Whether `plate` is the array `kept` or holds the same bits: a moving camera's canvas plate
+    is laid out anew each frame from the still one (10 ms at 1080p to compare, 0.5 s to encode)."""
+    if kept is plate:
+        return True
+    if kept.shape != plate.shape or kept.dtype != plate.dtype:
+        return False
+    return np.array_equal(
+        np.ascontiguousarray(kept).view(np.uint8), np.ascontiguousarray(plate).view(np.uint8)
+    )
 
 
 def check_denoiser() -> None:

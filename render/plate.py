@@ -260,7 +260,8 @@ class PlateLight(NamedTuple):
 
     def over(self, light: np.ndarray) -> np.ndarray:
         """(height, width, 3) `light` with the plate seen over it where the bubbles are in
-        front of it, ``weight * seen + (1 - weight) * light``, in place where it is writable."""
+        front of it, ``weight * seen + (1 - weight) * light``: in place where it is writable
+        and C-contiguous, else on a copy."""
         if not light.flags.writeable or not light.flags.c_contiguous:
             light = light.copy()
         flat = light.reshape(-1, 3)

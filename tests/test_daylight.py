@@ -224,6 +224,26 @@ def test_daylight_over_a_plate_stays_bounded_whichever_way_the_camera_looks(tilt
     assert tilted[window].max() < 3.0 * level[window].max()
 
 
+@pytest.mark.parametrize("precision", [np.float32, np.float64])
+def test_the_plate_is_seen_over_the_light_only_where_the_bubbles_are_in_front_of_it(precision, rng):
+    """`PlateLight.over` blends at its directions alone, bit for bit the whole map's
+    ``weight * seen + (1 - weight) * light`` (a weight of 0 leaves the light as it was), in
+    the daylight's single precision and the plate environment's double."""
+    from bubble_render.render.plate import PlateLight
+
+    weight = np.where(rng.random((16, 32)) < 0.3, rng.random((16, 32)), 0.0).astype(np.float32)
+    weight[2:5, 3:9] = 1.0  # within the view
+    seen = rng.random((16, 32, 3)).astype(np.float32)
+    light = rng.random((16, 32, 3)).astype(precision)
+    where = np.flatnonzero(weight > 0)
+    plate = PlateLight(where, weight.reshape(-1, 1)[where], seen.reshape(-1, 3)[where], light)
+    blended = plate.over(light.copy())
+    whole = weight[..., None] * seen + (np.float32(1.0) - weight[..., None]) * light
+    assert blended.dtype == whole.dtype == precision
+    np.testing.assert_array_equal(blended.view(np.uint8), whole.view(np.uint8))
+    np.testing.assert_array_equal(blended[weight == 0], light[weight == 0])
+
+
 def test_daylight_over_a_plate_shows_the_plate_ahead_and_its_rows_elsewhere():
     """Ahead of the camera (here across the map's seam) the light is the plate's own, each half
     its colour; away from the view it is the plate's rows alone: a plate of the same rows with

@@ -117,6 +117,21 @@ def test_a_plate_is_linearised_as_the_inverse_transform_takes_each_pixel(tmp_pat
     np.testing.assert_array_equal(display_to_linear(encoded, ACES), every)
 
 
+# the 16-bit keys of a NaN, which no plate file holds (the scene check refuses it), are any number
+@pytest.mark.filterwarnings("ignore:invalid value encountered in cast:RuntimeWarning")
+def test_values_only_alike_an_8_bit_files_are_linearised_as_the_whole_image_is():
+    # codes of an 8-bit file but for a NaN and a -0.0, which no code gives: the 8-bit shortcut
+    # must not take them for code 0 (black)
+    codes = np.arange(60 * 3).reshape(20, 3, 3) % 256
+    encoded = codes.astype(np.float32) * np.float32(1 / 255)
+    encoded[2, 1, 2], encoded[5, 0, 0] = np.nan, -0.0
+    every = oiio.ImageBufAlgo.ociodisplay(
+        oiio.ImageBuf(encoded), *ACES, colour_space("rec709"), inverse=True
+    ).get_pixels(oiio.FLOAT)[..., :3]
+    linear = display_to_linear(encoded, ACES)
+    np.testing.assert_array_equal(linear.view(np.uint32), every.view(np.uint32))
+
+
 @pytest.mark.parametrize("plate_kind", ["few colours", "keys that clash", "resampled"])
 def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
     tmp_path, rng, plate_kind, monkeypatch
@@ -174,7 +189,6 @@ def test_a_still_plates_encoding_is_made_once_and_shows_each_frame_as_the_whole_
     margin = 2
     plate = rng.random((30 + 2 * margin, 40 + 2 * margin, 3)).astype(np.float32)
     plate[margin + 3, margin + 5] = -0.0
-    seen = plate[margin:-margin, margin:-margin]
     encoded = []
     ociodisplay = images._ociodisplay
     monkeypatch.setattr(
@@ -185,21 +199,27 @@ def test_a_still_plates_encoding_is_made_once_and_shows_each_frame_as_the_whole_
         ),
     )
     backdrop = images.StillBackdrop()
-    for frame, (top, left) in enumerate([(8, 10), (15, 22)]):
+    # the plate, its copy (a moving camera's canvas, laid out anew: the same bits) and another
+    other = plate.copy()
+    other[0, 0] += 0.25
+    plates = [plate, plate, plate.copy(), other]
+    for frame, (top, left) in enumerate([(8, 10), (15, 22), (4, 4), (20, 30)]):
+        canvas = plates[frame]
         element = np.zeros((30, 40, 4), dtype=np.float32)
         element[top : top + 6, left : left + 6] = 0.3 + rng.random((6, 6, 4)).astype(np.float32)
-        composite = images.over(element, seen)
+        composite = images.over(element, canvas[margin:-margin, margin:-margin])
         path = tmp_path / f"frame{frame}.png"
         write_png(
-            path, composite, None, *ACES, "rec709", backdrop.of(plate, margin, *ACES, "rec709")
+            path, composite, None, *ACES, "rec709", backdrop.of(canvas, margin, *ACES, "rec709")
         )
         every = oiio.ImageBufAlgo.ociodisplay(
             oiio.ImageBuf(composite), *ACES, colour_space("rec709")
         ).get_pixels(oiio.FLOAT)[..., :3]
         expected = np.round(np.clip(every, 0.0, 1.0) * 255.0).astype(int)
         np.testing.assert_array_equal(_png(path), expected)
-    # the plate's frame, then each frame's 36 covered pixels and the -0.0 one (a row of 37)
-    assert encoded == [30 * 40, 37, 37]
+    # the plate's frame, then each frame's 36 covered pixels and the -0.0 one (a row of 37);
+    # the other plate's frame anew (the pixel changed lies in the overscan: still encoded anew)
+    assert encoded == [30 * 40, 37, 37, 37, 30 * 40, 37]
 
 
 @pytest.mark.parametrize("kind", ["a FIFO", "a directory"])
