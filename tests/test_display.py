@@ -41,6 +41,30 @@ def _png(path) -> np.ndarray:
     return oiio.ImageBuf(str(path)).get_pixels(oiio.UINT8)[..., :3].astype(int)
 
 
+def _shown(image: np.ndarray) -> np.ndarray:
+    """(h, w, 3) the 8-bit values of linear Rec.709 `image` through ACES, the image whole."""
+    every = oiio.ImageBufAlgo.ociodisplay(
+        oiio.ImageBuf(image), *ACES, colour_space("rec709")
+    ).get_pixels(oiio.FLOAT)[..., :3]
+    return np.round(np.clip(every, 0.0, 1.0) * 255.0).astype(int)
+
+
+def _counting_ocio(monkeypatch) -> list[int]:
+    """The pixels of each image OpenColorIO encodes from now on, in the list returned."""
+    from bubble_render.render import images
+
+    encoded: list[int] = []
+    ociodisplay = images._ociodisplay
+    monkeypatch.setattr(
+        images,
+        "_ociodisplay",
+        lambda image, *args: (
+            encoded.append(image.shape[0] * image.shape[1]) or ociodisplay(image, *args)
+        ),
+    )
+    return encoded
+
+
 @pytest.mark.parametrize(
     ("mode", "display", "expected"),
     [
@@ -150,7 +174,7 @@ def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
     if plate_kind == "keys that clash":
         plate[:, :, 2] = rng.random((30, 40)).astype(np.float32)
         monkeypatch.setattr(images, "KEY_MIX", 0)
-    encoded, keyed = [], []
+    keyed: list[int] = []
     each_colour_once = images._each_colour_once
     monkeypatch.setattr(
         images,
@@ -159,45 +183,26 @@ def test_the_png_shows_each_pixel_as_the_transform_of_the_whole_image_does(
             keyed.append(pixels.size // 3) or each_colour_once(pixels, *args, **kwargs)
         ),
     )
-    ociodisplay = images._ociodisplay
-    monkeypatch.setattr(
-        images,
-        "_ociodisplay",
-        lambda image, *args: (
-            encoded.append(image.shape[0] * image.shape[1]) or ociodisplay(image, *args)
-        ),
-    )
+    encoded = _counting_ocio(monkeypatch)
     write_png(tmp_path / "composite.png", plate, None, *ACES)
     assert encoded == [8 + 10 * 10 if plate_kind == "few colours" else 30 * 40]
     assert keyed == ([] if plate_kind == "resampled" else [30 * 40])
-    every = oiio.ImageBufAlgo.ociodisplay(
-        oiio.ImageBuf(plate), *ACES, colour_space("rec709")
-    ).get_pixels(oiio.FLOAT)[..., :3]
-    expected = np.round(np.clip(every, 0.0, 1.0) * 255.0).astype(int)
-    np.testing.assert_array_equal(_png(tmp_path / "composite.png"), expected)
+    np.testing.assert_array_equal(_png(tmp_path / "composite.png"), _shown(plate))
 
 
 def test_a_still_plates_encoding_is_made_once_and_shows_each_frame_as_the_whole_image_does(
     tmp_path, rng, monkeypatch
 ):
-    # two frames over one resampled plate (every pixel its own colour) with an overscan: the
-    # first PNG encodes the plate's frame once, each then encodes only the pixels a bubble
-    # covers, and both are the transform of their whole image. A plate pixel of -0.0 comes
+    # frames over one resampled plate (every pixel its own colour) with an overscan: the first
+    # PNG encodes the plate's frame once, each then encodes only the pixels a bubble covers,
+    # and every one is the transform of its whole image. A plate pixel of -0.0 comes
     # out of `over` as +0.0, not the plate's bits: it goes through OpenColorIO as its own
     from bubble_render.render import images
 
     margin = 2
     plate = rng.random((30 + 2 * margin, 40 + 2 * margin, 3)).astype(np.float32)
     plate[margin + 3, margin + 5] = -0.0
-    encoded = []
-    ociodisplay = images._ociodisplay
-    monkeypatch.setattr(
-        images,
-        "_ociodisplay",
-        lambda image, *args: (
-            encoded.append(image.shape[0] * image.shape[1]) or ociodisplay(image, *args)
-        ),
-    )
+    encoded = _counting_ocio(monkeypatch)
     backdrop = images.StillBackdrop()
     # the plate, its copy (a moving camera's canvas, laid out anew: the same bits) and another
     other = plate.copy()
@@ -212,11 +217,7 @@ def test_a_still_plates_encoding_is_made_once_and_shows_each_frame_as_the_whole_
         write_png(
             path, composite, None, *ACES, "rec709", backdrop.of(canvas, margin, *ACES, "rec709")
         )
-        every = oiio.ImageBufAlgo.ociodisplay(
-            oiio.ImageBuf(composite), *ACES, colour_space("rec709")
-        ).get_pixels(oiio.FLOAT)[..., :3]
-        expected = np.round(np.clip(every, 0.0, 1.0) * 255.0).astype(int)
-        np.testing.assert_array_equal(_png(path), expected)
+        np.testing.assert_array_equal(_png(path), _shown(composite))
     # the plate's frame, then each frame's 36 covered pixels and the -0.0 one (a row of 37);
     # the other plate's frame anew (the pixel changed lies in the overscan: still encoded anew)
     assert encoded == [30 * 40, 37, 37, 37, 30 * 40, 37]
