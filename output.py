@@ -97,6 +97,9 @@ class RenderedFrame:
     filmed_plate: np.ndarray | None = None
     #: a still plate's display encoding, kept from frame to frame of a run
     backdrop: StillBackdrop | None = None
+    #: (h, w, 3) a plate sequence's frame's plate through the display transform, where its
+    #: palette made it (`FrameInputs.shown`)
+    plate_shown: np.ndarray | None = None
 
 
 def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]:
@@ -147,10 +150,14 @@ def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]
                     colour = over(seen, job.filmed_plate)
                 display, view = scene.display_transform or (None, None)
                 backdrop = None
-                if job.backdrop is not None and display is not None and colour is images.composite:
-                    backdrop = job.backdrop.of(
-                        job.plate, margin, display, view or "", output.colorspace
-                    )
+                if display is not None and colour is images.composite:
+                    if job.plate_shown is not None:
+                        frame_plate = job.plate[margin : height - margin, margin : width - margin]
+                        backdrop = frame_plate, job.plate_shown
+                    elif job.backdrop is not None:
+                        backdrop = job.backdrop.of(
+                            job.plate, margin, display, view or "", output.colorspace
+                        )
                 png = staged[files[f"{prefix}png"]]
                 write_png(png, colour, alpha, display, view, output.colorspace, backdrop)
         timings = {**job.timings, "write": time.perf_counter() - start}

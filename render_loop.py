@@ -230,6 +230,7 @@ def render_loop(
                     distortion,
                     filmed,
                     backdrop,
+                    None if inputs is None else inputs.shown,
                 )
                 pending = writer.submit(finish, job)
             if pending is not None:

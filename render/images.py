@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 from collections.abc import Iterable
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import OpenImageIO as oiio
@@ -16,11 +17,13 @@ from bubble_render.render.buffers import pixels_of
 from bubble_render.render.colour import colour_space, convert
 
 __all__ = [
+    "Palette",
     "StillBackdrop",
     "bubble_element",
     "data_window",
     "denoise",
     "display_to_linear",
+    "linear_palette",
     "linear_to_srgb",
     "over",
     "read_exr",
@@ -43,26 +46,64 @@ def display_to_linear(encoded: np.ndarray, transform: tuple[str, str] | None = N
     shows them as they were, or through the sRGB decoding curve when there is none."""
     if transform is None:
         return srgb_to_linear(encoded)
-    image = np.asarray(encoded, dtype=np.float32)
-    levels = _eight_bit_levels(image)
-    if levels is not None:
-        # an 8-bit file's plate (a plate sequence's every frame): its colours told apart by
-        # their codes, each one's place in a table of all 2^24 (a binary search would take
-        # three times as long). The table is 64 MB of address space, of which the pages the
-        # plate's colours fall in are touched: all of it, at worst, where the kernel backs it
-        # with huge pages, for the moment the call takes
-        codes = (levels[:, 0] << 16) | (levels[:, 1] << 8) | levels[:, 2]
-        distinct = _distinct(codes)
-        place = np.empty(1 << 24, dtype=np.int32)
-        place[distinct] = np.arange(len(distinct), dtype=np.int32)
-        channels = np.stack([distinct >> 16, (distinct >> 8) & 255, distinct & 255], axis=-1)
-        colours = channels.astype(np.float32) * EIGHT_BIT_STEP
-        return _converted(colours, place[codes], image.shape, *transform, "rec709", inverse=True)
+    palette = linear_palette(encoded, transform)
+    if palette is not None:
+        return palette.image()
     # 16-bit steps tell any 16-bit value apart, and a generated plate's colours within a step
     # take their first pixel's
+    image = np.asarray(encoded, dtype=np.float32)
     steps = np.rint(np.asarray(encoded, dtype=np.float64).reshape(-1, 3) * 65535).astype(np.uint64)
     keys = (steps[:, 0] << np.uint64(32)) | (steps[:, 1] << np.uint64(16)) | steps[:, 2]
     return _each_colour_once(image, keys, *transform, "rec709", inverse=True)
+
+
+class Palette(NamedTuple):
+    """An image as its few distinct colours and each pixel's among them.
+
+    Attributes
+    ----------
+    colours : (k, 3) float32
+    labels : (h, w) int32
+        Each pixel's row of `colours`: the image is ``colours[labels]``.
+    """
+
+    colours: np.ndarray
+    labels: np.ndarray
+
+    def image(self) -> np.ndarray:
+        """(h, w, 3) float32 the image."""
+        return self.colours.take(self.labels.reshape(-1), axis=0).reshape(*self.labels.shape, 3)
+
+    def through(self, display: str, view: str, working: str) -> Palette:
+        """The palette of the image in the working space `working` through OpenColorIO's
+        (`display`, `view`), from linear Rec.709: each colour once (OpenColorIO gives a pixel
+        the same whatever its neighbours), as `_display_encoded` gives the image whole."""
+        colours = convert(self.colours[None], "rec709", working)[0]
+        shown = _ociodisplay(_in_rows(colours), display, view, working)
+        return Palette(shown.reshape(-1, 3)[: len(colours)], self.labels)
+
+
+def linear_palette(encoded: np.ndarray, transform: tuple[str, str]) -> Palette | None:
+    """`display_to_linear` of an 8-bit file's (h, w, 3) pixels as a `Palette`, each distinct
+    colour through the inverse of the (display, view) `transform` once; None where `encoded`
+    is not an 8-bit file's as OpenImageIO reads it."""
+    image = np.asarray(encoded, dtype=np.float32)
+    levels = _eight_bit_levels(image)
+    if levels is None:
+        return None
+    # the colours told apart by their codes, each one's place in a table of all 2^24 (a
+    # binary search would take three times as long; a plate sequence asks every frame). The
+    # table is 64 MB of address space, of which the pages the plate's colours fall in are
+    # touched: all of it, at worst, where the kernel backs it with huge pages, for the moment
+    # the call takes
+    codes = (levels[:, 0] << 16) | (levels[:, 1] << 8) | levels[:, 2]
+    distinct = _distinct(codes)
+    place = np.empty(1 << 24, dtype=np.int32)
+    place[distinct] = np.arange(len(distinct), dtype=np.int32)
+    channels = np.stack([distinct >> 16, (distinct >> 8) & 255, distinct & 255], axis=-1)
+    colours = channels.astype(np.float32) * EIGHT_BIT_STEP
+    linear = _ociodisplay(_in_rows(colours), *transform, "rec709", inverse=True)
+    return Palette(linear.reshape(-1, 3)[: len(colours)], place[codes].reshape(image.shape[:2]))
 
 
 #: an 8-bit code's step as OpenImageIO reads it: code * (1 / 255) in single precision
@@ -134,7 +175,9 @@ def _each_colour_once(
     colours = flat[first]
     if exact and not np.array_equal(colours[key_of_pixel].view(np.uint32), flat.view(np.uint32)):
         return _ociodisplay(image, display, view, working, inverse)
-    return _converted(colours, key_of_pixel, image.shape, display, view, working, inverse)
+    converted = _ociodisplay(_in_rows(colours), display, view, working, inverse)
+    labels = key_of_pixel.reshape(image.shape[:2])
+    return Palette(converted.reshape(-1, 3)[: len(colours)], labels).image()
 
 
 def _distinct(keys: np.ndarray) -> np.ndarray:
@@ -144,21 +187,6 @@ def _distinct(keys: np.ndarray) -> np.ndarray:
     new = np.ones(len(ordered), dtype=bool)
     new[1:] = ordered[1:] != ordered[:-1]
     return ordered[new]
-
-
-def _converted(
-    colours: np.ndarray,
-    key_of_pixel: np.ndarray,
-    shape: tuple[int, ...],
-    display: str,
-    view: str,
-    working: str,
-    inverse: bool = False,
-) -> np.ndarray:
-    """The (h, w, 3) `shape` image whose pixels are the (n, 3) `colours` at the (h * w,)
-    `key_of_pixel`, each colour through `_ociodisplay` once."""
-    converted = _ociodisplay(_in_rows(colours), display, view, working, inverse)
-    return converted.reshape(-1, 3)[: len(colours)].take(key_of_pixel, axis=0).reshape(shape)
 
 
 def _in_rows(colours: np.ndarray) -> np.ndarray:

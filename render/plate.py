@@ -15,7 +15,7 @@ import OpenImageIO as oiio
 
 from bubble_render.render.buffers import pixels_of
 from bubble_render.render.daylight import directions, view_axes
-from bubble_render.render.images import display_to_linear, read_image
+from bubble_render.render.images import Palette, display_to_linear, linear_palette, read_image
 
 __all__ = [
     "PlateLight",
@@ -148,15 +148,20 @@ def load_plate(
     offset: tuple[float, float] = (0.0, 0.0),
     scale: float = 1.0,
     transform: tuple[str, str] | None = None,
-) -> np.ndarray:
+) -> tuple[np.ndarray, Palette | None]:
     """A plate image as linear (height, width, 3) float32 that fills the view exactly, framed
     as `fit_to_view` says; an 8-bit (display-referred) one linearised as `display_to_linear`
-    does with `transform`, so that the PNG through it shows the plate as it was."""
+    does with `transform`, so that the PNG through it shows the plate as it was. With it, the
+    plate's `Palette` where the file is the view's size and its framing the default (so that
+    no pixel is resampled), else None."""
     pixels, linear = read_image(path)
+    palette = None
     if not linear:
-        pixels = display_to_linear(pixels, transform)
+        whole = pixels.shape[:2] == (height, width) and tuple(offset) == (0, 0) and scale == 1
+        palette = linear_palette(pixels, transform) if whole and transform else None
+        pixels = palette.image() if palette is not None else display_to_linear(pixels, transform)
     framed = fit_to_view(pixels, width, height, offset, scale)
-    return np.ascontiguousarray(framed, dtype=np.float32)
+    return np.ascontiguousarray(framed, dtype=np.float32), palette
 
 
 def plate_environment(

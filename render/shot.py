@@ -22,6 +22,7 @@ import numpy as np
 from bubble_render.frames import has_frame_number
 from bubble_render.render.camera import FrameCamera, shot_lenses, view_transform
 from bubble_render.render.colour import convert
+from bubble_render.render.images import Palette
 from bubble_render.render.lighting import environment_pixels
 from bubble_render.scene import (
     BUILTIN_BACKGROUND,
@@ -62,12 +63,18 @@ class FrameInputs:
         where this frame's camera is the reference.
     filmed : (h, w, 3) float32 or None
         With `output.distortion`, the plate as filmed (`Shot.filmed_plate`); else None.
+    shown : (h, w, 3) float32 or None
+        The plate's frame (the canvas less its overscan) through the PNG's display transform,
+        made from the plate's few colours (`images.Palette`: an 8-bit plate file at the
+        render's size) so that the PNG encodes only the bubbles' pixels; None where the PNG
+        encodes the plate itself.
     """
 
     plate: np.ndarray
     sky: np.ndarray | None
     view: View | None
     filmed: np.ndarray | None = None
+    shown: np.ndarray | None = None
 
 
 class Shot:
@@ -135,14 +142,19 @@ class Shot:
 
     def inputs(self, frame: int) -> FrameInputs:
         """`frame`'s plate, and its environment and view where they change."""
-        plate = self._linear_plate(frame)
+        plate, palette = self._plate_and_palette(frame)
         sky = None
         if self._light_follows and self.changes:
             sky = self._sky(plate, frame)
         filmed = None
         if self._distortion_source is not None:
             filmed = self._working(plate)
-        return FrameInputs(self._canvas_plate(plate), sky, self.view(frame), filmed)
+        shown = None
+        transform = self.scene.display_transform
+        if palette is not None and transform is not None and self._plate_map is None:
+            display, view = transform
+            shown = palette.through(display, view or "", self.scene.output.colorspace).image()
+        return FrameInputs(self._canvas_plate(plate), sky, self.view(frame), filmed, shown)
 
     def holdout(self, frame: int) -> np.ndarray | None:
         """(h, w) the camera depth of the nearest obstacle at each pixel of `frame`'s canvas
@@ -197,22 +209,31 @@ class Shot:
         return None if camera == self.reference else view_transform(self.reference, camera)
 
     def _linear_plate(self, frame: int) -> np.ndarray:
+        return self._plate_and_palette(frame)[0]
+
+    def _plate_and_palette(self, frame: int) -> tuple[np.ndarray, Palette | None]:
+        """`frame`'s linear plate, and its palette where a plate sequence's file gives one
+        (`load_plate`; a still plate's PNG encoding is kept instead, `images.StillBackdrop`)."""
         from bubble_render.render.plate import load_plate, underwater_plate
 
         if self._still_plate is not None:
-            return self._still_plate
+            return self._still_plate, None
         scene = self.scene
         width, height = scene.render.resolution
         transform = scene.display_transform
+        palette = None
         if scene.render.background == BUILTIN_BACKGROUND:
             plate = underwater_plate(width, height, transform)
         else:
             framing = scene.render.background_framing
             path = scene.plate_file(frame)
-            plate = load_plate(path, width, height, framing.offset, framing.scale, transform)
+            plate, palette = load_plate(
+                path, width, height, framing.offset, framing.scale, transform
+            )
         if not self.plate_sequence:
             self._still_plate = plate
-        return plate
+            palette = None
+        return plate, palette
 
     def _laid_out(self, source: np.ndarray | None) -> np.ndarray | None:
         """Where on the filmed plate each canvas pixel's light is, for the distortion's

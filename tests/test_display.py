@@ -223,6 +223,51 @@ def test_a_still_plates_encoding_is_made_once_and_shows_each_frame_as_the_whole_
     assert encoded == [30 * 40, 37, 37, 37, 30 * 40, 37]
 
 
+SEQUENCE = """
+    version: 1
+    frames: {count: 2}
+    bubbles: {placed: [{center: [0, 0], radius: 0.002}]}
+    simulation: {mode: realistic}
+    render:
+      resolution: [64, 40]
+      overscan: 2
+      background: plates/shot.####.png
+      camera: {fov: 40, position: [0, 0, 0.04], target: [0, 0, 0]}
+    output: {directory: OUT, colorspace: acescg}
+"""
+
+
+@pytest.mark.parametrize("size", [(64, 40), (80, 50)])
+def test_a_plate_sequences_8_bit_frame_brings_its_display_encoding_made_from_its_colours(
+    tmp_path, rng, size
+):
+    # an 8-bit plate at the render's size: its few colours, each through the transforms once,
+    # give the plate's frame as the PNG's display transform shows it (in ACEScg, past an
+    # overscan), bit for bit as the transform of the frame whole; a plate resampled to the
+    # render's size has no such colours, and the PNG encodes it itself
+    from bubble_render.render.camera import camera_at
+    from bubble_render.render.shot import Shot
+
+    (tmp_path / "plates").mkdir()
+    width, height = size
+    for frame in (1, 2):
+        codes = rng.integers(0, 256, size=(8, 3))[rng.integers(0, 8, size=(height, width))]
+        buffer = oiio.ImageBuf(oiio.ImageSpec(width, height, 3, oiio.UINT8))
+        buffer.set_pixels(oiio.ROI(0, width, 0, height, 0, 1, 0, 3), codes.astype(np.uint8))
+        assert buffer.write(str(tmp_path / f"plates/shot.{frame:04d}.png"))
+    scene = load_scene(scene_file(tmp_path, SEQUENCE))
+    inputs = Shot(scene, {frame: camera_at(scene, frame) for frame in (1, 2)}).inputs(2)
+    if size != (64, 40):
+        assert inputs.shown is None
+        return
+    frame_plate = inputs.plate[2:-2, 2:-2]
+    every = oiio.ImageBufAlgo.ociodisplay(
+        oiio.ImageBuf(np.ascontiguousarray(frame_plate)), *ACES, colour_space("acescg")
+    ).get_pixels(oiio.FLOAT)[..., :3]
+    assert inputs.shown is not None
+    np.testing.assert_array_equal(inputs.shown.view(np.uint32), every.view(np.uint32))
+
+
 @pytest.mark.parametrize("kind", ["a FIFO", "a directory"])
 def test_an_ocio_that_names_no_config_is_one_line_not_a_hang(tmp_path, kind):
     """OpenColorIO would wait on a FIFO for ever (``validate`` too); a folder is no config."""

@@ -445,10 +445,10 @@ def test_plate_framing_picks_the_part_of_a_portrait_plate(tmp_path):
     portrait[..., 1] = np.linspace(1, 0, rows)[:, None]  # green fades from top to bottom
     path = tmp_path / "portrait.exr"
     assert oiio.ImageBuf(portrait).write(str(path))
-    top = load_plate(path, 40, 20, offset=(0, 1))
-    middle = load_plate(path, 40, 20)
-    bottom = load_plate(path, 40, 20, offset=(0, -1))
-    zoomed = load_plate(path, 40, 20, scale=2)
+    top = load_plate(path, 40, 20, offset=(0, 1))[0]
+    middle = load_plate(path, 40, 20)[0]
+    bottom = load_plate(path, 40, 20, offset=(0, -1))[0]
+    zoomed = load_plate(path, 40, 20, scale=2)[0]
     # the crop is the full width, 50 rows of 300: at the top, centred, at the bottom
     assert top[0, 0, 1] > 0.97 and top[-1, 0, 1] > 0.8
     assert abs(middle[10, 0, 1] - 0.5) < 0.02
