@@ -97,8 +97,8 @@ class RenderedFrame:
     filmed_plate: np.ndarray | None = None
     #: a still plate's display encoding, kept from frame to frame of a run
     backdrop: StillBackdrop | None = None
-    #: (h, w, 3) a plate sequence's frame's plate through the display transform, where its
-    #: palette made it (`FrameInputs.shown`)
+    #: (h - 2 overscan, w - 2 overscan, 3) a plate sequence's frame's plate through the PNG's
+    #: display transform, where its palette made it (`FrameInputs.shown`)
     plate_shown: np.ndarray | None = None
 
 
@@ -113,7 +113,7 @@ def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]
         A frame with non-finite pixels (`passes.frame_images`): nothing is written for it.
     """
     from bubble_render.render.distortion import distorted
-    from bubble_render.render.images import over, write_png
+    from bubble_render.render.images import inside_overscan, over, write_png
     from bubble_render.render.passes import frame_images
     from bubble_render.sim.ply import write_ply
 
@@ -122,7 +122,7 @@ def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]
     output = scene.output
     images = frame_images(scene, frame, result, job.plate)
     files = frame_files(scene, frame)
-    margin, (height, width) = scene.render.overscan, images.element.shape[:2]
+    margin = scene.render.overscan
     staged = {}
     try:
         for path in files.values():
@@ -137,7 +137,7 @@ def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]
             if f"{prefix}png" in files:
                 element = images.element
                 if distortion is None:  # the plate's frame of the canvas
-                    seen = element[margin : height - margin, margin : width - margin]
+                    seen = inside_overscan(element, margin)
                 else:
                     seen = distorted(element, distortion)
                 alpha: np.ndarray | None = None
@@ -152,8 +152,7 @@ def write_frame(job: RenderedFrame) -> tuple[tuple[Path, ...], dict[str, float]]
                 backdrop = None
                 if display is not None and colour is images.composite:
                     if job.plate_shown is not None:
-                        frame_plate = job.plate[margin : height - margin, margin : width - margin]
-                        backdrop = frame_plate, job.plate_shown
+                        backdrop = inside_overscan(job.plate, margin), job.plate_shown
                     elif job.backdrop is not None:
                         backdrop = job.backdrop.of(
                             job.plate, margin, display, view or "", output.colorspace

@@ -23,6 +23,7 @@ __all__ = [
     "data_window",
     "denoise",
     "display_to_linear",
+    "inside_overscan",
     "linear_palette",
     "linear_to_srgb",
     "over",
@@ -63,7 +64,7 @@ class Palette(NamedTuple):
     Attributes
     ----------
     colours : (k, 3) float32
-    labels : (h, w) int32
+    labels : (h, w) int
         Each pixel's row of `colours`: the image is ``colours[labels]``.
     """
 
@@ -78,9 +79,9 @@ class Palette(NamedTuple):
         """The palette of the image in the working space `working` through OpenColorIO's
         (`display`, `view`), from linear Rec.709: each colour once (OpenColorIO gives a pixel
         the same whatever its neighbours), as `_display_encoded` gives the image whole."""
-        colours = convert(self.colours[None], "rec709", working)[0]
-        shown = _ociodisplay(_in_rows(colours), display, view, working)
-        return Palette(shown.reshape(-1, 3)[: len(colours)], self.labels)
+        rows = convert(_in_rows(self.colours), "rec709", working)
+        shown = _ociodisplay(rows, display, view, working)
+        return Palette(shown.reshape(-1, 3)[: len(self.colours)], self.labels)
 
 
 def linear_palette(encoded: np.ndarray, transform: tuple[str, str]) -> Palette | None:
@@ -408,9 +409,10 @@ def write_png(
     (h, w), `colour` is taken as premultiplied by it and written unassociated, as PNG wants:
     divided by the alpha before the display encoding, the alpha a fourth channel.
 
-    `backdrop`, with a display and no `alpha`: an (h, w, 3) plate and its display encoding
-    (`StillBackdrop`); the pixels of `colour` that are the plate's bit for bit take that
-    encoding, and the others alone go through OpenColorIO.
+    `backdrop`, with a display and no `alpha`: an (h, w, 3) plate and its display encoding (a
+    still plate's, `StillBackdrop`, or a plate sequence's frame's, `shot.FrameInputs.shown`);
+    the pixels of `colour` that are the plate's bit for bit take that encoding, and the others
+    alone go through OpenColorIO.
     """
     height, width, _ = colour.shape
     if alpha is not None:
@@ -467,10 +469,16 @@ class StillBackdrop:
         through (`display`, `view`) from the working space `working`."""
         key = (display, view, working, margin)
         if self._made is None or self._made[1] != key or not _same_bits(self._made[0], plate):
-            height, width = plate.shape[:2]
-            seen = plate[margin : height - margin, margin : width - margin]
+            seen = inside_overscan(plate, margin)
             self._made = plate, key, seen, _display_encoded(seen, display, view, working)
         return self._made[2], self._made[3]
+
+
+def inside_overscan(canvas: np.ndarray, margin: int) -> np.ndarray:
+    """(h - 2 margin, w - 2 margin, ...) the plate's frame of an (h, w, ...) `canvas` rendered
+    `margin` pixels beyond it on each side (``render.overscan``): a view."""
+    height, width = canvas.shape[:2]
+    return canvas[margin : height - margin, margin : width - margin]
 
 
 def _same_bits(kept: np.ndarray, plate: np.ndarray) -> bool:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bubble_render.errors import RenderError
-from bubble_render.render.images import bubble_element, denoise, over
+from bubble_render.render.images import bubble_element, denoise, inside_overscan, over
 from bubble_render.scene import Scene
 
 __all__ = [
@@ -180,9 +180,8 @@ def frame_images(scene: Scene, frame: int, result, plate: np.ndarray) -> FrameIm
 
     beauty = denoise(result.beauty) if scene.render.denoise else result.beauty
     element = bubble_element(beauty, result.coverage, plate)
-    margin, (height, width) = scene.render.overscan, element.shape[:2]
-    seen = np.s_[margin : height - margin, margin : width - margin]
-    composite = over(element[seen], plate[seen])
+    margin = scene.render.overscan
+    composite = over(inside_overscan(element, margin), inside_overscan(plate, margin))
     depth = result.bubble_depth
     passes = {
         "Z": result.depth,

@@ -63,7 +63,7 @@ class FrameInputs:
         where this frame's camera is the reference.
     filmed : (h, w, 3) float32 or None
         With `output.distortion`, the plate as filmed (`Shot.filmed_plate`); else None.
-    shown : (h, w, 3) float32 or None
+    shown : (h - 2 overscan, w - 2 overscan, 3) float32 or None
         The plate's frame (the canvas less its overscan) through the PNG's display transform,
         made from the plate's few colours (`images.Palette`: an 8-bit plate file at the
         render's size) so that the PNG encodes only the bubbles' pixels; None where the PNG
@@ -141,7 +141,8 @@ class Shot:
         return self._canvas_plate(plate), self._sky(plate, frame)
 
     def inputs(self, frame: int) -> FrameInputs:
-        """`frame`'s plate, and its environment and view where they change."""
+        """`frame`'s plate, and its environment and view where they change; the plate's PNG
+        encoding where its palette gives it (`FrameInputs.shown`)."""
         plate, palette = self._plate_and_palette(frame)
         sky = None
         if self._light_follows and self.changes:
@@ -150,8 +151,9 @@ class Shot:
         if self._distortion_source is not None:
             filmed = self._working(plate)
         shown = None
-        transform = self.scene.display_transform
-        if palette is not None and transform is not None and self._plate_map is None:
+        transform, output = self.scene.display_transform, self.scene.output
+        composited = "png" in output.formats and not output.png_alpha  # the PNG shows the plate
+        if palette is not None and transform is not None and composited and self._plate_map is None:
             display, view = transform
             shown = palette.through(display, view or "", self.scene.output.colorspace).image()
         return FrameInputs(self._canvas_plate(plate), sky, self.view(frame), filmed, shown)

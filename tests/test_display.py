@@ -268,6 +268,42 @@ def test_a_plate_sequences_8_bit_frame_brings_its_display_encoding_made_from_its
     np.testing.assert_array_equal(inputs.shown.view(np.uint32), every.view(np.uint32))
 
 
+def test_a_plate_sequences_pngs_encode_only_the_bubbles_pixels(tmp_path, rng, monkeypatch):
+    # a run over 8-bit plates at the render's size hands each frame's plate encoding to its
+    # PNG: OpenColorIO never sees the plate's whole frame, and the plate shows as it was
+    from bubble_render.render import images
+
+    (tmp_path / "plates").mkdir()
+    codes = {}
+    for frame in (1, 2):
+        codes[frame] = rng.integers(0, 256, size=(40, 64, 3)).astype(np.uint8)  # every pixel
+        buffer = oiio.ImageBuf(oiio.ImageSpec(64, 40, 3, oiio.UINT8))
+        buffer.set_pixels(oiio.ROI(0, 64, 0, 40, 0, 1, 0, 3), codes[frame])
+        assert buffer.write(str(tmp_path / f"plates/shot.{frame:04d}.png"))
+    text = SEQUENCE.replace(
+        "      overscan: 2\n", "      spp: 8\n      motion_blur: {shutter: 0}\n"
+    )
+    scene = load_scene(scene_file(tmp_path, text))
+    encoded_shapes = []
+    display_encoded = images._display_encoded
+    monkeypatch.setattr(
+        images,
+        "_display_encoded",
+        lambda colour, *args: (
+            encoded_shapes.append(colour.shape[:2]) or display_encoded(colour, *args)
+        ),
+    )
+    list(run(scene, [1, 2], "all", "llvm_ad_rgb"))
+    assert encoded_shapes and (40, 64) not in encoded_shapes
+    for frame in (1, 2):
+        paths = frame_paths(scene, frame)
+        away = read_exr(paths["exr"])[1]["A"] == 0
+        assert away.mean() > 0.5
+        # the plate's own pixels, through ACEScg and back: at most one code value off
+        difference = np.abs(_png(paths["png"])[away] - codes[frame][away].astype(int))
+        assert difference.max() <= 1
+
+
 @pytest.mark.parametrize("kind", ["a FIFO", "a directory"])
 def test_an_ocio_that_names_no_config_is_one_line_not_a_hang(tmp_path, kind):
     """OpenColorIO would wait on a FIFO for ever (``validate`` too); a folder is no config."""
