@@ -155,7 +155,7 @@ class Shot:
         composited = "png" in output.formats and not output.png_alpha  # the PNG shows the plate
         if palette is not None and transform is not None and composited and self._plate_map is None:
             display, view = transform
-            shown = palette.through(display, view or "", self.scene.output.colorspace).image()
+            shown = palette.through(display, view or "", output.colorspace).image()
         return FrameInputs(self._canvas_plate(plate), sky, self.view(frame), filmed, shown)
 
     def holdout(self, frame: int) -> np.ndarray | None:
